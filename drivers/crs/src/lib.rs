@@ -1,0 +1,1 @@
+//! Everything that speaks to the CRS arm controller over RS-232.

@@ -1,0 +1,40 @@
+//! Which failures are the user's input (exit 2) and which are runtime
+//! failures (exit 1).
+
+use crate::config::ConfigError;
+use crate::dataset::DatasetError;
+use crate::imageio::ImageError;
+
+/// An error in what the user asked for (arguments that parse but make no sense).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct BadInput(pub String);
+
+fn image_is_bad_input(e: &ImageError) -> bool {
+    matches!(
+        e,
+        ImageError::Decode { .. } | ImageError::Unsupported { .. }
+    )
+}
+
+/// 2 when any cause in the chain is bad input, else 1.
+pub fn code_for(err: &anyhow::Error) -> u8 {
+    let bad_input = err.chain().any(|e| {
+        if e.is::<BadInput>() {
+            return true;
+        }
+        // An unreadable or invalid config file is the user's input either way.
+        if e.is::<ConfigError>() {
+            return true;
+        }
+        if let Some(i) = e.downcast_ref::<ImageError>() {
+            return image_is_bad_input(i);
+        }
+        match e.downcast_ref::<DatasetError>() {
+            Some(DatasetError::Io { .. }) | None => false,
+            Some(DatasetError::Image(i)) => image_is_bad_input(i),
+            Some(_) => true,
+        }
+    });
+    if bad_input { 2 } else { 1 }
+}

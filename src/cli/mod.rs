@@ -1,0 +1,114 @@
+//! The `visroad` command line: global options, logging, the subcommands, and
+//! the mapping of failures to exit codes (0 success, 2 bad usage or bad
+//! input, 1 runtime failure).
+
+mod dataset_cmd;
+mod exit;
+mod progress;
+mod sim_cmd;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::config::Config;
+
+/// Moves a CRS robot arm by sight: two cameras, learned joint estimates,
+/// roadmap planning.
+#[derive(Debug, Parser)]
+#[command(name = "visroad", version, about, long_about = None)]
+pub struct Cli {
+    /// Configuration file (TOML); replaces the embedded calibration/sim-a465.toml.
+    #[arg(long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// More log output (-v debug, -vv trace).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+    /// Only warnings and errors; no progress bars.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Labelled datasets in the image-folder format.
+    #[command(subcommand)]
+    Dataset(dataset_cmd::DatasetCommand),
+    /// The simulated arm and cameras.
+    #[command(subcommand)]
+    Sim(sim_cmd::SimCommand),
+}
+
+/// What every subcommand gets: the loaded configuration and output settings.
+pub struct Context {
+    pub config: Config,
+    pub quiet: bool,
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    init_logging(cli.verbose, cli.quiet);
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            let code = exit::code_for(&err);
+            eprintln!("error: {err:#}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    let config = Config::load(cli.config.as_deref())?;
+    let ctx = Context {
+        config,
+        quiet: cli.quiet,
+    };
+    match cli.command {
+        Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
+        Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
+    }
+}
+
+fn init_logging(verbose: u8, quiet: bool) {
+    let level = match (quiet, verbose) {
+        (true, _) => "warn",
+        (false, 0) => "info",
+        (false, 1) => "debug",
+        (false, _) => "trace",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(format!("visroad={level},warn")));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .init();
+}
+
+/// Comma-separated degrees such as `10,20,-30`, as given on the command line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Angles(pub Vec<f64>);
+
+impl std::str::FromStr for Angles {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        s.split(',')
+            .map(|f| {
+                f.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        format!("`{f}` is not a number of degrees (expected e.g. 10,20,-30)")
+                    })
+            })
+            .collect::<Result<_, _>>()
+            .map(Angles)
+    }
+}

@@ -1,0 +1,125 @@
+//! The program's configuration: one TOML file, read with unknown keys
+//! refused, then validated as a whole. The embedded default describes the
+//! simulated CRS A465 (`calibration/sim-a465.toml`), so every command works
+//! without a file; `--config FILE` replaces it entirely.
+
+mod arm;
+mod camera;
+mod dataset;
+mod locate;
+mod seeds;
+mod serial;
+mod sim;
+mod validate;
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+pub use arm::{ArmConfig, JointConfig, LinkLengths};
+pub use camera::CameraConfig;
+pub use dataset::DatasetConfig;
+pub use seeds::Seeds;
+pub use serial::SerialConfig;
+pub use sim::{BoxObstacle, SimConfig};
+
+/// The embedded default configuration's text.
+pub const DEFAULT_TOML: &str = include_str!("../../calibration/sim-a465.toml");
+/// The name the embedded default is reported under in messages.
+pub const DEFAULT_NAME: &str = "<embedded calibration/sim-a465.toml>";
+
+/// The whole configuration.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    pub arm: ArmConfig,
+    pub cameras: Vec<CameraConfig>,
+    pub serial: SerialConfig,
+    pub sim: SimConfig,
+    pub dataset: DatasetConfig,
+    pub seeds: Seeds,
+}
+
+/// Where a configuration came from, for messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ConfigSource {
+    Embedded,
+    File(PathBuf),
+}
+
+impl std::fmt::Display for ConfigSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Embedded => f.write_str(DEFAULT_NAME),
+            Self::File(p) => write!(f, "{}", p.display()),
+        }
+    }
+}
+
+/// A configuration that could not be read or is not valid.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read config {path}: {source}")]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{source_name}: {message}")]
+    Parse {
+        source_name: ConfigSource,
+        message: String,
+    },
+    #[error("{source_name}{}: key `{key}`: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Invalid {
+        source_name: ConfigSource,
+        key: String,
+        line: Option<usize>,
+        message: String,
+    },
+}
+
+impl Config {
+    /// The embedded default.
+    pub fn embedded() -> Result<Self, ConfigError> {
+        Self::from_toml(DEFAULT_TOML, ConfigSource::Embedded)
+    }
+
+    /// Reads `path`, or the embedded default when `None`.
+    pub fn load(path: Option<&Path>) -> Result<Self, ConfigError> {
+        match path {
+            None => Self::embedded(),
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|source| ConfigError::Read {
+                    path: p.to_path_buf(),
+                    source,
+                })?;
+                Self::from_toml(&text, ConfigSource::File(p.to_path_buf()))
+            }
+        }
+    }
+
+    /// Parses and validates TOML text.
+    pub fn from_toml(text: &str, source_name: ConfigSource) -> Result<Self, ConfigError> {
+        let cfg: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            source_name: source_name.clone(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        if let Err(v) = cfg.validate() {
+            return Err(ConfigError::Invalid {
+                line: locate::line_of(text, &v.key),
+                key: v.key,
+                message: v.message,
+                source_name,
+            });
+        }
+        Ok(cfg)
+    }
+
+    /// Number of learned joints (the length of every angle vector).
+    pub fn n_learned(&self) -> usize {
+        self.arm.learned.len()
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,13 @@
+//! Every seed the program draws randomness from.
+
+use serde::Deserialize;
+
+/// `[seeds]`
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Seeds {
+    /// Trajectories and samples of synthesized datasets.
+    pub dataset: u64,
+    /// Simulator sensor noise.
+    pub sim_noise: u64,
+}

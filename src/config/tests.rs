@@ -1,0 +1,123 @@
+//! Tests of loading and validating configurations.
+
+use super::*;
+
+fn with(replace: &str, by: &str) -> Result<Config, ConfigError> {
+    assert!(
+        DEFAULT_TOML.contains(replace),
+        "fixture text {replace:?} not in default"
+    );
+    Config::from_toml(
+        &DEFAULT_TOML.replacen(replace, by, 1),
+        ConfigSource::File("t.toml".into()),
+    )
+}
+
+#[test]
+fn embedded_default_is_valid() {
+    let cfg = Config::embedded().unwrap();
+    assert_eq!(cfg.arm.joints.len(), 6);
+    assert_eq!(cfg.arm.learned, vec![0, 1, 2]);
+    assert_eq!(cfg.cameras.len(), 2);
+    assert!(
+        cfg.sim.noise_sigma >= 2.0,
+        "the default scene must not be easy"
+    );
+}
+
+#[test]
+fn unknown_key_is_named_with_its_line() {
+    let err = with("fps = 30.0", "fps = 30.0\nframerate = 30").unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("framerate"), "{msg}");
+    assert!(msg.contains("t.toml"), "{msg}");
+    assert!(msg.contains("line"), "{msg}");
+}
+
+#[test]
+fn limit_min_above_max_is_named() {
+    let err = with("limits_deg = [-90.0, 90.0]", "limits_deg = [90.0, -90.0]").unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("arm.joints[1].limits_deg"), "{msg}");
+    assert!(msg.contains("greater than max"), "{msg}");
+    let line = DEFAULT_TOML
+        .lines()
+        .position(|l| l.contains("limits_deg = [-90.0, 90.0]"))
+        .unwrap()
+        + 1;
+    assert!(msg.contains(&format!("t.toml:{line}:")), "{msg}");
+}
+
+#[test]
+fn learned_index_out_of_range_is_named() {
+    let err = with("learned = [0, 1, 2]", "learned = [0, 1, 7]").unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("arm.learned") && msg.contains("index 7"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn duplicate_learned_index_is_refused() {
+    assert!(with("learned = [0, 1, 2]", "learned = [0, 1, 1]").is_err());
+}
+
+#[test]
+fn learn_range_outside_limits_is_refused() {
+    let err = with(
+        "learn_range_deg = [-45.0, 45.0]",
+        "learn_range_deg = [-95.0, 45.0]",
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string().contains("arm.joints[1].learn_range_deg"),
+        "{err}"
+    );
+}
+
+#[test]
+fn wrong_type_is_a_parse_error_naming_the_key() {
+    let err = with("baud = 38400", "baud = \"fast\"").unwrap_err();
+    assert!(matches!(err, ConfigError::Parse { .. }));
+    assert!(err.to_string().contains("baud"), "{err}");
+}
+
+#[test]
+fn a_single_camera_is_refused() {
+    let start = DEFAULT_TOML.find("[[cameras]]\nname = \"side\"").unwrap();
+    let end = DEFAULT_TOML[start..].find("[serial]").unwrap() + start;
+    let text = format!("{}{}", &DEFAULT_TOML[..start], &DEFAULT_TOML[end..]);
+    let err = Config::from_toml(&text, ConfigSource::Embedded).unwrap_err();
+    assert!(err.to_string().contains("exactly 2"), "{err}");
+}
+
+#[test]
+fn inverted_obstacle_is_refused() {
+    let err = with(
+        "[dataset]",
+        "[[sim.obstacles]]\nmin_m = [0.5, 0.0, 0.0]\nmax_m = [0.4, 0.2, 0.2]\nalbedo = 90.0\n\n[dataset]",
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("sim.obstacles[0].min_m"), "{err}");
+}
+
+#[test]
+fn missing_file_names_the_path() {
+    let err = Config::load(Some(Path::new("/nonexistent/visroad.toml"))).unwrap_err();
+    assert!(
+        err.to_string().contains("/nonexistent/visroad.toml"),
+        "{err}"
+    );
+}
+
+#[test]
+fn full_joints_fills_fixed_angles() {
+    let cfg = Config::embedded().unwrap();
+    let q = cfg.arm.full_joints(&[10.0, 20.0, -30.0]);
+    assert_eq!(q, vec![10.0, 20.0, -30.0, 0.0, 30.0, 0.0]);
+    assert!(cfg.arm.within_limits(&[10.0, 20.0, -30.0]));
+    assert!(!cfg.arm.within_limits(&[10.0, 95.0, -30.0]));
+    assert!(!cfg.arm.within_limits(&[10.0, f64::NAN, -30.0]));
+    assert!(!cfg.arm.within_limits(&[10.0, 20.0]));
+}

@@ -1,0 +1,242 @@
+//! Whole-configuration checks that serde cannot express: ranges, orderings,
+//! indices and sizes. Each failure names the key it is about.
+
+use super::Config;
+
+/// One failed check: the dotted key and what was expected.
+#[derive(Debug)]
+pub struct Violation {
+    pub key: String,
+    pub message: String,
+}
+
+fn fail<T>(key: impl Into<String>, message: impl Into<String>) -> Result<T, Violation> {
+    Err(Violation {
+        key: key.into(),
+        message: message.into(),
+    })
+}
+
+fn positive(key: &str, v: f64) -> Result<(), Violation> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        fail(key, format!("must be a positive number, got {v}"))
+    }
+}
+
+fn ordered_range(key: &str, r: [f64; 2]) -> Result<(), Violation> {
+    if !(r[0].is_finite() && r[1].is_finite()) {
+        return fail(key, format!("must be finite, got {r:?}"));
+    }
+    if r[0] > r[1] {
+        return fail(key, format!("min {} is greater than max {}", r[0], r[1]));
+    }
+    Ok(())
+}
+
+impl Config {
+    pub(super) fn validate(&self) -> Result<(), Violation> {
+        self.validate_arm()?;
+        self.validate_cameras()?;
+        self.validate_sim()?;
+        self.validate_dataset()?;
+        if self.serial.baud == 0 {
+            return fail("serial.baud", "must be a positive baud rate such as 38400");
+        }
+        Ok(())
+    }
+
+    fn validate_arm(&self) -> Result<(), Violation> {
+        let arm = &self.arm;
+        let n = arm.joints.len();
+        if n == 0 || n > visroad_ipc::MAX_JOINTS {
+            return fail(
+                "arm.joints",
+                format!("expected 1 to {} joints, got {n}", visroad_ipc::MAX_JOINTS),
+            );
+        }
+        if n < 5 {
+            return fail(
+                "arm.joints",
+                format!(
+                    "the simulated arm needs at least 5 joints (waist to wrist pitch), got {n}"
+                ),
+            );
+        }
+        if arm.learned.is_empty() {
+            return fail("arm.learned", "expected at least one learned joint index");
+        }
+        for (k, &idx) in arm.learned.iter().enumerate() {
+            if idx >= n {
+                return fail(
+                    "arm.learned",
+                    format!(
+                        "learned joint index {idx} is out of range: the arm has joints 0..{}",
+                        n - 1
+                    ),
+                );
+            }
+            if arm.learned[..k].contains(&idx) {
+                return fail("arm.learned", format!("joint index {idx} is listed twice"));
+            }
+        }
+        for (i, j) in arm.joints.iter().enumerate() {
+            let key = |k: &str| format!("arm.joints[{i}].{k}");
+            ordered_range(&key("limits_deg"), j.limits_deg)?;
+            if let Some(r) = j.learn_range_deg {
+                ordered_range(&key("learn_range_deg"), r)?;
+                if r[0] < j.limits_deg[0] || r[1] > j.limits_deg[1] {
+                    return fail(
+                        key("learn_range_deg"),
+                        format!("{r:?} must lie inside limits_deg {:?}", j.limits_deg),
+                    );
+                }
+            }
+            positive(&key("max_speed_deg_s"), j.max_speed_deg_s)?;
+            positive(&key("max_accel_deg_s2"), j.max_accel_deg_s2)?;
+            if !(j.fixed_deg >= j.limits_deg[0] && j.fixed_deg <= j.limits_deg[1]) {
+                return fail(
+                    key("fixed_deg"),
+                    format!(
+                        "{} must lie inside limits_deg {:?}",
+                        j.fixed_deg, j.limits_deg
+                    ),
+                );
+            }
+        }
+        let l = &arm.links;
+        for (name, v) in [
+            ("base_m", l.base_m),
+            ("upper_arm_m", l.upper_arm_m),
+            ("forearm_m", l.forearm_m),
+            ("tool_m", l.tool_m),
+        ] {
+            positive(&format!("arm.links.{name}"), v)?;
+        }
+        for r in arm.radii_m {
+            positive("arm.radii_m", r)?;
+        }
+        Ok(())
+    }
+
+    fn validate_cameras(&self) -> Result<(), Violation> {
+        if self.cameras.len() != 2 {
+            return fail(
+                "cameras",
+                format!(
+                    "expected exactly 2 [[cameras]] entries, got {}",
+                    self.cameras.len()
+                ),
+            );
+        }
+        for (i, c) in self.cameras.iter().enumerate() {
+            let key = |k: &str| format!("cameras[{i}].{k}");
+            positive(&key("focal_px"), c.focal_px)?;
+            if c.width < 16 || c.height < 16 || c.width > 8192 || c.height > 8192 {
+                return fail(
+                    key("width"),
+                    format!(
+                        "frame size {}x{} must be within 16..8192 per side",
+                        c.width, c.height
+                    ),
+                );
+            }
+            let axis: Vec<f64> = (0..3).map(|k| c.look_at_m[k] - c.position_m[k]).collect();
+            let len = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
+            if !(len > 1e-6) {
+                return fail(key("look_at_m"), "must differ from position_m");
+            }
+            if (axis[0] * axis[0] + axis[1] * axis[1]).sqrt() < 1e-6 * len {
+                return fail(
+                    key("look_at_m"),
+                    "a camera looking straight up or down has no defined roll",
+                );
+            }
+        }
+        if self.cameras[0].width != self.cameras[1].width
+            || self.cameras[0].height != self.cameras[1].height
+        {
+            return fail(
+                "cameras[1].width",
+                "both cameras must have the same frame size",
+            );
+        }
+        Ok(())
+    }
+
+    fn validate_sim(&self) -> Result<(), Violation> {
+        let s = &self.sim;
+        positive("sim.fps", s.fps)?;
+        if !(s.noise_sigma >= 0.0 && s.noise_sigma <= 64.0) {
+            return fail(
+                "sim.noise_sigma",
+                format!("must be within 0..64 grey levels, got {}", s.noise_sigma),
+            );
+        }
+        if !(s.drift_amplitude >= 0.0 && s.drift_amplitude < 0.5) {
+            return fail(
+                "sim.drift_amplitude",
+                format!("must be within [0, 0.5), got {}", s.drift_amplitude),
+            );
+        }
+        positive("sim.drift_period_s", s.drift_period_s)?;
+        if s.light_dir.iter().all(|&v| v == 0.0) || s.light_dir.iter().any(|v| !v.is_finite()) {
+            return fail("sim.light_dir", "must be a finite, non-zero direction");
+        }
+        if !(0.0..=255.0).contains(&s.arm_albedo) {
+            return fail(
+                "sim.arm_albedo",
+                format!("must be a grey level 0..255, got {}", s.arm_albedo),
+            );
+        }
+        if !(0.0..=1.0).contains(&s.ambient) {
+            return fail(
+                "sim.ambient",
+                format!("must be within 0..1, got {}", s.ambient),
+            );
+        }
+        for (i, b) in s.obstacles.iter().enumerate() {
+            for k in 0..3 {
+                if !(b.min_m[k] < b.max_m[k]) {
+                    return fail(
+                        format!("sim.obstacles[{i}].min_m"),
+                        format!(
+                            "min_m {:?} must be below max_m {:?} on every axis",
+                            b.min_m, b.max_m
+                        ),
+                    );
+                }
+            }
+            if !(0.0..=255.0).contains(&b.albedo) {
+                return fail(
+                    format!("sim.obstacles[{i}].albedo"),
+                    "must be a grey level 0..255",
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn validate_dataset(&self) -> Result<(), Violation> {
+        let d = &self.dataset;
+        if d.frames_per_configuration < 2 {
+            return fail("dataset.frames_per_configuration", "must be at least 2");
+        }
+        for (key, v) in [
+            ("dataset.speed_fraction", d.speed_fraction),
+            ("dataset.accel_fraction", d.accel_fraction),
+        ] {
+            if !(v > 0.0 && v <= 1.0) {
+                return fail(key, format!("must be within (0, 1], got {v}"));
+            }
+        }
+        if !(d.dwell_s >= 0.0 && d.dwell_s.is_finite()) {
+            return fail(
+                "dataset.dwell_s",
+                format!("must be zero or positive, got {}", d.dwell_s),
+            );
+        }
+        Ok(())
+    }
+}

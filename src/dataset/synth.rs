@@ -1,0 +1,255 @@
+//! `visroad dataset synth`: labelled datasets rendered by the simulator.
+//!
+//! `sequence` mode films the arm moving between random commanded
+//! configurations (like the report's 135 configurations in 32 videos), with
+//! the controller's synchronised trapezoidal profile sampled at the camera
+//! rate, so consecutive frames are correlated. `random` mode draws
+//! independent uniform configurations. Both stay inside the learned ranges
+//! and reject poses that touch the floor or the arm itself.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::{DatasetError, DatasetWriter};
+use crate::config::Config;
+use crate::kinematics::collision;
+use crate::sim::trajectory::Move;
+use crate::sim::{Renderer, Scratch};
+
+/// How configurations follow each other.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    /// Continuous motion between random targets, sampled at the frame rate.
+    Sequence,
+    /// Independent uniform samples.
+    Random,
+}
+
+/// What to synthesize.
+#[derive(Debug, Clone)]
+pub struct SynthSpec {
+    pub n: usize,
+    pub mode: Mode,
+    pub seed: u64,
+    /// Targets visited in sequence mode; `None` follows `dataset.frames_per_configuration`.
+    pub configurations: Option<usize>,
+}
+
+/// Summary of a written dataset.
+#[derive(Debug, Clone)]
+pub struct SynthReport {
+    pub frames: usize,
+    pub configurations: usize,
+}
+
+/// Learned-joint angles for every frame of the spec (degrees).
+pub fn plan_angles(cfg: &Config, spec: &SynthSpec) -> (Vec<Vec<f64>>, usize) {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(spec.seed);
+    match spec.mode {
+        Mode::Random => (
+            (0..spec.n).map(|_| sample_free(cfg, &mut rng)).collect(),
+            spec.n,
+        ),
+        Mode::Sequence => sequence(cfg, spec, &mut rng),
+    }
+}
+
+/// A uniform configuration inside the learned ranges that collides with nothing.
+pub fn sample_free(cfg: &Config, rng: &mut impl Rng) -> Vec<f64> {
+    loop {
+        let q: Vec<f64> = cfg
+            .arm
+            .learned_joints()
+            .map(|j| {
+                let [lo, hi] = j.learn_range();
+                rng.random_range(lo..=hi)
+            })
+            .collect();
+        if collision::check(&cfg.arm, &cfg.arm.full_joints(&q)).is_none() {
+            return q;
+        }
+    }
+}
+
+fn path_is_free(cfg: &Config, from: &[f64], to: &[f64]) -> bool {
+    const STEPS: usize = 8;
+    (1..=STEPS).all(|s| {
+        let t = s as f64 / STEPS as f64;
+        let q: Vec<f64> = from.iter().zip(to).map(|(a, b)| a + (b - a) * t).collect();
+        collision::check(&cfg.arm, &cfg.arm.full_joints(&q)).is_none()
+    })
+}
+
+fn sequence(cfg: &Config, spec: &SynthSpec, rng: &mut impl Rng) -> (Vec<Vec<f64>>, usize) {
+    let d = &cfg.dataset;
+    let configs = spec
+        .configurations
+        .unwrap_or_else(|| spec.n.div_ceil(d.frames_per_configuration as usize))
+        .clamp(1, spec.n.max(1));
+    let speed: Vec<f64> = cfg
+        .arm
+        .learned_joints()
+        .map(|j| j.max_speed_deg_s * d.speed_fraction)
+        .collect();
+    let accel: Vec<f64> = cfg
+        .arm
+        .learned_joints()
+        .map(|j| j.max_accel_deg_s2 * d.accel_fraction)
+        .collect();
+    let dt = 1.0 / cfg.sim.fps;
+    let mut current = sample_free(cfg, rng);
+    let mut out = Vec::with_capacity(spec.n);
+    for c in 0..configs {
+        // Frames [start, end) of this segment: an equal share of n.
+        let start = c * spec.n / configs;
+        let end = (c + 1) * spec.n / configs;
+        let budget = (end - start) as f64 * dt - d.dwell_s;
+        let mv = next_move(cfg, &current, budget, &speed, &accel, rng);
+        for k in 0..end - start {
+            out.push(mv.at(k as f64 * dt));
+        }
+        current = mv.at(mv.duration());
+    }
+    (out, configs)
+}
+
+/// A move to a new random free target that fits in `budget` seconds: a
+/// target too far for the budget is pulled towards the start until it fits.
+fn next_move(
+    cfg: &Config,
+    from: &[f64],
+    budget: f64,
+    speed: &[f64],
+    accel: &[f64],
+    rng: &mut impl Rng,
+) -> Move {
+    for _ in 0..64 {
+        let target = sample_free(cfg, rng);
+        let mut scale = 1.0;
+        while scale > 0.05 {
+            let to: Vec<f64> = from
+                .iter()
+                .zip(&target)
+                .map(|(a, b)| a + (b - a) * scale)
+                .collect();
+            let mv = Move::new(from, &to, speed, accel);
+            if mv.duration() <= budget.max(0.0) {
+                if path_is_free(cfg, from, &to) {
+                    return mv;
+                }
+                break;
+            }
+            scale *= 0.85;
+        }
+    }
+    // No free target fits: hold still for this segment.
+    Move::new(from, from, speed, accel)
+}
+
+/// Renders and writes the whole dataset to `out`, calling `progress` with
+/// the number of pairs written so far.
+pub fn write(
+    cfg: &Config,
+    spec: &SynthSpec,
+    out: &Path,
+    overwrite: bool,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<SynthReport, DatasetError> {
+    let (angles, configurations) = plan_angles(cfg, spec);
+    let writer = DatasetWriter::create(out, overwrite, true)?;
+    let renderer = Renderer::new(cfg);
+    // Background plates get noise from frame numbers no pair uses.
+    for cam in 0..2 {
+        writer.write_background(cam, &renderer.background(cam, u64::MAX - cam as u64))?;
+    }
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(spec.n.max(1));
+    std::thread::scope(|s| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                s.spawn(|| -> Result<(), DatasetError> {
+                    let mut scratch = Scratch::default();
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        if k >= angles.len() {
+                            return Ok(());
+                        }
+                        let q = cfg.arm.full_joints(&angles[k]);
+                        let pair = renderer.render_with(&q, k as u64, &mut scratch);
+                        writer.write_pair(k as u64, &pair.frames, Some(&pair.masks))?;
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                    }
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .try_for_each(|w| w.join().expect("synth worker panicked"))
+    })?;
+    writer.finish((0..angles.len() as u64).collect(), angles)?;
+    Ok(SynthReport {
+        frames: spec.n,
+        configurations,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(n: usize, mode: Mode) -> SynthSpec {
+        SynthSpec {
+            n,
+            mode,
+            seed: 3,
+            configurations: None,
+        }
+    }
+
+    #[test]
+    fn sequences_stay_in_range_move_smoothly_and_are_reproducible() {
+        let cfg = Config::embedded().unwrap();
+        let (a, configs) = plan_angles(&cfg, &spec(640, Mode::Sequence));
+        assert_eq!(a.len(), 640);
+        assert_eq!(configs, 20);
+        let dt = 1.0 / cfg.sim.fps;
+        for w in a.windows(2) {
+            for (j, joint) in cfg.arm.learned_joints().enumerate() {
+                let [lo, hi] = joint.learn_range();
+                assert!(w[1][j] >= lo - 1e-9 && w[1][j] <= hi + 1e-9);
+                let step = (w[1][j] - w[0][j]).abs();
+                assert!(step <= joint.max_speed_deg_s * cfg.dataset.speed_fraction * dt + 1e-6);
+            }
+        }
+        let moving = a.windows(2).filter(|w| w[0] != w[1]).count();
+        assert!(
+            moving > 320,
+            "the arm should move most of the time, moved in {moving}"
+        );
+        assert_eq!(plan_angles(&cfg, &spec(640, Mode::Sequence)).0, a);
+    }
+
+    #[test]
+    fn random_samples_are_free_and_spread() {
+        let cfg = Config::embedded().unwrap();
+        let (a, _) = plan_angles(&cfg, &spec(500, Mode::Random));
+        for q in &a {
+            assert!(collision::check(&cfg.arm, &cfg.arm.full_joints(q)).is_none());
+        }
+        for (j, joint) in cfg.arm.learned_joints().enumerate() {
+            let [lo, hi] = joint.learn_range();
+            let min = a.iter().map(|q| q[j]).fold(f64::MAX, f64::min);
+            let max = a.iter().map(|q| q[j]).fold(f64::MIN, f64::max);
+            assert!(
+                min < lo + 0.2 * (hi - lo) && max > hi - 0.2 * (hi - lo),
+                "joint {j}: {min}..{max}"
+            );
+        }
+    }
+}

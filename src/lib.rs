@@ -1,0 +1,21 @@
+//! visroad: moves a CRS robot arm by sight.
+//!
+//! Two fixed cameras watch the arm; silhouettes of each frame pair are
+//! projected to a feature vector, reduced, and regressed to joint angles; a
+//! roadmap of seen configurations plans the path, and the CRS driver
+//! executes it while the cameras watch.
+//!
+//! Layout, one module per stage:
+//! - [`config`]: the TOML configuration and its validation;
+//! - [`kinematics`]: the arm model (forward kinematics, collisions);
+//! - [`sim`]: the simulator (rendered camera views, motion profiles);
+//! - [`dataset`]: the image-folder dataset format and synthesis;
+//! - [`imageio`]: PNG in and out;
+//! - [`cli`]: the `visroad` command line.
+
+pub mod cli;
+pub mod config;
+pub mod dataset;
+pub mod imageio;
+pub mod kinematics;
+pub mod sim;

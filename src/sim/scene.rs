@@ -1,0 +1,184 @@
+//! The static part of a simulated view: floor, two walls and the configured
+//! obstacle boxes, ray-cast once per camera into an albedo image and a depth
+//! image that every frame reuses.
+//!
+//! The textures are deliberately hard for background subtraction: strong
+//! contrast, and grey levels that span the arm's own.
+
+use nalgebra::{Point3, Vector3};
+
+use super::pinhole::Pinhole;
+use crate::config::{BoxObstacle, SimConfig};
+
+/// Wall planes: x = WALL_X (seen by the front camera), y = WALL_Y (by the side one).
+const WALL_X: f64 = -1.2;
+const WALL_Y: f64 = 1.2;
+/// What a ray that hits nothing sees.
+const FAR_GREY: f32 = 120.0;
+
+/// Background albedo and depth (distance along the unit ray) per pixel.
+pub struct StaticView {
+    pub grey: Vec<f32>,
+    pub depth: Vec<f32>,
+}
+
+/// Ray-casts the static scene for one camera.
+pub fn render_static(cam: &Pinhole, sim: &SimConfig) -> StaticView {
+    let n = cam.width as usize * cam.height as usize;
+    let mut grey = Vec::with_capacity(n);
+    let mut depth = Vec::with_capacity(n);
+    let light = Vector3::from(sim.light_dir).normalize();
+    for v in 0..cam.height {
+        for u in 0..cam.width {
+            let d = cam.ray(u, v);
+            let (t, g) = shade_static(&cam.origin, &d, sim, &light);
+            grey.push(g);
+            depth.push(t as f32);
+        }
+    }
+    StaticView { grey, depth }
+}
+
+fn shade_static(
+    o: &Point3<f64>,
+    d: &Vector3<f64>,
+    sim: &SimConfig,
+    light: &Vector3<f64>,
+) -> (f64, f32) {
+    let mut best = (f64::INFINITY, FAR_GREY);
+    let mut consider = |t: f64, g: f32| {
+        if t > 1e-6 && t < best.0 {
+            best = (t, g);
+        }
+    };
+    if d.z < 0.0 {
+        let t = -o.z / d.z;
+        let p = o + d * t;
+        consider(t, floor_texture(p.x, p.y));
+    }
+    if d.x < 0.0 {
+        let t = (WALL_X - o.x) / d.x;
+        let p = o + d * t;
+        if p.z >= 0.0 {
+            consider(t, wall_texture(p.y, p.z, 11));
+        }
+    }
+    if d.y > 0.0 {
+        let t = (WALL_Y - o.y) / d.y;
+        let p = o + d * t;
+        if p.z >= 0.0 {
+            consider(t, wall_texture(p.x, p.z, 23));
+        }
+    }
+    for b in &sim.obstacles {
+        if let Some((t, normal)) = ray_box(o, d, b) {
+            let lambert = normal.dot(light).max(0.0);
+            consider(
+                t,
+                (b.albedo * (sim.ambient + (1.0 - sim.ambient) * lambert)) as f32,
+            );
+        }
+    }
+    best
+}
+
+/// Nearest intersection of a ray with an axis-aligned box, and the face normal there.
+pub fn ray_box(o: &Point3<f64>, d: &Vector3<f64>, b: &BoxObstacle) -> Option<(f64, Vector3<f64>)> {
+    let mut t_near = f64::NEG_INFINITY;
+    let mut t_far = f64::INFINITY;
+    let mut axis = 0;
+    for k in 0..3 {
+        if d[k].abs() < 1e-12 {
+            if o[k] < b.min_m[k] || o[k] > b.max_m[k] {
+                return None;
+            }
+            continue;
+        }
+        let t0 = (b.min_m[k] - o[k]) / d[k];
+        let t1 = (b.max_m[k] - o[k]) / d[k];
+        let (lo, hi) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+        if lo > t_near {
+            t_near = lo;
+            axis = k;
+        }
+        t_far = t_far.min(hi);
+    }
+    if t_near > t_far || t_near <= 0.0 {
+        return None;
+    }
+    let mut normal = Vector3::zeros();
+    normal[axis] = -d[axis].signum();
+    Some((t_near, normal))
+}
+
+/// Floor tiles of 0.25 m in two contrasting greys, with grain.
+fn floor_texture(x: f64, y: f64) -> f32 {
+    let tile = ((x / 0.25).floor() as i64 + (y / 0.25).floor() as i64).rem_euclid(2);
+    let base = if tile == 0 { 70.0 } else { 175.0 };
+    (base + 18.0 * value_noise(x * 12.0, y * 12.0, 5)) as f32
+}
+
+/// Walls: blotches from dark to near-white (spanning the arm's grey levels)
+/// and a few light panels of the arm's own brightness.
+fn wall_texture(s: f64, z: f64, seed: u64) -> f32 {
+    let n =
+        0.6 * value_noise(s * 2.5, z * 2.5, seed) + 0.4 * value_noise(s * 7.0, z * 7.0, seed + 1);
+    let mut g = 130.0 + 95.0 * (2.2 * n).tanh();
+    let panel = ((s / 0.45).floor() as i64 * 3 + (z / 0.35).floor() as i64).rem_euclid(5) == 0;
+    if panel {
+        g = 200.0 + 10.0 * value_noise(s * 20.0, z * 20.0, seed + 2);
+    }
+    g.clamp(0.0, 255.0) as f32
+}
+
+/// Smooth lattice noise in [-1, 1].
+fn value_noise(x: f64, y: f64, seed: u64) -> f64 {
+    let (xi, yi) = (x.floor(), y.floor());
+    let (fx, fy) = (x - xi, y - yi);
+    let smooth = |t: f64| t * t * (3.0 - 2.0 * t);
+    let (sx, sy) = (smooth(fx), smooth(fy));
+    let h = |dx: i64, dy: i64| lattice(xi as i64 + dx, yi as i64 + dy, seed);
+    let top = h(0, 0) + (h(1, 0) - h(0, 0)) * sx;
+    let bottom = h(0, 1) + (h(1, 1) - h(0, 1)) * sx;
+    top + (bottom - top) * sy
+}
+
+fn lattice(x: i64, y: i64, seed: u64) -> f64 {
+    let mut h = (x as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+        ^ seed.wrapping_mul(0x1656_67B1_9E37_79F9);
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xFF51_AFD7_ED55_8CCD);
+    h ^= h >> 33;
+    (h >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_box_hits_the_near_face() {
+        let b = BoxObstacle {
+            min_m: [1.0, -0.5, -0.5],
+            max_m: [2.0, 0.5, 0.5],
+            albedo: 100.0,
+        };
+        let (t, n) = ray_box(&Point3::origin(), &Vector3::x(), &b).unwrap();
+        assert!((t - 1.0).abs() < 1e-12);
+        assert_eq!(n, Vector3::new(-1.0, 0.0, 0.0));
+        assert!(ray_box(&Point3::origin(), &-Vector3::x(), &b).is_none());
+        assert!(ray_box(&Point3::origin(), &Vector3::y(), &b).is_none());
+    }
+
+    #[test]
+    fn textures_have_strong_contrast() {
+        let samples: Vec<f32> = (0..400)
+            .map(|i| wall_texture(i as f64 * 0.013, (i % 37) as f64 * 0.05, 11))
+            .collect();
+        let lo = samples.iter().cloned().fold(f32::MAX, f32::min);
+        let hi = samples.iter().cloned().fold(f32::MIN, f32::max);
+        assert!(hi - lo > 120.0, "wall contrast {lo}..{hi}");
+        assert!((floor_texture(0.1, 0.1) - floor_texture(0.35, 0.1)).abs() > 60.0);
+    }
+}
