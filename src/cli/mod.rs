@@ -2,6 +2,8 @@
 //! the mapping of failures to exit codes (0 success, 2 bad usage or bad
 //! input, 1 runtime failure).
 
+mod bench_cmd;
+mod bench_sim;
 mod dataset_cmd;
 mod exit;
 mod progress;
@@ -40,6 +42,9 @@ enum Command {
     /// The simulated arm and cameras.
     #[command(subcommand)]
     Sim(sim_cmd::SimCommand),
+    /// Speed measurements of each stage (`--json` for scripts).
+    #[command(subcommand)]
+    Bench(bench_cmd::BenchCommand),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -71,6 +76,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
         Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
+        Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
     }
 }
 
