@@ -66,16 +66,17 @@ fn synth_cmd(ctx: &Context, args: SynthArgs) -> anyhow::Result<()> {
     })
     .with_context(|| format!("synthesizing a dataset into {}", args.out.display()))?;
     bar.finish_and_clear();
-    tracing::info!(
+    tracing::debug!(
         frames = report.frames,
         configurations = report.configurations,
         seconds = format!("{:.1}", started.elapsed().as_secs_f64()),
         "dataset written"
     );
     println!(
-        "wrote {} frame pairs ({:?} mode, {} configurations, seed {}) to {} in {:.1} s",
+        "wrote {} frame pairs ({} mode, {} configurations, seed {}) to {} in {:.1} s",
         report.frames,
-        spec.mode,
+        clap::ValueEnum::to_possible_value(&spec.mode)
+            .map_or_else(String::new, |v| v.get_name().to_string()),
         report.configurations,
         spec.seed,
         args.out.display(),

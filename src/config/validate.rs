@@ -144,7 +144,7 @@ impl Config {
             }
             let axis: Vec<f64> = (0..3).map(|k| c.look_at_m[k] - c.position_m[k]).collect();
             let len = axis.iter().map(|a| a * a).sum::<f64>().sqrt();
-            if !(len > 1e-6) {
+            if len.is_nan() || len <= 1e-6 {
                 return fail(key("look_at_m"), "must differ from position_m");
             }
             if (axis[0] * axis[0] + axis[1] * axis[1]).sqrt() < 1e-6 * len {
@@ -198,7 +198,7 @@ impl Config {
         }
         for (i, b) in s.obstacles.iter().enumerate() {
             for k in 0..3 {
-                if !(b.min_m[k] < b.max_m[k]) {
+                if b.min_m[k] >= b.max_m[k] || b.min_m[k].is_nan() || b.max_m[k].is_nan() {
                     return fail(
                         format!("sim.obstacles[{i}].min_m"),
                         format!(

@@ -42,3 +42,6 @@ pub fn mask_path(root: &Path, cam: usize, index: u64) -> PathBuf {
 pub fn background_path(root: &Path, cam: usize) -> PathBuf {
     root.join("background").join(format!("cam{cam}.png"))
 }
+
+#[cfg(test)]
+mod tests;

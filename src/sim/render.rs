@@ -278,3 +278,87 @@ fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
 fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_frame_same_pixels_other_frames_other_noise() {
+        let cfg = Config::embedded().unwrap();
+        let r = Renderer::new(&cfg);
+        let q = cfg.arm.full_joints(&[10.0, 20.0, -30.0]);
+        let a = r.render(&q, 5);
+        assert_eq!(a, r.render(&q, 5));
+        let b = r.render(&q, 6);
+        assert_ne!(a.frames, b.frames, "noise must change from frame to frame");
+        assert_eq!(a.masks, b.masks, "silhouettes do not depend on noise");
+    }
+
+    #[test]
+    fn noise_has_the_configured_sigma() {
+        let cfg = Config::embedded().unwrap();
+        let r = Renderer::new(&cfg);
+        // Two plates of the same instant's brightness differ only by noise:
+        // their difference has variance 2 sigma² (clipping aside).
+        let mut cfg_still = cfg.clone();
+        cfg_still.sim.drift_amplitude = 0.0;
+        let r_still = Renderer::new(&cfg_still);
+        let (a, b) = (r_still.background(0, 1), r_still.background(0, 2));
+        let diffs: Vec<f64> = a
+            .pixels()
+            .iter()
+            .zip(b.pixels())
+            .filter(|(x, y)| (10..245).contains(*x) && (10..245).contains(*y))
+            .map(|(&x, &y)| x as f64 - y as f64)
+            .collect();
+        let var = diffs.iter().map(|d| d * d).sum::<f64>() / diffs.len() as f64;
+        let sigma = (var / 2.0).sqrt();
+        assert!(
+            (sigma - cfg.sim.noise_sigma).abs() < 0.15,
+            "measured sigma {sigma}"
+        );
+        // Drift changes the global brightness over time.
+        let mean = |img: &GrayImage| {
+            img.pixels().iter().map(|&p| p as f64).sum::<f64>() / img.pixels().len() as f64
+        };
+        let quarter = (cfg.sim.drift_period_s * cfg.sim.fps / 4.0) as u64;
+        let m0 = mean(&r.background(0, 0));
+        let m1 = mean(&r.background(0, quarter));
+        assert!(
+            (m0 - m1).abs() > 1.0,
+            "drift should move the mean: {m0} vs {m1}"
+        );
+    }
+
+    #[test]
+    fn arm_is_in_front_of_the_background_and_masks_are_binary() {
+        let cfg = Config::embedded().unwrap();
+        let r = Renderer::new(&cfg);
+        let pair = r.render(&cfg.arm.full_joints(&[0.0, 0.0, 0.0]), 0);
+        for m in &pair.masks {
+            assert!(m.pixels().iter().all(|&p| p == 0 || p == 255));
+            // READY pose: the column of the image centre, just above the base, is arm.
+            let (w, h) = (m.width() as usize, m.height() as usize);
+            let (u, v, _) = r.camera(0).project(&Point3::new(0.0, 0.0, 0.2));
+            assert_eq!(m.pixels()[v as usize * w + u as usize], 255, "{w}x{h}");
+        }
+    }
+
+    #[test]
+    fn obstacles_occlude_the_arm() {
+        let mut cfg = Config::embedded().unwrap();
+        let q = cfg.arm.full_joints(&[0.0, 0.0, 0.0]);
+        let free = Renderer::new(&cfg).render(&q, 0);
+        // A box between the front camera and the arm's base.
+        cfg.sim.obstacles.push(crate::config::BoxObstacle {
+            min_m: [0.6, -0.3, 0.0],
+            max_m: [0.9, 0.3, 0.4],
+            albedo: 90.0,
+        });
+        let blocked = Renderer::new(&cfg).render(&q, 0);
+        let cover = |m: &GrayImage| m.nonzero_fraction();
+        assert!(cover(&blocked.masks[0]) < cover(&free.masks[0]) * 0.9);
+        assert_ne!(blocked.frames[0], free.frames[0]);
+    }
+}

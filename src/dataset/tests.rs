@@ -1,0 +1,127 @@
+//! Reader error cases on small (64x48) datasets written by the writer.
+
+use std::path::Path;
+
+use visroad_camera::GrayImage;
+
+use super::*;
+use crate::config::{Config, ConfigSource, DEFAULT_TOML};
+use crate::imageio;
+
+fn small_config() -> Config {
+    let text = DEFAULT_TOML
+        .replace("width = 640", "width = 64")
+        .replace("height = 480", "height = 48");
+    Config::from_toml(&text, ConfigSource::Embedded).unwrap()
+}
+
+fn img(w: u32, h: u32, v: u8) -> GrayImage {
+    GrayImage::from_vec(w, h, vec![v; (w * h) as usize]).unwrap()
+}
+
+fn write_small(root: &Path, n: u64) {
+    let w = DatasetWriter::create(root, false, true).unwrap();
+    for i in 0..n {
+        w.write_pair(
+            i,
+            &[img(64, 48, 1), img(64, 48, 2)],
+            Some(&[img(64, 48, 0), img(64, 48, 255)]),
+        )
+        .unwrap();
+    }
+    w.write_background(0, &img(64, 48, 3)).unwrap();
+    w.write_background(1, &img(64, 48, 3)).unwrap();
+    w.finish(
+        (0..n).collect(),
+        (0..n).map(|i| vec![i as f64, 0.5, -1.0]).collect(),
+    )
+    .unwrap();
+}
+
+fn open_err(root: &Path) -> String {
+    Dataset::open(root, &small_config())
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn a_written_dataset_reads_back() {
+    let tmp = tempfile::tempdir().unwrap();
+    write_small(tmp.path(), 4);
+    let ds = Dataset::open(tmp.path(), &small_config()).unwrap();
+    assert_eq!(ds.len(), 4);
+    assert_eq!(ds.angles(3), &[3.0, 0.5, -1.0]);
+    assert_eq!(ds.frame(1, 2).unwrap(), img(64, 48, 2));
+    assert_eq!(ds.mask(1, 0).unwrap().unwrap(), img(64, 48, 255));
+    assert_eq!(ds.background(0).unwrap().unwrap(), img(64, 48, 3));
+}
+
+#[test]
+fn missing_frame_is_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    write_small(tmp.path(), 4);
+    std::fs::remove_file(frame_path(tmp.path(), 1, 2)).unwrap();
+    let e = open_err(tmp.path());
+    assert!(
+        e.contains("cam1") && e.contains("3 PNG frames") && e.contains("4 rows"),
+        "{e}"
+    );
+    // Same count, but the wrong stem: the listed file is missing.
+    imageio::write_gray(&tmp.path().join("cam1").join("000099.png"), &img(64, 48, 0)).unwrap();
+    let e = open_err(tmp.path());
+    assert!(e.contains("000002.png") && e.contains("missing"), "{e}");
+}
+
+#[test]
+fn wrong_size_is_named_with_both_sizes() {
+    let tmp = tempfile::tempdir().unwrap();
+    write_small(tmp.path(), 3);
+    imageio::write_gray(&frame_path(tmp.path(), 0, 1), &img(32, 48, 0)).unwrap();
+    let e = open_err(tmp.path());
+    assert!(
+        e.contains("000001.png") && e.contains("32x48") && e.contains("64x48"),
+        "{e}"
+    );
+}
+
+#[test]
+fn csv_problems_are_named_with_the_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    write_small(tmp.path(), 3);
+    let csv = tmp.path().join(JOINTS_CSV);
+    std::fs::write(
+        &csv,
+        "index,j0_deg,j1_deg,j2_deg\n0,1,2,3\n1,1,abc,3\n2,0,0,0\n",
+    )
+    .unwrap();
+    let e = open_err(tmp.path());
+    assert!(e.contains("joints.csv:3") && e.contains("abc"), "{e}");
+    std::fs::write(
+        &csv,
+        "index,j0_deg,j1_deg,j2_deg\n0,1,2,3\n0,1,2,3\n2,0,0,0\n",
+    )
+    .unwrap();
+    assert!(open_err(tmp.path()).contains("duplicate index 0"));
+    std::fs::write(&csv, "index,j0_deg,j1_deg\n0,1,2\n1,1,2\n2,0,0\n").unwrap();
+    assert!(open_err(tmp.path()).contains("config learns 3"));
+    std::fs::remove_file(&csv).unwrap();
+    assert!(open_err(tmp.path()).contains("joints.csv"));
+}
+
+#[test]
+fn corrupt_png_and_missing_folder_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    write_small(tmp.path(), 2);
+    std::fs::write(mask_path(tmp.path(), 0, 1), b"garbage").unwrap();
+    let e = open_err(tmp.path());
+    assert!(e.contains("masks/cam0/000001.png"), "{e}");
+    assert!(open_err(&tmp.path().join("nope")).contains("dataset folder"));
+}
+
+#[test]
+fn writer_refuses_to_overwrite_without_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    write_small(tmp.path(), 1);
+    assert!(DatasetWriter::create(tmp.path(), false, true).is_err());
+    assert!(DatasetWriter::create(tmp.path(), true, true).is_ok());
+}
