@@ -81,6 +81,18 @@ pub enum FrameError {
         source_name: String,
         message: String,
     },
+    #[error("{what}: {message}")]
+    Decode { what: &'static str, message: String },
+    #[error(
+        "{source_name}: frame timestamp {t_ns} ns is not after the previous one ({prev_ns} ns); frames must carry monotonic capture times"
+    )]
+    NonMonotonic {
+        source_name: String,
+        prev_ns: u64,
+        t_ns: u64,
+    },
+    #[error(transparent)]
+    Device(#[from] crate::v4l2::DeviceError),
 }
 
 /// Anything that yields frames one after another: a camera, a recording, a

@@ -1,11 +1,23 @@
 //! Camera side of visroad: the frame types every source produces and the
 //! [`FrameSource`] trait that V4L2 capture, recording playback, image-folder
-//! datasets and the simulator implement.
+//! datasets and the simulator implement; V4L2 capture itself, one thread per
+//! camera, conversions to gray, and the pairing of two cameras' frames by
+//! capture time.
 //!
 //! This crate knows nothing of learning or planning; it only moves pixels.
 
+pub mod clock;
+mod convert;
 mod frame;
 mod gray;
+pub mod mjpeg;
+pub mod pairing;
+mod seq;
+mod thread;
+pub mod v4l2;
 
+pub use convert::luma;
 pub use frame::{Frame, FrameError, FrameSource, PixelFormat};
 pub use gray::GrayImage;
+pub use seq::SeqTracker;
+pub use thread::CaptureThread;
