@@ -6,6 +6,7 @@ use std::io::{BufReader, BufWriter};
 use std::path::{Path, PathBuf};
 
 use visroad_camera::GrayImage;
+pub use visroad_camera::luma;
 
 /// A PNG that could not be read or written.
 #[derive(Debug, thiserror::Error)]
@@ -90,11 +91,6 @@ pub fn read_gray(path: &Path) -> Result<GrayImage, ImageError> {
     })
 }
 
-/// BT.601 luma in integer arithmetic (weights 77/150/29 of 256).
-pub fn luma(r: u8, g: u8, b: u8) -> u8 {
-    ((77 * r as u32 + 150 * g as u32 + 29 * b as u32 + 128) >> 8) as u8
-}
-
 /// Writes an 8-bit gray PNG (fast compression: datasets are large).
 pub fn write_gray(path: &Path, img: &GrayImage) -> Result<(), ImageError> {
     let io_err = |source| ImageError::Io {
@@ -136,12 +132,5 @@ mod tests {
         std::fs::write(&path, b"not a png").unwrap();
         let err = read_gray(&path).unwrap_err();
         assert!(err.to_string().contains("bad.png"), "{err}");
-    }
-
-    #[test]
-    fn luma_of_pure_colours() {
-        assert_eq!(luma(255, 255, 255), 255);
-        assert_eq!(luma(0, 0, 0), 0);
-        assert_eq!(luma(255, 0, 0), 77);
     }
 }

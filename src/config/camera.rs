@@ -1,4 +1,5 @@
-//! Camera entries of the configuration: pose and intrinsics of each view.
+//! Camera entries of the configuration: the device, pose and intrinsics of
+//! each view.
 
 use serde::Deserialize;
 
@@ -7,6 +8,8 @@ use serde::Deserialize;
 #[serde(deny_unknown_fields)]
 pub struct CameraConfig {
     pub name: String,
+    /// V4L2 device; prefer a stable `/dev/v4l/by-id/...-video-index0` name.
+    pub device: String,
     /// Optical centre in world coordinates (metres; z up, arm base at the origin).
     pub position_m: [f64; 3],
     /// A world point on the optical axis.

@@ -5,8 +5,10 @@
 
 mod arm;
 mod camera;
+mod capture;
 mod dataset;
 mod locate;
+mod record;
 mod seeds;
 mod serial;
 mod sim;
@@ -18,7 +20,9 @@ use serde::Deserialize;
 
 pub use arm::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
+pub use capture::{CaptureConfig, CaptureFormat};
 pub use dataset::DatasetConfig;
+pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;
 pub use serial::SerialConfig;
 pub use sim::{BoxObstacle, SimConfig};
@@ -38,6 +42,8 @@ pub struct Config {
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
     pub seeds: Seeds,
+    pub capture: CaptureConfig,
+    pub record: RecordConfig,
 }
 
 /// Where a configuration came from, for messages.

@@ -41,6 +41,8 @@ impl Config {
         self.validate_cameras()?;
         self.validate_sim()?;
         self.validate_dataset()?;
+        self.capture.validate()?;
+        self.record.validate()?;
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
         }
@@ -132,6 +134,12 @@ impl Config {
         }
         for (i, c) in self.cameras.iter().enumerate() {
             let key = |k: &str| format!("cameras[{i}].{k}");
+            if c.device.trim().is_empty() {
+                return fail(
+                    key("device"),
+                    "must name a V4L2 device such as /dev/v4l/by-id/...",
+                );
+            }
             positive(&key("focal_px"), c.focal_px)?;
             if c.width < 16 || c.height < 16 || c.width > 8192 || c.height > 8192 {
                 return fail(

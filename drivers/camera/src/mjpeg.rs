@@ -93,9 +93,9 @@ fn standard_dht() -> Vec<u8> {
     seg
 }
 
-/// `jpeg` with the standard Huffman tables inserted before the scan when it
-/// has none of its own; unchanged (borrowed) when it has them.
-pub fn with_huffman_tables(jpeg: &[u8]) -> Result<Cow<'_, [u8]>, FrameError> {
+/// Walks the header segments of `jpeg` up to the scan, calling `visit`
+/// with each marker and the segment's byte offset until it returns a value.
+fn walk<T>(jpeg: &[u8], mut visit: impl FnMut(u8, usize) -> Option<T>) -> Result<T, FrameError> {
     if jpeg.len() < 4 || jpeg[0] != 0xFF || jpeg[1] != SOI {
         return Err(malformed("does not start with a JPEG SOI marker".into()));
     }
@@ -110,26 +110,53 @@ pub fn with_huffman_tables(jpeg: &[u8]) -> Result<Cow<'_, [u8]>, FrameError> {
                 "no marker at byte {pos} before the scan"
             )));
         };
-        match marker {
-            DHT => return Ok(Cow::Borrowed(jpeg)),
-            SOS => {
-                let mut out = Vec::with_capacity(jpeg.len() + 432);
-                out.extend_from_slice(&jpeg[..pos]);
-                out.extend_from_slice(&standard_dht());
-                out.extend_from_slice(&jpeg[pos..]);
-                return Ok(Cow::Owned(out));
-            }
-            _ => {
-                let Some(len) = jpeg.get(pos + 2..pos + 4) else {
-                    return Err(malformed(format!("segment at byte {pos} is cut off")));
-                };
-                let len = u16::from_be_bytes([len[0], len[1]]) as usize;
-                if len < 2 {
-                    return Err(malformed(format!("segment at byte {pos} has length {len}")));
-                }
-                pos += 2 + len;
-            }
+        if let Some(found) = visit(marker, pos) {
+            return Ok(found);
         }
+        if marker == SOS {
+            return Err(malformed(
+                "the scan starts before the expected header".into(),
+            ));
+        }
+        let Some(len) = jpeg.get(pos + 2..pos + 4) else {
+            return Err(malformed(format!("segment at byte {pos} is cut off")));
+        };
+        let len = u16::from_be_bytes([len[0], len[1]]) as usize;
+        if len < 2 {
+            return Err(malformed(format!("segment at byte {pos} has length {len}")));
+        }
+        pos += 2 + len;
+    }
+}
+
+/// `jpeg` with the standard Huffman tables inserted before the scan when it
+/// has none of its own; unchanged (borrowed) when it has them.
+pub fn with_huffman_tables(jpeg: &[u8]) -> Result<Cow<'_, [u8]>, FrameError> {
+    walk(jpeg, |marker, pos| match marker {
+        DHT => Some(Cow::Borrowed(jpeg)),
+        SOS => {
+            let mut out = Vec::with_capacity(jpeg.len() + 432);
+            out.extend_from_slice(&jpeg[..pos]);
+            out.extend_from_slice(&standard_dht());
+            out.extend_from_slice(&jpeg[pos..]);
+            Some(Cow::Owned(out))
+        }
+        _ => None,
+    })
+}
+
+/// Width and height from the frame header (SOF) of `jpeg`.
+pub fn dimensions(jpeg: &[u8]) -> Result<(u32, u32), FrameError> {
+    let sof = walk(jpeg, |marker, pos| {
+        // SOF0..SOF15, except DHT (C4), JPG (C8) and DAC (CC).
+        ((0xC0..=0xCF).contains(&marker) && ![0xC4, 0xC8, 0xCC].contains(&marker)).then_some(pos)
+    })?;
+    match jpeg.get(sof + 5..sof + 9) {
+        Some(b) => Ok((
+            u32::from(u16::from_be_bytes([b[2], b[3]])),
+            u32::from(u16::from_be_bytes([b[0], b[1]])),
+        )),
+        None => Err(malformed(format!("frame header at byte {sof} is cut off"))),
     }
 }
 
@@ -237,6 +264,7 @@ mod tests {
         assert!(with_huffman_tables(b"\xFF\xD8").is_err());
         assert!(with_huffman_tables(b"not a jpeg").is_err());
         assert!(with_huffman_tables(&full[..20]).is_err());
+        assert!(dimensions(&full[..30]).is_err());
         let e = decode_gray(&full, 64, 48).unwrap_err().to_string();
         assert!(e.contains("32x16") && e.contains("64x48"), "{e}");
     }

@@ -78,7 +78,9 @@ fn mjpeg_frames_decode_to_gray() {
 fn a_second_open_of_a_streaming_camera_is_busy() {
     let path = device("VISROAD_TEST_CAMERA", Some("/dev/video0")).unwrap();
     let _first = V4l2Camera::open(&path, &spec(PixelFormat::Yuyv)).unwrap();
-    let e = V4l2Camera::open(&path, &spec(PixelFormat::Yuyv)).err().unwrap();
+    let e = V4l2Camera::open(&path, &spec(PixelFormat::Yuyv))
+        .err()
+        .unwrap();
     assert!(e.to_string().contains("busy"), "{e}");
 }
 

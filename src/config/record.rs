@@ -1,0 +1,39 @@
+//! How recordings (MCAP files) are written.
+
+use serde::Deserialize;
+
+use super::validate::Violation;
+
+/// Chunk compression of recordings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RecordCompression {
+    /// Fast enough for two raw 640x480 streams on one core.
+    Lz4,
+    None,
+}
+
+/// `[record]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordConfig {
+    pub compression: RecordCompression,
+    /// Uncompressed size at which a chunk is closed and written; a crash
+    /// loses at most the chunk being filled.
+    pub chunk_size_kib: u64,
+}
+
+impl RecordConfig {
+    pub(super) fn validate(&self) -> Result<(), Violation> {
+        if !(64..=1_048_576).contains(&self.chunk_size_kib) {
+            return Err(Violation {
+                key: "record.chunk_size_kib".into(),
+                message: format!(
+                    "must be within 64..1048576 KiB, got {}",
+                    self.chunk_size_kib
+                ),
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,355 @@
+//! Writing a recording. Frames and joint readings go into lz4 chunks as
+//! they come; a chunk is written whenever it fills, so a process that dies
+//! leaves a file whose complete chunks are still readable.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use prost::Message as _;
+use visroad_camera::{Frame, PixelFormat, mjpeg};
+
+use super::foxglove::{self, CompressedImage, JointState, JointStates, RawImage, Timestamp};
+use super::{
+    FRAME_META_JSON_SCHEMA, FRAME_META_SCHEMA, FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC, META_TOPICS,
+    METADATA_NAME, RecordError,
+};
+use crate::config::{RecordCompression, RecordConfig};
+
+/// What the metadata record says about a recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordingInfo {
+    /// visroad's version.
+    pub version: String,
+    /// The configuration in force, as TOML text.
+    pub config_toml: String,
+    /// Where the frames came from (`v4l2`, `sim`, `import DIR`).
+    pub source: String,
+    /// Nominal frame rate of the sources.
+    pub fps: f64,
+    /// Per camera: device and negotiated format, or what stands in for them.
+    pub cameras: [String; 2],
+}
+
+impl RecordingInfo {
+    /// Info stamped with this build's version.
+    pub fn new(config_toml: &str, source: &str, fps: f64, cameras: [String; 2]) -> Self {
+        Self {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            config_toml: config_toml.to_string(),
+            source: source.to_string(),
+            fps,
+            cameras,
+        }
+    }
+
+    pub(super) fn to_map(&self) -> BTreeMap<String, String> {
+        BTreeMap::from([
+            ("version".into(), self.version.clone()),
+            ("config".into(), self.config_toml.clone()),
+            ("source".into(), self.source.clone()),
+            ("fps".into(), self.fps.to_string()),
+            ("cam0".into(), self.cameras[0].clone()),
+            ("cam1".into(), self.cameras[1].clone()),
+        ])
+    }
+
+    pub(super) fn from_map(m: &BTreeMap<String, String>) -> Result<Self, String> {
+        let get = |k: &str| {
+            m.get(k)
+                .cloned()
+                .ok_or_else(|| format!("metadata `{METADATA_NAME}` has no `{k}`"))
+        };
+        let fps: f64 = get("fps")?
+            .parse()
+            .ok()
+            .filter(|f: &f64| *f > 0.0 && f.is_finite())
+            .ok_or_else(|| format!("metadata `{METADATA_NAME}`: `fps` is not a positive number"))?;
+        Ok(Self {
+            version: get("version")?,
+            config_toml: get("config")?,
+            source: get("source")?,
+            fps,
+            cameras: [get("cam0")?, get("cam1")?],
+        })
+    }
+}
+
+/// Messages written, per kind.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RecordCounts {
+    pub frames: [u64; 2],
+    pub joints: u64,
+}
+
+struct ImageChannel {
+    id: u16,
+    format: PixelFormat,
+    width: u32,
+    height: u32,
+}
+
+/// An MCAP recording being written.
+pub struct RecordingWriter {
+    path: PathBuf,
+    mcap: mcap::Writer<BufWriter<File>>,
+    images: [Option<ImageChannel>; 2],
+    metas: [u16; 2],
+    joints: Option<(u16, Vec<String>)>,
+    counts: RecordCounts,
+}
+
+impl RecordingWriter {
+    /// Creates `path` (refusing an existing file unless `overwrite`) and
+    /// writes the metadata record.
+    pub fn create(
+        path: &Path,
+        cfg: &RecordConfig,
+        info: &RecordingInfo,
+        overwrite: bool,
+    ) -> Result<Self, RecordError> {
+        if path.exists() && !overwrite {
+            return Err(RecordError::Usage {
+                path: path.to_path_buf(),
+                message: "already exists; choose another --out or pass --force".into(),
+            });
+        }
+        let io = |source| RecordError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(io)?;
+        }
+        let file = File::create(path).map_err(io)?;
+        let options = mcap::WriteOptions::new()
+            .compression(match cfg.compression {
+                RecordCompression::Lz4 => Some(mcap::Compression::Lz4),
+                RecordCompression::None => None,
+            })
+            .chunk_size(Some(cfg.chunk_size_kib * 1024))
+            .profile("")
+            .library(format!("visroad {}", env!("CARGO_PKG_VERSION")));
+        let mcap_err = |source| RecordError::Write {
+            path: path.to_path_buf(),
+            source,
+        };
+        let mut mcap = options
+            .create(BufWriter::with_capacity(1 << 20, file))
+            .map_err(mcap_err)?;
+        mcap.write_metadata(&mcap::records::Metadata {
+            name: METADATA_NAME.into(),
+            metadata: info.to_map(),
+        })
+        .map_err(mcap_err)?;
+        let meta_schema = mcap
+            .add_schema(
+                FRAME_META_SCHEMA,
+                "jsonschema",
+                FRAME_META_JSON_SCHEMA.as_bytes(),
+            )
+            .map_err(mcap_err)?;
+        let mut metas = [0; 2];
+        for (cam, topic) in META_TOPICS.iter().enumerate() {
+            metas[cam] = mcap
+                .add_channel(meta_schema, topic, "json", &BTreeMap::new())
+                .map_err(mcap_err)?;
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            mcap,
+            images: [None, None],
+            metas,
+            joints: None,
+            counts: RecordCounts::default(),
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub fn counts(&self) -> RecordCounts {
+        self.counts
+    }
+
+    fn mcap_err(&self, source: mcap::McapError) -> RecordError {
+        RecordError::Write {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    fn write(&mut self, channel: u16, seq: u64, t_ns: u64, data: &[u8]) -> Result<(), RecordError> {
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            // MCAP's field is 32 bits; the full number is in frame_meta.
+            sequence: seq as u32,
+            log_time: t_ns,
+            publish_time: t_ns,
+        };
+        self.mcap
+            .write_to_known_channel(&header, data)
+            .map_err(|e| self.mcap_err(e))
+    }
+
+    /// The image channel of `cam`, created by its first frame; every later
+    /// frame must have the same format and size.
+    fn image_channel(&mut self, cam: usize, frame: &Frame) -> Result<u16, RecordError> {
+        if let Some(ch) = &self.images[cam] {
+            if (ch.format, ch.width, ch.height) != (frame.format, frame.width, frame.height) {
+                return Err(RecordError::Usage {
+                    path: self.path.clone(),
+                    message: format!(
+                        "camera {cam} changed from {:?} {}x{} to {:?} {}x{} within one recording",
+                        ch.format, ch.width, ch.height, frame.format, frame.width, frame.height
+                    ),
+                });
+            }
+            return Ok(ch.id);
+        }
+        let schema = match frame.format {
+            PixelFormat::Mjpeg => foxglove::COMPRESSED_IMAGE,
+            _ => foxglove::RAW_IMAGE,
+        };
+        let schema_id = self
+            .mcap
+            .add_schema(schema.name, schema.encoding, schema.data)
+            .map_err(|e| self.mcap_err(e))?;
+        let id = self
+            .mcap
+            .add_channel(schema_id, IMAGE_TOPICS[cam], "protobuf", &BTreeMap::new())
+            .map_err(|e| self.mcap_err(e))?;
+        self.images[cam] = Some(ImageChannel {
+            id,
+            format: frame.format,
+            width: frame.width,
+            height: frame.height,
+        });
+        Ok(id)
+    }
+
+    /// Writes frame `frame` of camera `cam` (0 or 1) with its metadata.
+    pub fn write_frame(&mut self, cam: usize, frame: &Frame) -> Result<(), RecordError> {
+        frame.validate().map_err(|e| RecordError::Usage {
+            path: self.path.clone(),
+            message: format!("camera {cam} frame {}: {e}", frame.seq),
+        })?;
+        let channel = self.image_channel(cam, frame)?;
+        let meta = serde_json::to_vec(&FrameMeta {
+            seq: frame.seq,
+            t_mono_ns: frame.t_ns,
+        })
+        .expect("plain struct serialises");
+        self.write(self.metas[cam], frame.seq, frame.t_ns, &meta)?;
+        let timestamp = Some(Timestamp::from_ns(frame.t_ns));
+        let frame_id = format!("cam{cam}");
+        let bytes = match frame.format {
+            PixelFormat::Mjpeg => CompressedImage {
+                timestamp,
+                frame_id,
+                data: mjpeg::with_huffman_tables(&frame.data)
+                    .map_err(|e| RecordError::Usage {
+                        path: self.path.clone(),
+                        message: format!("camera {cam} frame {}: {e}", frame.seq),
+                    })?
+                    .into_owned(),
+                format: "jpeg".into(),
+            }
+            .encode_to_vec(),
+            format => RawImage {
+                timestamp,
+                frame_id,
+                width: frame.width,
+                height: frame.height,
+                encoding: raw_encoding(format).into(),
+                step: format.frame_len(frame.width, 1).unwrap_or(0) as u32,
+                data: frame.data.clone(),
+            }
+            .encode_to_vec(),
+        };
+        self.write(channel, frame.seq, frame.t_ns, &bytes)?;
+        self.counts.frames[cam] += 1;
+        Ok(())
+    }
+
+    /// Writes joint angles (degrees) read at `t_ns`; names must stay the same
+    /// throughout a recording.
+    pub fn write_joints(
+        &mut self,
+        t_ns: u64,
+        names: &[String],
+        deg: &[f64],
+    ) -> Result<(), RecordError> {
+        if names.len() != deg.len() {
+            return Err(RecordError::Usage {
+                path: self.path.clone(),
+                message: format!("{} joint names for {} angles", names.len(), deg.len()),
+            });
+        }
+        let channel = match &self.joints {
+            Some((id, known)) if known == names => *id,
+            Some((_, known)) => {
+                return Err(RecordError::Usage {
+                    path: self.path.clone(),
+                    message: format!("joint names changed from {known:?} to {names:?}"),
+                });
+            }
+            None => {
+                let s = foxglove::JOINT_STATES;
+                let schema = self
+                    .mcap
+                    .add_schema(s.name, s.encoding, s.data)
+                    .map_err(|e| self.mcap_err(e))?;
+                let id = self
+                    .mcap
+                    .add_channel(schema, JOINTS_TOPIC, "protobuf", &BTreeMap::new())
+                    .map_err(|e| self.mcap_err(e))?;
+                self.joints = Some((id, names.to_vec()));
+                id
+            }
+        };
+        let msg = JointStates {
+            timestamp: Some(Timestamp::from_ns(t_ns)),
+            joints: names
+                .iter()
+                .zip(deg)
+                .map(|(name, d)| JointState {
+                    name: name.clone(),
+                    position: Some(d.to_radians()),
+                    ..Default::default()
+                })
+                .collect(),
+        };
+        let seq = self.counts.joints;
+        self.write(channel, seq, t_ns, &msg.encode_to_vec())?;
+        self.counts.joints += 1;
+        Ok(())
+    }
+
+    /// Writes the summary and index; the file is complete after this.
+    pub fn finish(mut self) -> Result<RecordCounts, RecordError> {
+        self.mcap.finish().map_err(|e| self.mcap_err(e))?;
+        let path = self.path.clone();
+        let file = self.mcap.into_inner();
+        file.into_inner()
+            .map_err(|e| RecordError::Io {
+                path: path.clone(),
+                source: e.into_error(),
+            })?
+            .sync_all()
+            .map_err(|source| RecordError::Io { path, source })?;
+        Ok(self.counts)
+    }
+}
+
+/// `foxglove.RawImage` encoding of an uncompressed format.
+pub(super) fn raw_encoding(format: PixelFormat) -> &'static str {
+    match format {
+        PixelFormat::Gray8 => "mono8",
+        PixelFormat::Rgb8 => "rgb8",
+        PixelFormat::Yuyv => "yuyv",
+        PixelFormat::Mjpeg => "jpeg",
+    }
+}
