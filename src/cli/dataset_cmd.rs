@@ -1,4 +1,5 @@
-//! `visroad dataset ...`: synthesize labelled datasets.
+//! `visroad dataset ...`: synthesize labelled datasets, and convert between
+//! recordings and the image-folder layout.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -10,11 +11,53 @@ use super::Context;
 use super::exit::BadInput;
 use super::progress;
 use crate::dataset::synth::{self, Mode, SynthSpec};
+use crate::record::export::{self, ExportOptions};
+use crate::record::import;
 
 #[derive(Debug, Subcommand)]
 pub enum DatasetCommand {
     /// Render a labelled dataset of the simulated arm (frames, masks, backgrounds, joints.csv).
     Synth(SynthArgs),
+    /// Write a recording's frame pairs as an image-folder dataset, labelled
+    /// from its /joints readings interpolated at each pair's time.
+    Export(ExportArgs),
+    /// Write an image-folder dataset as a recording (one pair per frame period).
+    Import(ImportArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The recording (MCAP).
+    #[arg(value_name = "REC.mcap")]
+    recording: PathBuf,
+    /// Output folder (an existing dataset there is kept unless --force).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Replace a dataset already in --out.
+    #[arg(long)]
+    force: bool,
+    /// Export what is readable from a truncated or corrupt recording instead of failing.
+    #[arg(long)]
+    salvage: bool,
+    /// Label a pair only between joint readings at most this far apart, in milliseconds.
+    #[arg(long, value_name = "MS", default_value_t = 250.0)]
+    max_label_gap_ms: f64,
+}
+
+#[derive(Debug, Args)]
+pub struct ImportArgs {
+    /// The dataset folder.
+    #[arg(value_name = "DIR")]
+    dataset: PathBuf,
+    /// The recording to write (MCAP).
+    #[arg(long, value_name = "REC.mcap")]
+    out: PathBuf,
+    /// Frame rate the pairs are spaced at [default: capture.fps from the config].
+    #[arg(long, value_name = "FPS")]
+    fps: Option<f64>,
+    /// Replace an existing file.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Debug, Args)]
@@ -43,6 +86,8 @@ pub struct SynthArgs {
 pub fn run(ctx: &Context, cmd: DatasetCommand) -> anyhow::Result<()> {
     match cmd {
         DatasetCommand::Synth(args) => synth_cmd(ctx, args),
+        DatasetCommand::Export(args) => export_cmd(ctx, args),
+        DatasetCommand::Import(args) => import_cmd(ctx, args),
     }
 }
 
@@ -81,6 +126,88 @@ fn synth_cmd(ctx: &Context, args: SynthArgs) -> anyhow::Result<()> {
         spec.seed,
         args.out.display(),
         started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn export_cmd(ctx: &Context, args: ExportArgs) -> anyhow::Result<()> {
+    if !(args.max_label_gap_ms > 0.0 && args.max_label_gap_ms.is_finite()) {
+        return Err(BadInput(format!(
+            "--max-label-gap-ms {}: expected a positive number",
+            args.max_label_gap_ms
+        ))
+        .into());
+    }
+    let opts = ExportOptions {
+        overwrite: args.force,
+        salvage: args.salvage,
+        max_label_gap_ns: (args.max_label_gap_ms * 1e6) as u64,
+    };
+    let size = std::fs::metadata(&args.recording).map_or(0, |m| m.len());
+    let bar = progress::bar(size, "exporting", ctx.quiet);
+    let report = export::export(
+        &args.recording,
+        &ctx.config,
+        &args.out,
+        &opts,
+        &|done, _| bar.set_position(done),
+    )
+    .with_context(|| {
+        format!(
+            "exporting {} to {}",
+            args.recording.display(),
+            args.out.display()
+        )
+    })?;
+    bar.finish_and_clear();
+    tracing::info!(pairing = %report.pairing, "pairing");
+    println!(
+        "wrote {} labelled frame pairs to {} ({} pairs outside the joint readings dropped; {})",
+        report.pairs,
+        args.out.display(),
+        report.unlabeled,
+        report.pairing
+    );
+    if let Some(d) = report.damage {
+        println!("the recording is damaged; exported what was readable: {d}");
+    }
+    Ok(())
+}
+
+fn import_cmd(ctx: &Context, args: ImportArgs) -> anyhow::Result<()> {
+    let fps = args.fps.unwrap_or(ctx.config.capture.fps);
+    if !(fps > 0.0 && fps <= 1000.0) {
+        return Err(BadInput(format!(
+            "--fps {fps}: expected a frame rate within (0, 1000]"
+        ))
+        .into());
+    }
+    let bar = progress::bar(0, "importing", ctx.quiet);
+    let counts = import::import(
+        &args.dataset,
+        &ctx.config,
+        &ctx.config_text,
+        &args.out,
+        fps,
+        args.force,
+        &|done, total| {
+            bar.set_length(total);
+            bar.set_position(done)
+        },
+    )
+    .with_context(|| {
+        format!(
+            "importing {} to {}",
+            args.dataset.display(),
+            args.out.display()
+        )
+    })?;
+    bar.finish_and_clear();
+    println!(
+        "wrote {} frame pairs and {} joint readings at {fps} fps to {}",
+        counts.frames[0],
+        counts.joints,
+        args.out.display()
     );
     Ok(())
 }

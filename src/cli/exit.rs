@@ -1,9 +1,12 @@
 //! Which failures are the user's input (exit 2) and which are runtime
 //! failures (exit 1).
 
+use visroad_camera::FrameError;
+
 use crate::config::ConfigError;
 use crate::dataset::DatasetError;
 use crate::imageio::ImageError;
+use crate::record::{ConvertError, RecordError};
 
 /// An error in what the user asked for (arguments that parse but make no sense).
 #[derive(Debug, thiserror::Error)]
@@ -15,6 +18,34 @@ fn image_is_bad_input(e: &ImageError) -> bool {
         e,
         ImageError::Decode { .. } | ImageError::Unsupported { .. }
     )
+}
+
+/// A missing, damaged or unexpected recording is the user's input; other
+/// I/O failures are not.
+fn record_is_bad_input(e: &RecordError) -> bool {
+    match e {
+        RecordError::Io { error, .. } => error.kind() == std::io::ErrorKind::NotFound,
+        RecordError::Write { .. } => false,
+        _ => true,
+    }
+}
+
+/// A missing device or unusable format is the user's input, and so are
+/// frames that do not decode; a busy or failing device is not.
+fn frame_is_bad_input(e: &FrameError) -> bool {
+    match e {
+        FrameError::Device(d) => d.is_bad_input(),
+        FrameError::Source { .. } => false,
+        _ => true,
+    }
+}
+
+fn dataset_is_bad_input(e: &DatasetError) -> bool {
+    match e {
+        DatasetError::Io { .. } => false,
+        DatasetError::Image(i) => image_is_bad_input(i),
+        _ => true,
+    }
 }
 
 /// 2 when any cause in the chain is bad input, else 1.
@@ -30,11 +61,20 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         if let Some(i) = e.downcast_ref::<ImageError>() {
             return image_is_bad_input(i);
         }
-        match e.downcast_ref::<DatasetError>() {
-            Some(DatasetError::Io { .. }) | None => false,
-            Some(DatasetError::Image(i)) => image_is_bad_input(i),
-            Some(_) => true,
+        if let Some(r) = e.downcast_ref::<RecordError>() {
+            return record_is_bad_input(r);
         }
+        if let Some(f) = e.downcast_ref::<FrameError>() {
+            return frame_is_bad_input(f);
+        }
+        match e.downcast_ref::<ConvertError>() {
+            Some(ConvertError::Record(r)) => return record_is_bad_input(r),
+            Some(ConvertError::Dataset(d)) => return dataset_is_bad_input(d),
+            Some(ConvertError::Frame { error, .. }) => return frame_is_bad_input(error),
+            None => {}
+        }
+        e.downcast_ref::<DatasetError>()
+            .is_some_and(dataset_is_bad_input)
     });
     if bad_input { 2 } else { 1 }
 }

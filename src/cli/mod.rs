@@ -4,9 +4,12 @@
 
 mod bench_cmd;
 mod bench_sim;
+mod cameras_cmd;
 mod dataset_cmd;
+mod devices;
 mod exit;
 mod progress;
+mod record_cmd;
 mod sim_cmd;
 
 use std::path::PathBuf;
@@ -45,11 +48,18 @@ enum Command {
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
+    /// The V4L2 cameras of this machine.
+    #[command(subcommand)]
+    Cameras(cameras_cmd::CamerasCommand),
+    /// Record both cameras to an MCAP file (Foxglove opens it).
+    Record(record_cmd::RecordArgs),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
 pub struct Context {
     pub config: Config,
+    /// The configuration's TOML text, as loaded (stored in model files).
+    pub config_text: String,
     pub quiet: bool,
 }
 
@@ -69,14 +79,21 @@ pub fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     let config = Config::load(cli.config.as_deref())?;
+    let config_text = match &cli.config {
+        Some(p) => std::fs::read_to_string(p)?,
+        None => crate::config::DEFAULT_TOML.to_string(),
+    };
     let ctx = Context {
         config,
+        config_text,
         quiet: cli.quiet,
     };
     match cli.command {
         Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
         Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
+        Command::Cameras(cmd) => cameras_cmd::run(&ctx, cmd),
+        Command::Record(args) => record_cmd::run(&ctx, args),
     }
 }
 

@@ -1,7 +1,12 @@
 //! How real cameras are captured and their frames paired.
 
-use serde::Deserialize;
+use std::time::Duration;
 
+use serde::Deserialize;
+use visroad_camera::PixelFormat;
+use visroad_camera::v4l2::CaptureSpec;
+
+use super::CameraConfig;
 use super::validate::Violation;
 
 /// Pixel formats a V4L2 camera is asked for.
@@ -33,6 +38,22 @@ pub struct CaptureConfig {
 }
 
 impl CaptureConfig {
+    /// What to ask camera `cam` for.
+    pub fn spec(&self, cam: &CameraConfig) -> CaptureSpec {
+        CaptureSpec {
+            width: cam.width,
+            height: cam.height,
+            format: match self.pixel_format {
+                CaptureFormat::Yuyv => PixelFormat::Yuyv,
+                CaptureFormat::Mjpeg => PixelFormat::Mjpeg,
+            },
+            fps: self.fps,
+            buffers: self.buffers,
+            timeout: Duration::from_millis(self.timeout_ms),
+            reopen_attempts: self.reopen_attempts,
+        }
+    }
+
     /// The pairing tolerance for sources running at `fps`, in nanoseconds.
     pub fn pair_tolerance_ns(&self, fps: f64) -> u64 {
         match self.pair_tolerance_ms {

@@ -9,15 +9,15 @@ use crate::dataset::DatasetError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
-    #[error("{path}: writing MCAP: {source}")]
+    #[error("{path}: writing MCAP: {error}")]
     Write {
         path: PathBuf,
-        source: mcap::McapError,
+        error: mcap::McapError,
     },
     /// The file is cut off or damaged; everything before `offset` was read.
     #[error(
@@ -45,8 +45,8 @@ pub enum ConvertError {
     Record(#[from] RecordError),
     #[error(transparent)]
     Dataset(#[from] DatasetError),
-    #[error("{path}: {source}")]
-    Frame { path: PathBuf, source: FrameError },
+    #[error("{path}: {error}")]
+    Frame { path: PathBuf, error: FrameError },
 }
 
 impl RecordError {

@@ -93,9 +93,9 @@ pub fn export(
                         f.width, f.height
                     ))));
                 }
-                f.to_gray().map_err(|source| ConvertError::Frame {
+                f.to_gray().map_err(|error| ConvertError::Frame {
                     path: rec.to_path_buf(),
-                    source,
+                    error,
                 })
             };
             let frames = [gray(&pair.frames[0])?, gray(&pair.frames[1])?];
@@ -111,9 +111,9 @@ pub fn export(
             Ok(Some(Entry::Frame { cam, frame })) => {
                 pairer
                     .push(cam, frame)
-                    .map_err(|source| ConvertError::Frame {
+                    .map_err(|error| ConvertError::Frame {
                         path: rec.to_path_buf(),
-                        source,
+                        error,
                     })?;
                 flush(&mut pairer)?;
                 let (done, total) = reader.progress();

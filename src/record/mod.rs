@@ -21,6 +21,7 @@ pub mod export;
 pub mod foxglove;
 pub mod import;
 mod joints;
+pub mod live;
 mod playback;
 mod reader;
 mod writer;

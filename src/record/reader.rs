@@ -63,9 +63,9 @@ pub struct RecordingReader {
 impl RecordingReader {
     /// Opens `path` and reads up to its metadata record.
     pub fn open(path: &Path) -> Result<Self, RecordError> {
-        let io = |source| RecordError::Io {
+        let io = |error| RecordError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         };
         let file = File::open(path).map_err(io)?;
         let len = file.metadata().map_err(io)?.len();
@@ -136,11 +136,11 @@ impl RecordingReader {
                         match self.file.read(buf) {
                             Ok(n) => break n,
                             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-                            Err(source) => {
+                            Err(error) => {
                                 self.done = true;
                                 return Err(RecordError::Io {
                                     path: self.path.clone(),
-                                    source,
+                                    error,
                                 });
                             }
                         }

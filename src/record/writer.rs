@@ -115,9 +115,9 @@ impl RecordingWriter {
                 message: "already exists; choose another --out or pass --force".into(),
             });
         }
-        let io = |source| RecordError::Io {
+        let io = |error| RecordError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(io)?;
@@ -131,9 +131,9 @@ impl RecordingWriter {
             .chunk_size(Some(cfg.chunk_size_kib * 1024))
             .profile("")
             .library(format!("visroad {}", env!("CARGO_PKG_VERSION")));
-        let mcap_err = |source| RecordError::Write {
+        let mcap_err = |error| RecordError::Write {
             path: path.to_path_buf(),
-            source,
+            error,
         };
         let mut mcap = options
             .create(BufWriter::with_capacity(1 << 20, file))
@@ -174,10 +174,10 @@ impl RecordingWriter {
         self.counts
     }
 
-    fn mcap_err(&self, source: mcap::McapError) -> RecordError {
+    fn mcap_err(&self, error: mcap::McapError) -> RecordError {
         RecordError::Write {
             path: self.path.clone(),
-            source,
+            error,
         }
     }
 
@@ -336,10 +336,10 @@ impl RecordingWriter {
         file.into_inner()
             .map_err(|e| RecordError::Io {
                 path: path.clone(),
-                source: e.into_error(),
+                error: e.into_error(),
             })?
             .sync_all()
-            .map_err(|source| RecordError::Io { path, source })?;
+            .map_err(|error| RecordError::Io { path, error })?;
         Ok(self.counts)
     }
 }

@@ -235,11 +235,64 @@ impl Pairer {
     }
 }
 
-/// Two sources paired: pulls from whichever camera is behind in time.
-pub struct PairedSources<'a> {
+/// Frames of two sources in (nearly) capture order: each call pulls from
+/// the source that is behind in time, so neither runs ahead and fills its
+/// queue while the other is read.
+pub struct Interleave<'a> {
     sources: [&'a mut dyn FrameSource; 2],
     last_t: [Option<u64>; 2],
     done: [bool; 2],
+}
+
+impl<'a> Interleave<'a> {
+    pub fn new(cam0: &'a mut dyn FrameSource, cam1: &'a mut dyn FrameSource) -> Self {
+        Self {
+            sources: [cam0, cam1],
+            last_t: [None; 2],
+            done: [false; 2],
+        }
+    }
+
+    /// The camera the next call reads, or `None` when both have ended.
+    pub fn next_cam(&self) -> Option<usize> {
+        match self.done {
+            [true, true] => None,
+            [true, false] => Some(1),
+            [false, true] => Some(0),
+            [false, false] => Some(match self.last_t {
+                [Some(a), Some(b)] => usize::from(b < a),
+                [None, _] => 0,
+                [Some(_), None] => 1,
+            }),
+        }
+    }
+
+    /// The next frame of the camera that is behind, `Ok(Some((cam, None)))`
+    /// when that camera has just ended, `Ok(None)` when both have.
+    pub fn next(&mut self) -> Result<Option<(usize, Option<Frame>)>, FrameError> {
+        let Some(cam) = self.next_cam() else {
+            return Ok(None);
+        };
+        let frame = self.sources[cam].next_frame()?;
+        match &frame {
+            Some(f) => self.last_t[cam] = Some(f.t_ns),
+            None => self.done[cam] = true,
+        }
+        Ok(Some((cam, frame)))
+    }
+
+    pub fn ended(&self, cam: usize) -> bool {
+        self.done[cam]
+    }
+
+    pub fn name(&self, cam: usize) -> &str {
+        self.sources[cam].name()
+    }
+}
+
+/// Two sources paired: frames interleaved by time and fed to a [`Pairer`].
+pub struct PairedSources<'a> {
+    input: Interleave<'a>,
     pairer: Pairer,
 }
 
@@ -251,9 +304,7 @@ impl<'a> PairedSources<'a> {
     ) -> Self {
         let names = [cam0.name().to_string(), cam1.name().to_string()];
         Self {
-            sources: [cam0, cam1],
-            last_t: [None; 2],
-            done: [false; 2],
+            input: Interleave::new(cam0, cam1),
             pairer: Pairer::new(tolerance_ns, names),
         }
     }
@@ -265,28 +316,13 @@ impl<'a> PairedSources<'a> {
                 return Ok(Some(pair));
             }
             // Once a stream has ended and its last frame is decided, nothing more pairs.
-            if (0..2).any(|c| self.done[c] && self.pairer.pending(c) == 0) {
+            if (0..2).any(|c| self.input.ended(c) && self.pairer.pending(c) == 0) {
                 return Ok(None);
             }
-            let cam = match self.done {
-                [true, true] => return Ok(None),
-                [true, false] => 1,
-                [false, true] => 0,
-                [false, false] => match self.last_t {
-                    [Some(a), Some(b)] => usize::from(b < a),
-                    [None, _] => 0,
-                    [Some(_), None] => 1,
-                },
-            };
-            match self.sources[cam].next_frame()? {
-                Some(frame) => {
-                    self.last_t[cam] = Some(frame.t_ns);
-                    self.pairer.push(cam, frame)?;
-                }
-                None => {
-                    self.done[cam] = true;
-                    self.pairer.end(cam);
-                }
+            match self.input.next()? {
+                Some((cam, Some(frame))) => self.pairer.push(cam, frame)?,
+                Some((cam, None)) => self.pairer.end(cam),
+                None => return Ok(None),
             }
         }
     }

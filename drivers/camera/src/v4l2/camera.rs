@@ -481,7 +481,7 @@ mod tests {
         let e = V4l2Camera::open(&tmp, &spec()).err().unwrap().to_string();
         std::fs::remove_file(&tmp).unwrap();
         assert!(
-            e.contains(&tmp.display().to_string()) && e.contains("QUERYCAP"),
+            e.contains(&tmp.display().to_string()) && e.contains("not a V4L2 device"),
             "{e}"
         );
     }

@@ -13,6 +13,8 @@ pub enum DeviceError {
     Busy { path: PathBuf },
     #[error("camera {path}: permission denied (is the user in the `video` group?)")]
     Denied { path: PathBuf },
+    #[error("camera {path}: not a V4L2 device")]
+    NotV4l2 { path: PathBuf },
     #[error("camera {path}: not a video capture device ({card}, {driver}){hint}")]
     NotCapture {
         path: PathBuf,
@@ -23,14 +25,14 @@ pub enum DeviceError {
     #[error("camera {path}: {message}")]
     Format { path: PathBuf, message: String },
     #[error(
-        "camera {path}: STREAMON failed: USB bandwidth exhausted (ENOSPC); use MJPEG, a lower frame rate, or put the cameras on separate USB controllers"
+        "camera {path}: cannot start streaming: USB bandwidth exhausted (ENOSPC); use MJPEG, a lower frame rate, or put the cameras on separate USB controllers"
     )]
     Bandwidth { path: PathBuf },
-    #[error("camera {path}: {op}: {source}")]
+    #[error("camera {path}: {op}: {error}")]
     Io {
         path: PathBuf,
         op: &'static str,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error(
         "camera {path}: no frame within {timeout_ms} ms, {attempts} reopen attempt(s) failed: {last}"
@@ -45,18 +47,16 @@ pub enum DeviceError {
 
 impl DeviceError {
     /// Classifies an I/O error of operation `op` on `path`.
-    pub(crate) fn from_io(
-        path: &std::path::Path,
-        op: &'static str,
-        source: std::io::Error,
-    ) -> Self {
+    pub(crate) fn from_io(path: &std::path::Path, op: &'static str, error: std::io::Error) -> Self {
         let path = path.to_path_buf();
-        match source.raw_os_error() {
+        match error.raw_os_error() {
             Some(libc::ENOENT) | Some(libc::ENODEV) | Some(libc::ENXIO) => Self::Missing { path },
             Some(libc::EBUSY) => Self::Busy { path },
+            Some(libc::ENOTTY) => Self::NotV4l2 { path },
             Some(libc::EACCES) | Some(libc::EPERM) => Self::Denied { path },
-            Some(libc::ENOSPC) if op == "STREAMON" => Self::Bandwidth { path },
-            _ => Self::Io { path, op, source },
+            // Only STREAMON claims USB bandwidth; the crate runs it inside the first dequeue.
+            Some(libc::ENOSPC) => Self::Bandwidth { path },
+            _ => Self::Io { path, op, error },
         }
     }
 
@@ -65,7 +65,10 @@ impl DeviceError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            Self::Missing { .. } | Self::NotCapture { .. } | Self::Format { .. }
+            Self::Missing { .. }
+                | Self::NotV4l2 { .. }
+                | Self::NotCapture { .. }
+                | Self::Format { .. }
         )
     }
 }

@@ -1,0 +1,62 @@
+//! `--cam0`, `--cam1` and `--port`: the devices a command opens, from the
+//! config unless given, overridden the same way by every command that
+//! opens hardware.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::config::Config;
+
+/// Device overrides, flattened into each command that opens devices.
+#[derive(Debug, Clone, Default, Args)]
+pub struct DeviceArgs {
+    /// V4L2 device of camera 0 [default: cameras[0].device from the config].
+    #[arg(long, value_name = "PATH")]
+    pub cam0: Option<PathBuf>,
+    /// V4L2 device of camera 1 [default: cameras[1].device from the config].
+    #[arg(long, value_name = "PATH")]
+    pub cam1: Option<PathBuf>,
+    /// Serial port of the CRS controller [default: serial.port from the config].
+    #[arg(long, value_name = "PATH")]
+    pub port: Option<PathBuf>,
+}
+
+impl DeviceArgs {
+    /// `cfg` with the given devices in place of the configured ones.
+    pub fn apply(&self, cfg: &Config) -> Config {
+        let mut cfg = cfg.clone();
+        for (cam, path) in [&self.cam0, &self.cam1].into_iter().enumerate() {
+            if let Some(p) = path {
+                cfg.cameras[cam].device = p.display().to_string();
+            }
+        }
+        if let Some(p) = &self.port {
+            cfg.serial.port = p.display().to_string();
+        }
+        cfg
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn given_devices_replace_the_configured_ones_and_only_those() {
+        let cfg = Config::embedded().unwrap();
+        let args = DeviceArgs {
+            cam1: Some("/dev/video7".into()),
+            port: Some("/dev/ttyUSB3".into()),
+            ..Default::default()
+        };
+        let out = args.apply(&cfg);
+        assert_eq!(out.cameras[0].device, cfg.cameras[0].device);
+        assert_eq!(out.cameras[1].device, "/dev/video7");
+        assert_eq!(out.serial.port, "/dev/ttyUSB3");
+        assert_eq!(
+            DeviceArgs::default().apply(&cfg).serial.port,
+            cfg.serial.port
+        );
+    }
+}
