@@ -1,8 +1,24 @@
-//! The client-facing contract of the visroad daemon: service names and the
-//! fixed-layout message types exchanged over iceoryx2.
+//! The client-facing contract of the visroad daemon over iceoryx2: versioned
+//! service names, the `#[repr(C)]` message types, the validation every goal
+//! passes before use, and helpers that open each service with the one set
+//! of quality-of-service settings daemon and clients must agree on.
 //!
-//! This is the only crate a client program needs. Everything here is
-//! versioned: a change of layout is a new `v` in the names.
+//! This is the only crate a client program needs. Everything is versioned:
+//! a change of layout is a new `v` in the names and the type names.
+
+mod codes;
+mod goal;
+mod messages;
+mod services;
+
+pub use codes::{
+    AbortReason, ArmState, CameraState, GoalEvent, GoalKind, Mode, PixelCode, RejectReason,
+};
+pub use goal::{GoalLimits, ValidGoal, validate_goal};
+pub use messages::{
+    EstimateMsg, GoalRequestHeader, GoalResponse, HaltRequest, HaltResponse, ImageDesc, StatusMsg,
+};
+pub use services::{IpcError, Services, node_config};
 
 /// Protocol version carried in every request header.
 pub const PROTOCOL_VERSION: u32 = 1;
@@ -11,11 +27,11 @@ pub const PROTOCOL_VERSION: u32 = 1;
 /// configuration with more joints cannot be carried and is refused at load.
 pub const MAX_JOINTS: usize = 6;
 
-/// Versioned service names, under the daemon's prefix.
+/// Versioned service names (under the iceoryx2 prefix of the deployment).
 pub mod service {
     /// Joint-angle estimates (publish-subscribe).
     pub const ESTIMATE: &str = "visroad/v1/estimate";
-    /// Goals (request-response).
+    /// Goals (request-response, streamed responses).
     pub const GOAL: &str = "visroad/v1/goal";
     /// Stop now (request-response).
     pub const HALT: &str = "visroad/v1/halt";

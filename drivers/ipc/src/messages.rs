@@ -1,0 +1,193 @@
+//! The fixed-layout message types. Each is `#[repr(C)]`, holds no pointers,
+//! and has an explicit cross-binary type name, so a client built apart from
+//! the daemon connects as long as both use this crate's version.
+//!
+//! Angles are degrees; times are monotonic nanoseconds; enums travel as
+//! their `u32` codes (see `codes`).
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::MAX_JOINTS;
+
+/// One joint-angle estimate from a frame pair (`visroad/v1/estimate`).
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("visroad.Estimate.v1")]
+#[repr(C)]
+pub struct EstimateMsg {
+    /// Counts estimates since the daemon started.
+    pub seq: u64,
+    /// Learned joints in use (≤ MAX_JOINTS); later slots are zero.
+    pub n_joints: u32,
+    pub _reserved: u32,
+    pub angles_deg: [f64; MAX_JOINTS],
+    /// Predictive standard deviation per joint.
+    pub sigma_deg: [f64; MAX_JOINTS],
+    /// Capture times of the pair's frames.
+    pub t_cam0_ns: u64,
+    pub t_cam1_ns: u64,
+    /// From the later frame's capture to this estimate's publication.
+    pub latency_ns: u64,
+}
+
+/// Size and format of one goal image in a request payload.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("visroad.ImageDesc.v1")]
+#[repr(C)]
+pub struct ImageDesc {
+    pub width: u32,
+    pub height: u32,
+    /// A [`crate::PixelCode`].
+    pub pixel_format: u32,
+    /// Bytes of this image in the payload.
+    pub byte_len: u32,
+}
+
+/// Header of a goal request (`visroad/v1/goal`). The payload is cam0's
+/// image bytes followed by cam1's (empty for a joint goal).
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("visroad.GoalRequestHeader.v1")]
+#[repr(C)]
+pub struct GoalRequestHeader {
+    /// Must equal [`crate::PROTOCOL_VERSION`].
+    pub protocol_version: u32,
+    /// A [`crate::GoalKind`].
+    pub kind: u32,
+    /// Chosen by the client; echoed in every response.
+    pub request_id: u64,
+    /// Joints given in `goal_deg` (joint goals).
+    pub n_joints: u32,
+    pub _reserved: u32,
+    pub goal_deg: [f64; MAX_JOINTS],
+    /// cam0 and cam1 (image goals).
+    pub images: [ImageDesc; 2],
+}
+
+/// One step of a goal's life, streamed as responses to its request.
+#[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("visroad.GoalResponse.v1")]
+#[repr(C)]
+pub struct GoalResponse {
+    pub request_id: u64,
+    /// A [`crate::GoalEvent`].
+    pub event: u32,
+    /// A [`crate::RejectReason`] (Rejected) or [`crate::AbortReason`] (Aborted); 0 otherwise.
+    pub reason: u32,
+    pub plan_id: u64,
+    pub n_joints: u32,
+    /// Waypoints in the plan (Accepted, Progress, Done).
+    pub waypoints_total: u32,
+    /// Waypoints reached so far (Progress, Done, Aborted).
+    pub waypoints_reached: u32,
+    pub _reserved: u32,
+    /// The goal as the daemon understood it (estimated for image goals).
+    pub goal_deg: [f64; MAX_JOINTS],
+    pub goal_sigma_deg: [f64; MAX_JOINTS],
+    /// The arm's position when this response was sent (controller reading).
+    pub position_deg: [f64; MAX_JOINTS],
+}
+
+/// Request on `visroad/v1/halt`: stop the arm now, abort the current goal.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("visroad.HaltRequest.v1")]
+#[repr(C)]
+pub struct HaltRequest {
+    pub protocol_version: u32,
+    pub _reserved: u32,
+    pub request_id: u64,
+}
+
+/// Reply on `visroad/v1/halt`.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("visroad.HaltResponse.v1")]
+#[repr(C)]
+pub struct HaltResponse {
+    pub request_id: u64,
+    /// 1 when the halt reached the controller, 0 when it could not.
+    pub halted: u32,
+    /// A goal that was aborted by this halt: 1, else 0.
+    pub aborted_goal: u32,
+}
+
+/// Daemon status (`visroad/v1/status`, history 1 so late joiners see it).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("visroad.Status.v1")]
+#[repr(C)]
+pub struct StatusMsg {
+    pub t_ns: u64,
+    /// A [`crate::Mode`].
+    pub mode: u32,
+    /// A [`crate::ArmState`].
+    pub arm_state: u32,
+    /// A [`crate::CameraState`].
+    pub camera_state: u32,
+    /// Length of the UTF-8 text in `last_error` (0: none).
+    pub last_error_len: u32,
+    pub last_error: [u8; 192],
+}
+
+impl Default for StatusMsg {
+    fn default() -> Self {
+        Self {
+            t_ns: 0,
+            mode: 0,
+            arm_state: 0,
+            camera_state: 0,
+            last_error_len: 0,
+            last_error: [0; 192],
+        }
+    }
+}
+
+impl StatusMsg {
+    /// Sets the error text, cut at a character boundary to fit.
+    pub fn set_last_error(&mut self, text: &str) {
+        let mut end = text.len().min(self.last_error.len());
+        while !text.is_char_boundary(end) {
+            end -= 1;
+        }
+        self.last_error = [0; 192];
+        self.last_error[..end].copy_from_slice(&text.as_bytes()[..end]);
+        self.last_error_len = end as u32;
+    }
+
+    /// The error text, or `None` when there is none or it is not valid UTF-8.
+    pub fn last_error(&self) -> Option<&str> {
+        let len = (self.last_error_len as usize).min(self.last_error.len());
+        if len == 0 {
+            return None;
+        }
+        std::str::from_utf8(&self.last_error[..len]).ok()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_text_is_cut_at_a_character_boundary() {
+        let mut s = StatusMsg::default();
+        assert_eq!(s.last_error(), None);
+        s.set_last_error("controller silent");
+        assert_eq!(s.last_error(), Some("controller silent"));
+        let long = "é".repeat(200);
+        s.set_last_error(&long);
+        let got = s.last_error().unwrap();
+        assert!(got.len() <= 192 && got.chars().all(|c| c == 'é'));
+        s.last_error_len = 999;
+        assert!(
+            s.last_error().is_some(),
+            "a bad length is clamped, not trusted"
+        );
+    }
+
+    #[test]
+    fn layouts_are_stable() {
+        assert_eq!(std::mem::size_of::<ImageDesc>(), 16);
+        assert_eq!(
+            std::mem::size_of::<GoalRequestHeader>(),
+            4 + 4 + 8 + 4 + 4 + 48 + 32
+        );
+        assert_eq!(std::mem::size_of::<EstimateMsg>(), 8 + 8 + 48 + 48 + 24);
+    }
+}
