@@ -11,6 +11,7 @@
 //! - [`sim`]: the simulator (rendered camera views, motion profiles);
 //! - [`dataset`]: the image-folder dataset format and synthesis;
 //! - [`imageio`]: PNG in and out;
+//! - [`vision`]: frames to silhouettes to the feature vector `y`;
 //! - [`cli`]: the `visroad` command line.
 
 pub mod cli;
@@ -19,3 +20,4 @@ pub mod dataset;
 pub mod imageio;
 pub mod kinematics;
 pub mod sim;
+pub mod vision;

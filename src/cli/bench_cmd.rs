@@ -5,17 +5,20 @@
 use clap::Subcommand;
 
 use super::Context;
-use super::bench_sim;
+use super::{bench_sim, bench_vision};
 
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
     /// Simulator rendering: frame pairs per second on one thread.
     Sim(bench_sim::SimBenchArgs),
+    /// Vision front end: subtraction, downscale, projection per frame pair on one thread.
+    Vision(bench_vision::VisionBenchArgs),
 }
 
 pub fn run(ctx: &Context, cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Sim(args) => bench_sim::run(ctx, args),
+        BenchCommand::Vision(args) => bench_vision::run(ctx, args),
     }
 }
 
@@ -25,7 +28,8 @@ pub fn p50_p95(samples: &mut [f64]) -> (f64, f64) {
         return (f64::NAN, f64::NAN);
     }
     samples.sort_by(f64::total_cmp);
-    let rank = |p: f64| samples[((p * samples.len() as f64).ceil() as usize).clamp(1, samples.len()) - 1];
+    let rank =
+        |p: f64| samples[((p * samples.len() as f64).ceil() as usize).clamp(1, samples.len()) - 1];
     (rank(0.5), rank(0.95))
 }
 

@@ -4,6 +4,7 @@
 use crate::config::ConfigError;
 use crate::dataset::DatasetError;
 use crate::imageio::ImageError;
+use crate::vision::VisionError;
 
 /// An error in what the user asked for (arguments that parse but make no sense).
 #[derive(Debug, thiserror::Error)]
@@ -25,6 +26,10 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         }
         // An unreadable or invalid config file is the user's input either way.
         if e.is::<ConfigError>() {
+            return true;
+        }
+        // Frames of the wrong size or format, corrupt MJPEG: the input's fault.
+        if e.is::<VisionError>() {
             return true;
         }
         if let Some(i) = e.downcast_ref::<ImageError>() {

@@ -4,9 +4,11 @@
 
 mod bench_cmd;
 mod bench_sim;
+mod bench_vision;
 mod dataset_cmd;
 mod exit;
 mod progress;
+mod silhouettes_cmd;
 mod sim_cmd;
 
 use std::path::PathBuf;
@@ -42,6 +44,9 @@ enum Command {
     /// The simulated arm and cameras.
     #[command(subcommand)]
     Sim(sim_cmd::SimCommand),
+    /// Background subtraction over a dataset: writes the masks, scores them
+    /// against the ground truth.
+    Silhouettes(silhouettes_cmd::SilhouettesArgs),
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
@@ -76,6 +81,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
         Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
+        Command::Silhouettes(args) => silhouettes_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
     }
 }

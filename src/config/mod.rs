@@ -11,6 +11,7 @@ mod seeds;
 mod serial;
 mod sim;
 mod validate;
+mod vision;
 
 use std::path::{Path, PathBuf};
 
@@ -22,6 +23,7 @@ pub use dataset::DatasetConfig;
 pub use seeds::Seeds;
 pub use serial::SerialConfig;
 pub use sim::{BoxObstacle, SimConfig};
+pub use vision::{GaussianConfig, PostFilterStep, SubtractorKind, VibeConfig, VisionConfig};
 
 /// The embedded default configuration's text.
 pub const DEFAULT_TOML: &str = include_str!("../../calibration/sim-a465.toml");
@@ -37,6 +39,7 @@ pub struct Config {
     pub serial: SerialConfig,
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
+    pub vision: VisionConfig,
     pub seeds: Seeds,
 }
 

@@ -10,4 +10,8 @@ pub struct Seeds {
     pub dataset: u64,
     /// Simulator sensor noise.
     pub sim_noise: u64,
+    /// Background subtractor models (ViBe's random sampling), one stream per camera.
+    pub vibe: u64,
+    /// Sparse random projection matrices, one stream per camera and stage.
+    pub projection: u64,
 }

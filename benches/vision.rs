@@ -1,0 +1,2 @@
+//! Vision front end speed, stage by stage (placeholder replaced below).
+fn main() {}

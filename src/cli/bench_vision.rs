@@ -1,0 +1,107 @@
+//! `visroad bench vision`: the whole front end over a rendered sequence with
+//! the arm moving in view, one thread: per-stage and total time per frame
+//! pair (both cameras).
+
+use std::time::Instant;
+
+use clap::Args;
+
+use super::Context;
+use super::bench_cmd::p50_p95;
+use super::exit::BadInput;
+use super::progress;
+use crate::config::SubtractorKind;
+use crate::dataset::synth::{Mode, SynthSpec, plan_angles};
+use crate::sim::{Renderer, Scratch};
+use crate::vision::Frontend;
+
+#[derive(Debug, Args)]
+pub struct VisionBenchArgs {
+    /// Frame pairs of the rendered sequence (rendered before timing starts).
+    #[arg(long, value_name = "N", default_value_t = 300)]
+    pairs: usize,
+    /// Background subtractor [default: vision.subtractor from the config].
+    #[arg(long, value_enum)]
+    subtractor: Option<SubtractorKind>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(ctx: &Context, args: VisionBenchArgs) -> anyhow::Result<()> {
+    if args.pairs == 0 || args.pairs > 10_000 {
+        return Err(BadInput(format!("--pairs {}: expected 1 to 10000", args.pairs)).into());
+    }
+    let mut cfg = ctx.config.clone();
+    if let Some(kind) = args.subtractor {
+        cfg.vision.subtractor = kind;
+    }
+    let spec = SynthSpec {
+        n: args.pairs,
+        mode: Mode::Sequence,
+        seed: cfg.seeds.dataset,
+        configurations: None,
+    };
+    let (angles, _) = plan_angles(&cfg, &spec);
+    let renderer = Renderer::new(&cfg);
+    let mut scratch = Scratch::default();
+    let bar = progress::bar(args.pairs as u64, "rendering", ctx.quiet);
+    let frames: Vec<_> = angles
+        .iter()
+        .enumerate()
+        .map(|(k, q)| {
+            bar.inc(1);
+            renderer
+                .render_with(&cfg.arm.full_joints(q), k as u64, &mut scratch)
+                .frames
+        })
+        .collect();
+    bar.finish_and_clear();
+    // Background plates with noise from frame numbers the sequence never uses, as `dataset synth`.
+    let plates = [0, 1].map(|c| renderer.background(c, u64::MAX - c as u64));
+    let mut frontend = Frontend::new(&cfg, Some([&plates[0], &plates[1]]))?;
+    let n = frames.len();
+    let (mut sub, mut post, mut down, mut proj, mut total) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    for pair in &frames {
+        let t = Instant::now();
+        std::hint::black_box(frontend.features([&pair[0], &pair[1]])?);
+        total.push(ms(t.elapsed()));
+        let s = frontend.last_times();
+        sub.push(ms(s.subtraction));
+        post.push(ms(s.post_filter));
+        down.push(ms(s.downscale));
+        proj.push(ms(s.projection));
+    }
+    let (sub50, sub95) = p50_p95(&mut sub);
+    let (post50, post95) = p50_p95(&mut post);
+    let (down50, down95) = p50_p95(&mut down);
+    let (proj50, proj95) = p50_p95(&mut proj);
+    let (tot50, tot95) = p50_p95(&mut total);
+    let (w, h) = (cfg.cameras[0].width, cfg.cameras[0].height);
+    let name = format!("{:?}", cfg.vision.subtractor).to_lowercase();
+    if args.json {
+        println!(
+            "{{\"pairs\":{n},\"width\":{w},\"height\":{h},\"subtractor\":\"{name}\",\"vibe_ms_p50\":{sub50:.3},\"vibe_ms_p95\":{sub95:.3},\"postfilter_ms_p50\":{post50:.3},\"downscale_ms_p50\":{down50:.3},\"projection_ms_p50\":{proj50:.3},\"total_ms_p50\":{tot50:.3},\"total_ms_p95\":{tot95:.3},\"threads\":1}}"
+        );
+    } else {
+        println!("vision front end: {n} frame pairs of {w}x{h}, arm moving, one thread ({name})");
+        println!("  per frame pair (both cameras)     p50 ms    p95 ms");
+        for (stage, p50, p95) in [
+            ("background subtraction", sub50, sub95),
+            ("post-filter", post50, post95),
+            ("downscale", down50, down95),
+            ("projection (both stages)", proj50, proj95),
+            ("total", tot50, tot95),
+        ] {
+            println!("  {stage:<32} {p50:>7.3}   {p95:>7.3}");
+        }
+    }
+    Ok(())
+}
