@@ -5,17 +5,20 @@
 use clap::Subcommand;
 
 use super::Context;
-use super::bench_sim;
+use super::{bench_sim, bench_vision};
 
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
     /// Simulator rendering: frame pairs per second on one thread.
     Sim(bench_sim::SimBenchArgs),
+    /// Vision front end: subtraction, downscale, projection per frame pair on one thread.
+    Vision(bench_vision::VisionBenchArgs),
 }
 
 pub fn run(ctx: &Context, cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Sim(args) => bench_sim::run(ctx, args),
+        BenchCommand::Vision(args) => bench_vision::run(ctx, args),
     }
 }
 
