@@ -1,4 +1,4 @@
-//! Reader error cases on small (64x48) datasets written by the writer.
+//! Reader error cases on small (220x165) datasets written by the writer.
 
 use std::path::Path;
 
@@ -10,8 +10,8 @@ use crate::imageio;
 
 fn small_config() -> Config {
     let text = DEFAULT_TOML
-        .replace("width = 640", "width = 64")
-        .replace("height = 480", "height = 48");
+        .replace("width = 640", "width = 220")
+        .replace("height = 480", "height = 165");
     Config::from_toml(&text, ConfigSource::Embedded).unwrap()
 }
 
@@ -24,13 +24,13 @@ fn write_small(root: &Path, n: u64) {
     for i in 0..n {
         w.write_pair(
             i,
-            &[img(64, 48, 1), img(64, 48, 2)],
-            Some(&[img(64, 48, 0), img(64, 48, 255)]),
+            &[img(220, 165, 1), img(220, 165, 2)],
+            Some(&[img(220, 165, 0), img(220, 165, 255)]),
         )
         .unwrap();
     }
-    w.write_background(0, &img(64, 48, 3)).unwrap();
-    w.write_background(1, &img(64, 48, 3)).unwrap();
+    w.write_background(0, &img(220, 165, 3)).unwrap();
+    w.write_background(1, &img(220, 165, 3)).unwrap();
     w.finish(
         (0..n).collect(),
         (0..n).map(|i| vec![i as f64, 0.5, -1.0]).collect(),
@@ -51,9 +51,9 @@ fn a_written_dataset_reads_back() {
     let ds = Dataset::open(tmp.path(), &small_config()).unwrap();
     assert_eq!(ds.len(), 4);
     assert_eq!(ds.angles(3), &[3.0, 0.5, -1.0]);
-    assert_eq!(ds.frame(1, 2).unwrap(), img(64, 48, 2));
-    assert_eq!(ds.mask(1, 0).unwrap().unwrap(), img(64, 48, 255));
-    assert_eq!(ds.background(0).unwrap().unwrap(), img(64, 48, 3));
+    assert_eq!(ds.frame(1, 2).unwrap(), img(220, 165, 2));
+    assert_eq!(ds.mask(1, 0).unwrap().unwrap(), img(220, 165, 255));
+    assert_eq!(ds.background(0).unwrap().unwrap(), img(220, 165, 3));
 }
 
 #[test]
@@ -67,7 +67,7 @@ fn missing_frame_is_named() {
         "{e}"
     );
     // Same count, but the wrong stem: the listed file is missing.
-    imageio::write_gray(&tmp.path().join("cam1").join("000099.png"), &img(64, 48, 0)).unwrap();
+    imageio::write_gray(&tmp.path().join("cam1").join("000099.png"), &img(220, 165, 0)).unwrap();
     let e = open_err(tmp.path());
     assert!(e.contains("000002.png") && e.contains("missing"), "{e}");
 }
@@ -76,10 +76,10 @@ fn missing_frame_is_named() {
 fn wrong_size_is_named_with_both_sizes() {
     let tmp = tempfile::tempdir().unwrap();
     write_small(tmp.path(), 3);
-    imageio::write_gray(&frame_path(tmp.path(), 0, 1), &img(32, 48, 0)).unwrap();
+    imageio::write_gray(&frame_path(tmp.path(), 0, 1), &img(110, 165, 0)).unwrap();
     let e = open_err(tmp.path());
     assert!(
-        e.contains("000001.png") && e.contains("32x48") && e.contains("64x48"),
+        e.contains("000001.png") && e.contains("110x165") && e.contains("220x165"),
         "{e}"
     );
 }
