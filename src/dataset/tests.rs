@@ -67,7 +67,11 @@ fn missing_frame_is_named() {
         "{e}"
     );
     // Same count, but the wrong stem: the listed file is missing.
-    imageio::write_gray(&tmp.path().join("cam1").join("000099.png"), &img(220, 165, 0)).unwrap();
+    imageio::write_gray(
+        &tmp.path().join("cam1").join("000099.png"),
+        &img(220, 165, 0),
+    )
+    .unwrap();
     let e = open_err(tmp.path());
     assert!(e.contains("000002.png") && e.contains("missing"), "{e}");
 }
