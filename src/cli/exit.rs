@@ -7,6 +7,7 @@ use crate::config::ConfigError;
 use crate::dataset::DatasetError;
 use crate::imageio::ImageError;
 use crate::record::{ConvertError, RecordError};
+use crate::vision::VisionError;
 
 /// An error in what the user asked for (arguments that parse but make no sense).
 #[derive(Debug, thiserror::Error)]
@@ -58,6 +59,10 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         if e.is::<ConfigError>() {
             return true;
         }
+        // Frames of the wrong size or format, corrupt MJPEG: the input's fault.
+        if e.is::<VisionError>() {
+            return true;
+        }
         if let Some(i) = e.downcast_ref::<ImageError>() {
             return image_is_bad_input(i);
         }
@@ -71,6 +76,7 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
             Some(ConvertError::Record(r)) => return record_is_bad_input(r),
             Some(ConvertError::Dataset(d)) => return dataset_is_bad_input(d),
             Some(ConvertError::Frame { error, .. }) => return frame_is_bad_input(error),
+            Some(ConvertError::Vision { .. }) => return true,
             None => {}
         }
         e.downcast_ref::<DatasetError>()

@@ -4,12 +4,14 @@
 
 mod bench_cmd;
 mod bench_sim;
+mod bench_vision;
 mod cameras_cmd;
 mod dataset_cmd;
 mod devices;
 mod exit;
 mod progress;
 mod record_cmd;
+mod silhouettes_cmd;
 mod sim_cmd;
 
 use std::path::PathBuf;
@@ -45,6 +47,9 @@ enum Command {
     /// The simulated arm and cameras.
     #[command(subcommand)]
     Sim(sim_cmd::SimCommand),
+    /// Background subtraction over a dataset: writes the masks, scores them
+    /// against the ground truth.
+    Silhouettes(silhouettes_cmd::SilhouettesArgs),
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
@@ -91,6 +96,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
         Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
+        Command::Silhouettes(args) => silhouettes_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
         Command::Cameras(cmd) => cameras_cmd::run(&ctx, cmd),
         Command::Record(args) => record_cmd::run(&ctx, args),

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use visroad_camera::FrameError;
 
 use crate::dataset::DatasetError;
+use crate::vision::VisionError;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
@@ -47,6 +48,8 @@ pub enum ConvertError {
     Dataset(#[from] DatasetError),
     #[error("{path}: {error}")]
     Frame { path: PathBuf, error: FrameError },
+    #[error("{path}: {error}")]
+    Vision { path: PathBuf, error: VisionError },
 }
 
 impl RecordError {

@@ -93,7 +93,7 @@ pub fn export(
                         f.width, f.height
                     ))));
                 }
-                f.to_gray().map_err(|error| ConvertError::Frame {
+                crate::vision::to_gray(f).map_err(|error| ConvertError::Vision {
                     path: rec.to_path_buf(),
                     error,
                 })

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 use mcap::records::Record;
 use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use prost::Message as _;
-use visroad_camera::{Frame, PixelFormat, mjpeg};
+use visroad_camera::{Frame, PixelFormat};
+use zune_jpeg::JpegDecoder;
+use zune_jpeg::zune_core::bytestream::ZCursor;
 
 use super::foxglove::{self, CompressedImage, JointStates, RawImage};
 use super::{
@@ -312,8 +314,8 @@ impl State {
                         IMAGE_TOPICS[cam], img.format
                     ));
                 }
-                let (w, h) = mjpeg::dimensions(&img.data)
-                    .map_err(|e| format!("{}: {e}", IMAGE_TOPICS[cam]))?;
+                let (w, h) = jpeg_dimensions(&img.data)
+                    .map_err(|e| format!("{}: JPEG frame header: {e}", IMAGE_TOPICS[cam]))?;
                 frame(cam, PixelFormat::Mjpeg, w, h, img.data)
             }
             Channel::Meta(cam) => {
@@ -338,4 +340,12 @@ impl State {
             Channel::Other => Ok(None),
         }
     }
+}
+
+/// Width and height from a JPEG's frame header.
+fn jpeg_dimensions(jpeg: &[u8]) -> Result<(u32, u32), String> {
+    let mut decoder = JpegDecoder::new(ZCursor::new(jpeg));
+    decoder.decode_headers().map_err(|e| e.to_string())?;
+    let (w, h) = decoder.dimensions().ok_or("no frame header")?;
+    Ok((w as u32, h as u32))
 }

@@ -18,8 +18,8 @@ fn config() -> Config {
 
 fn small_config() -> Config {
     let text = DEFAULT_TOML
-        .replace("width = 640", "width = 64")
-        .replace("height = 480", "height = 48");
+        .replace("width = 640", "width = 220")
+        .replace("height = 480", "height = 165");
     Config::from_toml(&text, ConfigSource::Embedded).unwrap()
 }
 
@@ -198,7 +198,10 @@ fn mjpeg_and_rgb_frames_round_trip() {
         );
         // The encoder wrote its tables, so nothing was inserted.
         assert_eq!(got.data, want.data);
-        assert_eq!(got.to_gray().unwrap(), want.to_gray().unwrap());
+        assert_eq!(
+            crate::vision::to_gray(got).unwrap(),
+            crate::vision::to_gray(want).unwrap()
+        );
     }
 }
 
@@ -341,9 +344,9 @@ fn write_dataset(root: &Path, n: u64) {
     for i in 0..n {
         let img = |c: u8| {
             visroad_camera::GrayImage::from_vec(
-                64,
-                48,
-                (0..64 * 48)
+                220,
+                165,
+                (0..220 * 165)
                     .map(|p| (p as u64 * 3 + i + c as u64) as u8)
                     .collect(),
             )
@@ -413,7 +416,7 @@ fn export_interpolates_labels_and_drops_pairs_outside_the_readings() {
         for cam in 0..2 {
             w.write_frame(
                 cam,
-                &frame(PixelFormat::Gray8, k as u64, t * 1_000_000, 64, 48),
+                &frame(PixelFormat::Gray8, k as u64, t * 1_000_000, 220, 165),
             )
             .unwrap();
         }
@@ -438,7 +441,7 @@ fn export_interpolates_labels_and_drops_pairs_outside_the_readings() {
     )
     .unwrap_err();
     assert!(
-        e.to_string().contains("64x48") && e.to_string().contains("640x480"),
+        e.to_string().contains("220x165") && e.to_string().contains("640x480"),
         "{e}"
     );
 }
@@ -449,7 +452,7 @@ fn export_without_joints_or_with_other_joints_is_refused() {
     let cfg = small_config();
     let path = tmp.path().join("r.mcap");
     let mut w = RecordingWriter::create(&path, &cfg.record, &info(), false).unwrap();
-    w.write_frame(0, &frame(PixelFormat::Gray8, 0, 1000, 64, 48))
+    w.write_frame(0, &frame(PixelFormat::Gray8, 0, 1000, 220, 165))
         .unwrap();
     w.finish().unwrap();
     let e = export(&path, &cfg, &tmp.path().join("o"), &opts(), &|_, _| {}).unwrap_err();

@@ -8,7 +8,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use prost::Message as _;
-use visroad_camera::{Frame, PixelFormat, mjpeg};
+use visroad_camera::{Frame, PixelFormat};
 
 use super::foxglove::{self, CompressedImage, JointState, JointStates, RawImage, Timestamp};
 use super::{
@@ -249,7 +249,7 @@ impl RecordingWriter {
             PixelFormat::Mjpeg => CompressedImage {
                 timestamp,
                 frame_id,
-                data: mjpeg::with_huffman_tables(&frame.data)
+                data: crate::vision::with_huffman_tables(&frame.data)
                     .map_err(|e| RecordError::Usage {
                         path: self.path.clone(),
                         message: format!("camera {cam} frame {}: {e}", frame.seq),

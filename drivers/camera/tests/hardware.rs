@@ -56,13 +56,12 @@ fn yuyv_frames_are_monotonic_and_sized() {
             assert!(f.t_ns > t && f.seq > seq);
         }
         last = Some((f.seq, f.t_ns));
-        assert_eq!(f.to_gray().unwrap().width(), 640);
     }
     assert_eq!(cam.stats().frames, 60);
 }
 
 #[test]
-fn mjpeg_frames_decode_to_gray() {
+fn mjpeg_frames_are_jpegs() {
     let path = device("VISROAD_TEST_CAMERA", Some("/dev/video0")).unwrap();
     let Ok(mut cam) = V4l2Camera::open(&path, &spec(PixelFormat::Mjpeg)) else {
         eprintln!("camera offers no MJPEG 640x480; skipped");
@@ -70,7 +69,11 @@ fn mjpeg_frames_decode_to_gray() {
     };
     for _ in 0..10 {
         let f = cam.next_frame().unwrap().unwrap();
-        assert_eq!(f.to_gray().unwrap().height(), 480);
+        assert_eq!(f.data[..2], [0xFF, 0xD8], "starts with SOI");
+        assert_eq!(
+            (f.width, f.height, f.format),
+            (640, 480, PixelFormat::Mjpeg)
+        );
     }
 }
 
