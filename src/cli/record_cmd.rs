@@ -101,7 +101,7 @@ fn record(
     }
     let mut input = Interleave::new(&mut *cam0, &mut *cam1);
     while !stop.load(Ordering::Relaxed) && until.is_none_or(|d| started.elapsed() < d) {
-        match input.next()? {
+        match input.next_frame()? {
             Some((cam, Some(f))) => {
                 seq[cam].observe(input.name(cam), &f)?;
                 writer.write_frame(cam, &f)?;
@@ -119,7 +119,6 @@ fn record(
             None => break,
         }
     }
-    drop(input);
     bar.finish_and_clear();
     let overruns = [cam0.overruns(), cam1.overruns()];
     let counts = writer

@@ -269,7 +269,7 @@ impl<'a> Interleave<'a> {
 
     /// The next frame of the camera that is behind, `Ok(Some((cam, None)))`
     /// when that camera has just ended, `Ok(None)` when both have.
-    pub fn next(&mut self) -> Result<Option<(usize, Option<Frame>)>, FrameError> {
+    pub fn next_frame(&mut self) -> Result<Option<(usize, Option<Frame>)>, FrameError> {
         let Some(cam) = self.next_cam() else {
             return Ok(None);
         };
@@ -319,7 +319,7 @@ impl<'a> PairedSources<'a> {
             if (0..2).any(|c| self.input.ended(c) && self.pairer.pending(c) == 0) {
                 return Ok(None);
             }
-            match self.input.next()? {
+            match self.input.next_frame()? {
                 Some((cam, Some(frame))) => self.pairer.push(cam, frame)?,
                 Some((cam, None)) => self.pairer.end(cam),
                 None => return Ok(None),
