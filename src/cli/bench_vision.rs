@@ -8,6 +8,7 @@ use clap::Args;
 
 use super::Context;
 use super::bench_cmd::p50_p95;
+use super::cpu_clock::thread_cpu_time;
 use super::exit::BadInput;
 use super::progress;
 use crate::config::SubtractorKind;
@@ -61,18 +62,18 @@ pub fn run(ctx: &Context, args: VisionBenchArgs) -> anyhow::Result<()> {
     let plates = [0, 1].map(|c| renderer.background(c, u64::MAX - c as u64));
     let mut frontend = Frontend::new(&cfg, Some([&plates[0], &plates[1]]))?;
     let n = frames.len();
-    let (mut sub, mut post, mut down, mut proj, mut total) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
+    let mut sub = Vec::with_capacity(n);
+    let mut post = Vec::with_capacity(n);
+    let mut down = Vec::with_capacity(n);
+    let mut proj = Vec::with_capacity(n);
+    let mut total = Vec::with_capacity(n);
+    let mut cpu = Vec::with_capacity(n);
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     for pair in &frames {
-        let t = Instant::now();
+        let (t, c) = (Instant::now(), thread_cpu_time());
         std::hint::black_box(frontend.features([&pair[0], &pair[1]])?);
         total.push(ms(t.elapsed()));
+        cpu.push(ms(thread_cpu_time() - c));
         let s = frontend.last_times();
         sub.push(ms(s.subtraction));
         post.push(ms(s.post_filter));
@@ -84,11 +85,12 @@ pub fn run(ctx: &Context, args: VisionBenchArgs) -> anyhow::Result<()> {
     let (down50, down95) = p50_p95(&mut down);
     let (proj50, proj95) = p50_p95(&mut proj);
     let (tot50, tot95) = p50_p95(&mut total);
+    let (cpu50, cpu95) = p50_p95(&mut cpu);
     let (w, h) = (cfg.cameras[0].width, cfg.cameras[0].height);
     let name = format!("{:?}", cfg.vision.subtractor).to_lowercase();
     if args.json {
         println!(
-            "{{\"pairs\":{n},\"width\":{w},\"height\":{h},\"subtractor\":\"{name}\",\"vibe_ms_p50\":{sub50:.3},\"vibe_ms_p95\":{sub95:.3},\"postfilter_ms_p50\":{post50:.3},\"downscale_ms_p50\":{down50:.3},\"projection_ms_p50\":{proj50:.3},\"total_ms_p50\":{tot50:.3},\"total_ms_p95\":{tot95:.3},\"threads\":1}}"
+            "{{\"pairs\":{n},\"width\":{w},\"height\":{h},\"subtractor\":\"{name}\",\"vibe_ms_p50\":{sub50:.3},\"vibe_ms_p95\":{sub95:.3},\"postfilter_ms_p50\":{post50:.3},\"downscale_ms_p50\":{down50:.3},\"projection_ms_p50\":{proj50:.3},\"total_ms_p50\":{tot50:.3},\"total_ms_p95\":{tot95:.3},\"cpu_ms_p50\":{cpu50:.3},\"cpu_ms_p95\":{cpu95:.3},\"threads\":1}}"
         );
     } else {
         println!("vision front end: {n} frame pairs of {w}x{h}, arm moving, one thread ({name})");
@@ -102,6 +104,10 @@ pub fn run(ctx: &Context, args: VisionBenchArgs) -> anyhow::Result<()> {
         ] {
             println!("  {stage:<32} {p50:>7.3}   {p95:>7.3}");
         }
+        println!(
+            "  {:<32} {cpu50:>7.3}   {cpu95:>7.3}",
+            "total, thread CPU time"
+        );
     }
     Ok(())
 }

@@ -5,6 +5,7 @@
 mod bench_cmd;
 mod bench_sim;
 mod bench_vision;
+pub mod cpu_clock;
 mod dataset_cmd;
 mod exit;
 mod progress;

@@ -8,16 +8,17 @@
 //! [j·L/g, (j+1)·L/g). Since M ≤ L a pixel overlaps at most two cells, with
 //! integer weights. A cell's weights sum to (L/g) per axis, so the fill
 //! fraction is an integer sum over (Lx/g)·(Ly/g); for 640→220 that is
-//! k/1024, exact in f32. Only set pixels cost anything.
+//! k/1024, exact in f32. Each row is taken as runs of set pixels, so the
+//! cost follows the silhouette's outline, not its area or the frame's.
 
 use visroad_camera::GrayImage;
 
 use super::VisionError;
-use super::scan::next_nonzero;
+use super::scan::{next_nonzero, next_zero};
 use super::subtractor::check_size;
 
-/// Where one input pixel's units go along an axis: `w0` to cell `cell`,
-/// `w1` to cell `cell + 1` (0 when the pixel lies inside one cell).
+/// Where one input row's units go: `w0` to cell row `cell`, `w1` to cell
+/// row `cell + 1` (0 when the row lies inside one cell row).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Split {
     cell: u32,
@@ -56,11 +57,13 @@ pub struct Downscaler {
     in_h: u32,
     out_w: usize,
     out_h: usize,
-    xs: Vec<Split>,
+    /// Units per input pixel and per output cell along x.
+    pixel_units: usize,
+    cell_units: usize,
     ys: Vec<Split>,
     /// 1 / (units per cell).
-    inv_area: f64,
-    /// Weighted sums of one input row per output column (+1 spill column).
+    inv_area: f32,
+    /// Weighted sums of one input row per output column.
     row: Vec<u32>,
     /// Weighted sums per output cell (+1 spill row).
     acc: Vec<u32>,
@@ -77,10 +80,11 @@ impl Downscaler {
             in_h,
             out_w: out_w as usize,
             out_h: out_h as usize,
-            xs: splits(in_w, out_w),
+            pixel_units: (out_w / gcd(in_w, out_w)) as usize,
+            cell_units: (in_w / gcd(in_w, out_w)) as usize,
             ys: splits(in_h, out_h),
-            inv_area: 1.0 / area,
-            row: vec![0; out_w as usize + 1],
+            inv_area: (1.0 / area) as f32,
+            row: vec![0; out_w as usize],
             acc: vec![0; out_w as usize * (out_h as usize + 1)],
         }
     }
@@ -104,26 +108,33 @@ impl Downscaler {
         );
         self.acc.fill(0);
         let w = self.in_w as usize;
+        let (pu, cu) = (self.pixel_units, self.cell_units);
         for (y, pixels) in mask.pixels().chunks_exact(w).enumerate() {
             let (mut lo, mut hi) = (usize::MAX, 0);
             let mut x = next_nonzero(pixels, 0);
             while x < w {
-                let s = self.xs[x];
-                let c = s.cell as usize;
-                self.row[c] += s.w0;
-                self.row[c + 1] += s.w1;
-                lo = lo.min(c);
-                hi = hi.max(c + 1);
-                x = next_nonzero(pixels, x + 1);
+                let end = next_zero(pixels, x);
+                // The run [x, end) in units, spread over cells c0..=c1.
+                let (u0, u1) = (x * pu, end * pu);
+                let (c0, c1) = (u0 / cu, (u1 - 1) / cu);
+                if c0 == c1 {
+                    self.row[c0] += (u1 - u0) as u32;
+                } else {
+                    self.row[c0] += ((c0 + 1) * cu - u0) as u32;
+                    for v in &mut self.row[c0 + 1..c1] {
+                        *v += cu as u32;
+                    }
+                    self.row[c1] += (u1 - c1 * cu) as u32;
+                }
+                lo = lo.min(c0);
+                hi = hi.max(c1);
+                x = next_nonzero(pixels, end);
             }
             if lo > hi {
                 continue;
             }
             let sy = self.ys[y];
             let top = sy.cell as usize * self.out_w;
-            let hi = hi.min(self.out_w - 1);
-            // The spill column only ever receives zero weights.
-            self.row[self.out_w] = 0;
             for (jx, v) in self.row[lo..=hi].iter_mut().enumerate() {
                 let j = top + lo + jx;
                 self.acc[j] += sy.w0 * *v;
@@ -131,9 +142,10 @@ impl Downscaler {
                 *v = 0;
             }
         }
+        // Exact for the default grid: sums below 2^24 times 1/1024.
         let inv = self.inv_area;
         for (o, &a) in out.iter_mut().zip(&self.acc[..self.len()]) {
-            *o = (a as f64 * inv) as f32;
+            *o = a as f32 * inv;
         }
         Ok(())
     }

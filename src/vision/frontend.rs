@@ -12,7 +12,7 @@ use visroad_camera::GrayImage;
 use super::VisionError;
 use super::downscale::Downscaler;
 use super::postfilter::PostFilter;
-use super::projection::SparseProjection;
+use super::projection::{Layout, SparseProjection};
 use super::subtractor::{self, Subtractor, check_size};
 use crate::config::Config;
 
@@ -81,9 +81,18 @@ impl Frontend {
             streams.jump();
             s
         };
-        let stage1 =
-            [0, 1].map(|_| SparseProjection::generate(d1, k1, v.density(d1), &mut next_stream()));
-        let stage2 = SparseProjection::generate(2 * k1, k2, v.density(2 * k1), &mut next_stream());
+        // Silhouettes are mostly zero: stage 1 walks the non-zero inputs.
+        // Stage 2's input is dense: it gathers per output where indices fit.
+        let stage1 = [0, 1].map(|_| {
+            SparseProjection::generate(d1, k1, v.density(d1), Layout::ByInput, &mut next_stream())
+        });
+        let layout2 = if 2 * k1 <= 1 << 16 {
+            Layout::ByOutput
+        } else {
+            Layout::ByInput
+        };
+        let stage2 =
+            SparseProjection::generate(2 * k1, k2, v.density(2 * k1), layout2, &mut next_stream());
         Ok(Self {
             cfg: cfg.clone(),
             width,

@@ -28,6 +28,6 @@ pub use frontend::{Frontend, StageTimes};
 pub use gaussian::RunningGaussian;
 pub use iou::iou;
 pub use postfilter::PostFilter;
-pub use projection::SparseProjection;
+pub use projection::{Layout, SparseProjection};
 pub use subtractor::{Subtractor, build as build_subtractor};
 pub use vibe::Vibe;

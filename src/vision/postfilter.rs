@@ -4,7 +4,7 @@
 
 use visroad_camera::GrayImage;
 
-use super::scan::next_nonzero;
+use super::scan::{next_nonzero, next_zero};
 use crate::config::PostFilterStep;
 
 /// The configured steps and their scratch buffers.
@@ -125,7 +125,7 @@ impl HoleFiller {
             let first = self.runs.len();
             let mut x = 0;
             while x < w {
-                let start = skip_nonzero(row, x);
+                let start = next_zero(row, x);
                 if start == w {
                     break;
                 }
@@ -180,14 +180,6 @@ impl HoleFiller {
             self.outside[lo as usize] |= self.outside[hi as usize];
         }
     }
-}
-
-/// First index at or after `x` whose byte is zero, or `row.len()`.
-fn skip_nonzero(row: &[u8], mut x: usize) -> usize {
-    while x < row.len() && row[x] != 0 {
-        x += 1;
-    }
-    x
 }
 
 #[cfg(test)]

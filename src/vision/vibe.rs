@@ -48,6 +48,9 @@ const NEIGHBOURS: [(isize, isize); 8] = [
 /// Resolution of the geometric gap table (16 random bits per draw).
 const GAP_TABLE_BITS: u32 = 16;
 
+/// Update events whose targets are prefetched before they are written.
+const UPDATE_BATCH: usize = 16;
+
 pub struct Vibe {
     width: usize,
     height: usize,
@@ -173,48 +176,72 @@ impl Vibe {
     /// pixel replaces one of its own samples (prob. 1/φ) and, independently,
     /// one sample of a random 8-neighbour (prob. 1/φ) with its value.
     fn update(&mut self, frame: &[u8], mask: &[u8]) {
-        let n = frame.len();
-        let mut pos = 0usize;
-        loop {
-            let bits = self.rng.next_u64();
-            pos += self.gap(bits) - 1;
-            if pos >= n {
-                break;
-            }
-            if mask[pos] == 0 {
-                let k = self.sample_index(bits);
-                self.model[k * self.stride + pos] = frame[pos];
-            }
-            pos += 1;
-        }
-        let (w, h) = (self.width, self.height);
+        self.update_pass::<false>(frame, mask);
+        self.update_pass::<true>(frame, mask);
+    }
+
+    /// One stream of update events, into the pixel's own model or into a
+    /// neighbour's. The writes land on random planes, mostly outside the
+    /// cache, so targets are found a batch ahead and prefetched, and a
+    /// batch is written while the next one's lines are on their way.
+    /// Writes still happen in event order: the result is the sequential one.
+    fn update_pass<const NEIGHBOUR: bool>(&mut self, frame: &[u8], mask: &[u8]) {
+        let (n, w, h) = (frame.len(), self.width, self.height);
         let (mut pos, mut x, mut y) = (0usize, 0usize, 0usize);
+        let mut ready = [(0usize, 0u8); UPDATE_BATCH];
+        let mut ready_len = 0;
+        let mut next = [(0usize, 0u8); UPDATE_BATCH];
         loop {
-            let bits = self.rng.next_u64();
-            let skip = self.gap(bits) - 1;
-            pos += skip;
-            x += skip;
-            while x >= w {
-                x -= w;
-                y += 1;
+            let mut next_len = 0;
+            while next_len < UPDATE_BATCH {
+                let bits = self.rng.next_u64();
+                let skip = self.gap(bits) - 1;
+                pos += skip;
+                if NEIGHBOUR {
+                    x += skip;
+                    while x >= w {
+                        x -= w;
+                        y += 1;
+                    }
+                }
+                if pos >= n {
+                    break;
+                }
+                if mask[pos] == 0 {
+                    let target = if NEIGHBOUR {
+                        let (dx, dy) = NEIGHBOURS[(bits >> 48) as usize & 7];
+                        // Off-image neighbours clamp to the nearest edge pixel.
+                        let nx = x.saturating_add_signed(dx).min(w - 1);
+                        let ny = y.saturating_add_signed(dy).min(h - 1);
+                        ny * w + nx
+                    } else {
+                        pos
+                    };
+                    let at = self.sample_index(bits) * self.stride + target;
+                    prefetch(&self.model[at]);
+                    next[next_len] = (at, frame[pos]);
+                    next_len += 1;
+                }
+                pos += 1;
+                if NEIGHBOUR {
+                    x += 1;
+                    if x == w {
+                        x = 0;
+                        y += 1;
+                    }
+                }
             }
+            for &(at, v) in &ready[..ready_len] {
+                self.model[at] = v;
+            }
+            ready = next;
+            ready_len = next_len;
             if pos >= n {
                 break;
             }
-            if mask[pos] == 0 {
-                let (dx, dy) = NEIGHBOURS[(bits >> 48) as usize & 7];
-                // Off-image neighbours clamp to the nearest edge pixel.
-                let nx = x.saturating_add_signed(dx).min(w - 1);
-                let ny = y.saturating_add_signed(dy).min(h - 1);
-                let k = self.sample_index(bits);
-                self.model[k * self.stride + ny * w + nx] = frame[pos];
-            }
-            pos += 1;
-            x += 1;
-            if x == w {
-                x = 0;
-                y += 1;
-            }
+        }
+        for &(at, v) in &ready[..ready_len] {
+            self.model[at] = v;
         }
     }
 
@@ -240,6 +267,20 @@ impl Subtractor for Vibe {
         self.update(frame.pixels(), mask.pixels());
         Ok(())
     }
+}
+
+/// Asks for the cache line holding `byte` ahead of a write to it.
+#[inline(always)]
+fn prefetch(byte: &u8) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE is part of the x86_64 baseline, and a prefetch only hints
+    // the cache: it never faults and has no effect on memory contents.
+    unsafe {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        _mm_prefetch::<_MM_HINT_T0>(byte as *const u8 as *const i8);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = byte;
 }
 
 /// Inverse CDF of the geometric distribution on {1, 2, ...} with p = 1/φ,
