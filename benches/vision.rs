@@ -74,24 +74,6 @@ fn subtraction(c: &mut Criterion, f: &Fixture) {
     }
 }
 
-fn pixel_major(c: &mut Criterion, f: &Fixture) {
-    let rng = {
-        let r = Xoshiro256PlusPlus::seed_from_u64(f.cfg.seeds.vibe);
-        r
-    };
-    let mut sub = visroad::vision::VibePixelMajor::new(&f.cfg.vision.vibe, &f.plates[0], rng);
-    let mut mask = GrayImage::new(640, 480);
-    let mut k = 0;
-    c.bench_function("subtract_VibePixelMajor_one_camera_640x480", |b| {
-        cpu_iter(b, || {
-            let frame = &f.pairs[k % f.pairs.len()].frames[0];
-            k += 1;
-            visroad::vision::Subtractor::apply(&mut sub, frame, &mut mask).unwrap();
-            black_box(&mask);
-        })
-    });
-}
-
 fn post_filter(c: &mut Criterion, f: &Fixture) {
     for step in [PostFilterStep::Median3, PostFilterStep::FillHoles] {
         let mut pf = PostFilter::new(&[step]);
@@ -146,15 +128,6 @@ fn projection(c: &mut Criterion, f: &Fixture) {
         })
     });
     let concat: Vec<f32> = y1.iter().chain(&y1).copied().collect();
-    let mut scatter2 =
-        SparseProjection::generate(14_350, 7175, density(14_350), Layout::ByInput, &mut rng);
-    let mut ys = vec![0.0; 7175];
-    c.bench_function("projection_stage2_scatter_14350_to_7175", |b| {
-        cpu_iter(b, || {
-            scatter2.project(&concat, &mut ys);
-            black_box(&ys);
-        })
-    });
     let mut y2 = vec![0.0; 7175];
     c.bench_function("projection_stage2_14350_to_7175", |b| {
         cpu_iter(b, || {
@@ -179,7 +152,6 @@ fn frontend_pair(c: &mut Criterion, f: &Fixture) {
 fn benches(c: &mut Criterion) {
     let f = fixture();
     subtraction(c, &f);
-    pixel_major(c, &f);
     post_filter(c, &f);
     downscale(c, &f);
     projection(c, &f);

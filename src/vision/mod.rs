@@ -20,7 +20,6 @@ mod projection;
 mod scan;
 mod subtractor;
 mod vibe;
-mod vibe_pixel_major;
 
 pub use convert::to_gray;
 pub use downscale::Downscaler;
@@ -32,4 +31,3 @@ pub use postfilter::PostFilter;
 pub use projection::{Layout, SparseProjection};
 pub use subtractor::{Subtractor, build as build_subtractor};
 pub use vibe::Vibe;
-pub use vibe_pixel_major::VibePixelMajor;

@@ -66,7 +66,6 @@ pub struct Vibe {
     /// CDF of the geometric distribution with p = 1/φ at bin centres.
     gaps: Vec<u16>,
     rng: Xoshiro256PlusPlus,
-    prefetch: bool,
 }
 
 impl Vibe {
@@ -86,7 +85,6 @@ impl Vibe {
             min_matches: params.min_matches as u8,
             gaps: gap_table(params.subsampling),
             rng,
-            prefetch: std::env::var_os("VIBE_NOPREFETCH").is_none(),
         };
         vibe.fill_from(init.pixels());
         vibe
@@ -220,9 +218,7 @@ impl Vibe {
                         pos
                     };
                     let at = self.sample_index(bits) * self.stride + target;
-                    if self.prefetch {
-                        prefetch(&self.model[at]);
-                    }
+                    prefetch(&self.model[at]);
                     next[next_len] = (at, frame[pos]);
                     next_len += 1;
                 }
