@@ -1,6 +1,9 @@
 //! Whole-configuration checks that serde cannot express: ranges, orderings,
 //! indices and sizes. Each failure names the key it is about.
 
+// `!(x > y)` is meant: it also refuses NaN, which `x <= y` would let through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::Config;
 
 /// One failed check: the dotted key and what was expected.

@@ -100,7 +100,7 @@ mod tests {
         }
         let dt = 1e-3;
         let mut prev = m.at(0.0);
-        let mut prev_v = vec![0.0; 3];
+        let mut prev_v = [0.0; 3];
         let mut t = dt;
         while t <= m.duration() {
             let p = m.at(t);

@@ -31,3 +31,6 @@ pub use postfilter::PostFilter;
 pub use projection::{Layout, SparseProjection};
 pub use subtractor::{Subtractor, build as build_subtractor};
 pub use vibe::Vibe;
+
+#[cfg(test)]
+mod tests;
