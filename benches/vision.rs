@@ -75,10 +75,16 @@ fn subtraction(c: &mut Criterion, f: &Fixture) {
 }
 
 fn post_filter(c: &mut Criterion, f: &Fixture) {
-    for step in [PostFilterStep::Median3, PostFilterStep::FillHoles] {
-        let mut pf = PostFilter::new(&[step]);
+    let default = f.cfg.vision.post_filter.clone();
+    for steps in [
+        vec![PostFilterStep::Median3],
+        vec![PostFilterStep::FillHoles],
+        default,
+    ] {
+        let mut pf = PostFilter::new(&steps);
+        // The steps are idempotent: after the first round this times a mask they keep.
         let mut mask = f.pairs[10].masks[0].clone();
-        c.bench_function(&format!("postfilter_{step:?}_one_mask"), |b| {
+        c.bench_function(&format!("postfilter_{steps:?}_one_mask"), |b| {
             cpu_iter(b, || {
                 pf.apply(&mut mask);
                 black_box(&mask);

@@ -30,29 +30,41 @@ impl PostFilter {
             return;
         }
         self.scratch.resize(w * h, 0);
+        let m = mask.pixels_mut();
+        // Every step keeps an empty mask empty.
+        let Some(mut b) = bounds(m, w) else {
+            return;
+        };
+        let s = &mut self.scratch;
+        // A 3x3 window changes pixels at most one beyond the set ones, so
+        // each works on the box grown by one and leaves the rest alone: the
+        // arm's box is a small part of the frame.
         for step in &self.steps {
-            let m = mask.pixels_mut();
             match step {
                 // Majority of 9: column sums of 0/1, then row sums >= 5.
-                PostFilterStep::Median3 => separable3(
-                    m,
-                    &mut self.scratch,
-                    w,
-                    |a, b, c| (a & 1) + (b & 1) + (c & 1),
-                    |a, b, c| if a + b + c >= 5 { 255 } else { 0 },
-                ),
+                PostFilterStep::Median3 => separable3(m, s, w, b.grow(w, h), count3, majority),
                 PostFilterStep::Open3 => {
-                    separable3(m, &mut self.scratch, w, min3, min3);
-                    separable3(m, &mut self.scratch, w, max3, max3);
+                    separable3(m, s, w, b.grow(w, h), min3, min3);
+                    separable3(m, s, w, b.grow(w, h), max3, max3);
                 }
                 PostFilterStep::Close3 => {
-                    separable3(m, &mut self.scratch, w, max3, max3);
-                    separable3(m, &mut self.scratch, w, min3, min3);
+                    separable3(m, s, w, b.grow(w, h), max3, max3);
+                    separable3(m, s, w, b.grow(w, h), min3, min3);
                 }
-                PostFilterStep::FillHoles => self.holes.fill(m, w),
+                PostFilterStep::FillHoles => self.holes.fill(m, w, &b),
             }
         }
     }
+}
+
+#[inline(always)]
+fn count3(a: u8, b: u8, c: u8) -> u8 {
+    (a & 1) + (b & 1) + (c & 1)
+}
+
+#[inline(always)]
+fn majority(a: u8, b: u8, c: u8) -> u8 {
+    if a + b + c >= 5 { 255 } else { 0 }
 }
 
 #[inline(always)]
@@ -65,45 +77,114 @@ fn max3(a: u8, b: u8, c: u8) -> u8 {
     a.max(b).max(c)
 }
 
-/// `img = horiz(vert(img))` over 3x3 neighbourhoods, edges replicated:
-/// `vert` combines each pixel with the ones above and below into `scratch`,
-/// `horiz` combines left, centre and right of that back into `img`.
+/// `img = horiz(vert(img))` over 3x3 neighbourhoods, edges replicated,
+/// for the pixels inside `b`: `vert` combines each pixel with the ones
+/// above and below into `scratch`, `horiz` combines left, centre and right
+/// of that back into `img`.
 fn separable3(
     img: &mut [u8],
     scratch: &mut [u8],
     w: usize,
+    b: Bounds,
     vert: impl Fn(u8, u8, u8) -> u8,
     horiz: impl Fn(u8, u8, u8) -> u8,
 ) {
     let h = img.len() / w;
-    for y in 0..h {
-        let up = &img[y.saturating_sub(1) * w..][..w];
-        let mid = &img[y * w..][..w];
-        let down = &img[(y + 1).min(h - 1) * w..][..w];
-        for (((s, &a), &b), &c) in scratch[y * w..][..w].iter_mut().zip(up).zip(mid).zip(down) {
+    // Columns the horizontal step reads: the box and one more on each side.
+    let (v0, v1) = (b.x0.saturating_sub(1), (b.x1 + 1).min(w));
+    for y in b.y0..b.y1 {
+        let up = &img[y.saturating_sub(1) * w..][v0..v1];
+        let mid = &img[y * w..][v0..v1];
+        let down = &img[(y + 1).min(h - 1) * w..][v0..v1];
+        for (((s, &a), &b), &c) in scratch[y * w..][v0..v1]
+            .iter_mut()
+            .zip(up)
+            .zip(mid)
+            .zip(down)
+        {
             *s = vert(a, b, c);
         }
     }
-    for (row, src) in img.chunks_exact_mut(w).zip(scratch.chunks_exact(w)) {
-        if w == 1 {
-            row[0] = horiz(src[0], src[0], src[0]);
-            continue;
+    let (i0, i1) = (b.x0.max(1), b.x1.min(w - 1));
+    for y in b.y0..b.y1 {
+        let src = &scratch[y * w..][..w];
+        let row = &mut img[y * w..][..w];
+        if i0 < i1 {
+            for (((o, &a), &b), &c) in row[i0..i1]
+                .iter_mut()
+                .zip(&src[i0 - 1..i1 - 1])
+                .zip(&src[i0..i1])
+                .zip(&src[i0 + 1..i1 + 1])
+            {
+                *o = horiz(a, b, c);
+            }
         }
-        for (((o, &a), &b), &c) in row[1..w - 1]
-            .iter_mut()
-            .zip(&src[..w - 2])
-            .zip(&src[1..w - 1])
-            .zip(&src[2..])
-        {
-            *o = horiz(a, b, c);
+        for x in [b.x0, b.x1 - 1] {
+            if x < i0 || x >= i1 {
+                row[x] = horiz(src[x.saturating_sub(1)], src[x], src[(x + 1).min(w - 1)]);
+            }
         }
-        row[0] = horiz(src[0], src[0], src[1]);
-        row[w - 1] = horiz(src[w - 2], src[w - 1], src[w - 1]);
     }
 }
 
+/// Rows `y0..y1` and columns `x0..x1` of a box that holds every set pixel.
+#[derive(Debug, Clone, Copy)]
+struct Bounds {
+    x0: usize,
+    x1: usize,
+    y0: usize,
+    y1: usize,
+}
+
+impl Bounds {
+    /// Grows the box by one pixel on every side, within the `w x h` image,
+    /// and returns the grown box.
+    fn grow(&mut self, w: usize, h: usize) -> Self {
+        *self = Self {
+            x0: self.x0.saturating_sub(1),
+            x1: (self.x1 + 1).min(w),
+            y0: self.y0.saturating_sub(1),
+            y1: (self.y1 + 1).min(h),
+        };
+        *self
+    }
+}
+
+/// The tight box of the non-zero pixels, or `None` when there are none.
+fn bounds(img: &[u8], w: usize) -> Option<Bounds> {
+    let mut b = Bounds {
+        x0: w,
+        x1: 0,
+        y0: usize::MAX,
+        y1: 0,
+    };
+    for (y, row) in img.chunks_exact(w).enumerate() {
+        let first = next_nonzero(row, 0);
+        if first == w {
+            continue;
+        }
+        b.x0 = b.x0.min(first);
+        b.x1 = b.x1.max(last_nonzero(row) + 1);
+        b.y0 = b.y0.min(y);
+        b.y1 = y + 1;
+    }
+    (b.y1 > 0).then_some(b)
+}
+
+/// Index of the last non-zero byte of a row that has one.
+fn last_nonzero(row: &[u8]) -> usize {
+    let mut end = row.len();
+    while end >= 64 && row[end - 64..end].iter().fold(0, |a, &b| a | b) == 0 {
+        end -= 64;
+    }
+    row[..end].iter().rposition(|&p| p != 0).unwrap_or(0)
+}
+
 /// Fills background regions (4-connected) that do not touch the image
-/// border, by union-find over the background runs of each row.
+/// border, by union-find over the background runs of each row. Only the
+/// box around the set pixels is looked at: everything outside it is
+/// background connected to the border, so a run touching the box's edge
+/// is connected to the border too.
 #[derive(Default)]
 struct HoleFiller {
     /// (row, start, end) of every background run.
@@ -114,27 +195,26 @@ struct HoleFiller {
 }
 
 impl HoleFiller {
-    fn fill(&mut self, img: &mut [u8], w: usize) {
-        let h = img.len() / w;
+    fn fill(&mut self, img: &mut [u8], w: usize, b: &Bounds) {
         self.runs.clear();
         self.parent.clear();
         self.outside.clear();
         let mut prev = 0..0;
-        for y in 0..h {
-            let row = &img[y * w..][..w];
+        for y in b.y0..b.y1 {
+            let row = &img[y * w..][..b.x1];
             let first = self.runs.len();
-            let mut x = 0;
-            while x < w {
+            let mut x = b.x0;
+            while x < b.x1 {
                 let start = next_zero(row, x);
-                if start == w {
+                if start == b.x1 {
                     break;
                 }
                 let end = next_nonzero(row, start);
                 let id = self.runs.len() as u32;
                 self.runs.push((y as u32, start as u32, end as u32));
                 self.parent.push(id);
-                self.outside
-                    .push(y == 0 || y == h - 1 || start == 0 || end == w);
+                let edge = y == b.y0 || y + 1 == b.y1 || start == b.x0 || end == b.x1;
+                self.outside.push(edge);
                 x = end;
             }
             let cur = first..self.runs.len();
@@ -199,6 +279,124 @@ mod tests {
         let mut m = img(rows);
         PostFilter::new(steps).apply(&mut m);
         m
+    }
+
+    /// Each step by its definition, pixel by pixel, edges replicated.
+    fn reference(step: PostFilterStep, m: &GrayImage) -> GrayImage {
+        let (w, h) = (m.width() as i64, m.height() as i64);
+        let px =
+            |img: &[u8], x: i64, y: i64| img[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+        let window = |img: &[u8], op: fn(&[u8; 9]) -> u8| -> Vec<u8> {
+            (0..h * w)
+                .map(|i| {
+                    let (x, y) = (i % w, i / w);
+                    let mut n = [0u8; 9];
+                    for (k, v) in n.iter_mut().enumerate() {
+                        *v = px(img, x + k as i64 % 3 - 1, y + k as i64 / 3 - 1);
+                    }
+                    op(&n)
+                })
+                .collect()
+        };
+        let min: fn(&[u8; 9]) -> u8 = |n| *n.iter().min().unwrap();
+        let max: fn(&[u8; 9]) -> u8 = |n| *n.iter().max().unwrap();
+        let maj: fn(&[u8; 9]) -> u8 = |n| {
+            if n.iter().filter(|&&v| v != 0).count() >= 5 {
+                255
+            } else {
+                0
+            }
+        };
+        let out = match step {
+            PostFilterStep::Median3 => window(m.pixels(), maj),
+            PostFilterStep::Open3 => window(&window(m.pixels(), min), max),
+            PostFilterStep::Close3 => window(&window(m.pixels(), max), min),
+            PostFilterStep::FillHoles => unreachable!("not a window filter"),
+        };
+        GrayImage::from_vec(m.width(), m.height(), out).unwrap()
+    }
+
+    #[test]
+    fn window_filters_match_their_definition_on_random_blobs() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        for (w, h) in [(23, 17), (64, 9), (5, 40), (1, 7)] {
+            for _ in 0..20 {
+                // A random box of random fill, sometimes touching the border.
+                let (x0, y0) = (rng.random_range(0..w), rng.random_range(0..h));
+                let (x1, y1) = (rng.random_range(x0..w) + 1, rng.random_range(y0..h) + 1);
+                let p = rng.random_range(0.2..0.9);
+                let mut m = GrayImage::new(w as u32, h as u32);
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        if rng.random_bool(p) {
+                            m.pixels_mut()[y * w + x] = 255;
+                        }
+                    }
+                }
+                for step in [
+                    PostFilterStep::Median3,
+                    PostFilterStep::Open3,
+                    PostFilterStep::Close3,
+                ] {
+                    let mut got = m.clone();
+                    PostFilter::new(&[step]).apply(&mut got);
+                    assert_eq!(got, reference(step, &m), "{step:?} on {w}x{h}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn hole_filling_matches_a_flood_fill_from_the_border() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(8);
+        for (w, h) in [(31, 19), (8, 8), (40, 3)] {
+            for _ in 0..30 {
+                let (x0, y0) = (rng.random_range(0..w), rng.random_range(0..h));
+                let (x1, y1) = (rng.random_range(x0..w) + 1, rng.random_range(y0..h) + 1);
+                let mut m = GrayImage::new(w as u32, h as u32);
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        if rng.random_bool(0.6) {
+                            m.pixels_mut()[y * w + x] = 255;
+                        }
+                    }
+                }
+                // Background reachable from the border stays; the rest is filled.
+                let px = m.pixels();
+                let mut reached = vec![false; w * h];
+                let mut todo: Vec<usize> = (0..w * h)
+                    .filter(|&i| {
+                        px[i] == 0 && (i % w == 0 || i % w == w - 1 || i / w == 0 || i / w == h - 1)
+                    })
+                    .collect();
+                while let Some(i) = todo.pop() {
+                    if reached[i] {
+                        continue;
+                    }
+                    reached[i] = true;
+                    let (x, y) = (i % w, i / w);
+                    let near = [
+                        (x > 0, i.wrapping_sub(1)),
+                        (x + 1 < w, i + 1),
+                        (y > 0, i.wrapping_sub(w)),
+                        (y + 1 < h, i + w),
+                    ];
+                    todo.extend(
+                        near.iter()
+                            .filter(|(ok, j)| *ok && px[*j] == 0)
+                            .map(|&(_, j)| j),
+                    );
+                }
+                let want: Vec<u8> = (0..w * h)
+                    .map(|i| if reached[i] { 0 } else { 255 })
+                    .collect();
+                let mut got = m.clone();
+                PostFilter::new(&[PostFilterStep::FillHoles]).apply(&mut got);
+                assert_eq!(got.pixels(), &want[..], "{w}x{h}");
+            }
+        }
     }
 
     #[test]

@@ -90,11 +90,6 @@ impl Vibe {
         vibe
     }
 
-    /// Bytes the model occupies.
-    pub fn model_bytes(&self) -> usize {
-        self.model.len()
-    }
-
     /// Sets every sample to the value of a random 8-neighbour in `frame`
     /// (edges replicated, so border pixels sample from the image only).
     fn fill_from(&mut self, frame: &[u8]) {
