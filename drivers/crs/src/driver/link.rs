@@ -1,0 +1,212 @@
+//! One command in flight: drain what the controller printed unasked, send
+//! the line, read until its prompt or the deadline, strip and check the
+//! echo, surface error lines. Raw byte I/O for the ACI handshake.
+
+use std::time::{Duration, Instant};
+
+use crate::codec::{Command, ErrorLine, RawReply, ReplyParser};
+use crate::error::ArmError;
+use crate::transport::{Transport, TransportError};
+
+/// Ctrl-Z: sends a C500 back to ACI and halts a C500C. Never written.
+const CTRL_Z: u8 = 0x1A;
+/// Longest single read wait, so deadlines are met closely.
+const READ_SLICE: Duration = Duration::from_millis(20);
+/// Most bytes one drain reads, in case the controller floods (`W1`).
+const DRAIN_LIMIT: usize = 64 * 1024;
+
+/// The output of one command: its lines after the echo.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reply {
+    pub lines: Vec<String>,
+}
+
+pub struct Link<T> {
+    port: Option<T>,
+    parser: ReplyParser,
+    /// Whether the controller echoes commands, once seen.
+    pub echo: Option<bool>,
+    unsolicited: Vec<String>,
+}
+
+impl<T: Transport> Link<T> {
+    pub fn new(port: T) -> Self {
+        Self {
+            port: Some(port),
+            parser: ReplyParser::new(),
+            echo: None,
+            unsolicited: Vec::new(),
+        }
+    }
+
+    pub fn is_open(&self) -> bool {
+        self.port.is_some()
+    }
+
+    /// Closes the port (after a silent controller or a dead line).
+    pub fn close(&mut self) {
+        self.port = None;
+    }
+
+    fn port(&mut self) -> Result<&mut T, ArmError> {
+        self.port
+            .as_mut()
+            .ok_or_else(|| ArmError::Disconnected("the port was closed after an earlier failure".into()))
+    }
+
+    fn lost(&mut self, e: TransportError) -> ArmError {
+        self.close();
+        ArmError::Disconnected(e.to_string())
+    }
+
+    /// Writes bytes as they are; refuses Ctrl-Z.
+    pub fn write_raw(&mut self, bytes: &[u8]) -> Result<(), ArmError> {
+        if bytes.contains(&CTRL_Z) {
+            return Err(ArmError::Disconnected(
+                "refusing to send 0x1A (it would switch the controller back to ACI)".into(),
+            ));
+        }
+        let r = self.port()?.write_all(bytes);
+        r.map_err(|e| self.lost(e))
+    }
+
+    /// Reads bytes one at a time, bypassing the framer, until `done` holds,
+    /// `max` bytes arrived or `timeout` passed.
+    pub fn read_raw(
+        &mut self,
+        timeout: Duration,
+        max: usize,
+        done: impl Fn(&[u8]) -> bool,
+    ) -> Result<Vec<u8>, ArmError> {
+        let deadline = Instant::now() + timeout;
+        let mut got = Vec::new();
+        let mut b = [0u8; 1];
+        while got.len() < max && !done(&got) {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            let r = self.port()?.read(&mut b, left.min(READ_SLICE));
+            match r {
+                Ok(1) => got.push(b[0]),
+                Ok(_) => {}
+                Err(e) => return Err(self.lost(e)),
+            }
+        }
+        Ok(got)
+    }
+
+    /// Reads once (up to `READ_SLICE` or the deadline) into the framer.
+    fn fill(&mut self, deadline: Instant) -> Result<(), ArmError> {
+        let left = deadline.saturating_duration_since(Instant::now());
+        let mut buf = [0u8; 512];
+        let r = self.port()?.read(&mut buf, left.min(READ_SLICE));
+        match r {
+            Ok(n) => {
+                self.parser.push(&buf[..n]);
+                Ok(())
+            }
+            Err(e) => Err(self.lost(e)),
+        }
+    }
+
+    /// Takes everything already received as unsolicited text.
+    pub fn drain(&mut self) -> Result<(), ArmError> {
+        let mut buf = [0u8; 512];
+        let mut total = 0;
+        while total < DRAIN_LIMIT {
+            let r = self.port()?.read(&mut buf, Duration::ZERO);
+            match r {
+                Ok(0) => break,
+                Ok(n) => {
+                    total += n;
+                    self.parser.push(&buf[..n]);
+                }
+                Err(e) => return Err(self.lost(e)),
+            }
+        }
+        while let Some(r) = self.parser.next_reply() {
+            self.keep_unsolicited(r.head.trim(), r.lines);
+        }
+        let pending = self.parser.take_pending();
+        self.unsolicited.extend(pending);
+        Ok(())
+    }
+
+    fn keep_unsolicited(&mut self, head: &str, lines: Vec<String>) {
+        if !head.is_empty() {
+            self.unsolicited.push(head.to_string());
+        }
+        self.unsolicited.extend(lines);
+    }
+
+    /// Text the controller printed unasked since the last call.
+    pub fn take_unsolicited(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.unsolicited)
+    }
+
+    /// Sends `cmd` and waits up to `timeout` for its reply.
+    pub fn exchange(&mut self, cmd: &Command, timeout: Duration) -> Result<Reply, ArmError> {
+        let bytes = cmd.encode()?;
+        let text = cmd.line()?;
+        self.drain()?;
+        self.write_raw(&bytes)?;
+        let deadline = Instant::now() + timeout;
+        loop {
+            while let Some(raw) = self.parser.next_reply() {
+                if let Some(reply) = self.classify(raw, &text)? {
+                    if let Some(error) = reply.lines.iter().find_map(|l| ErrorLine::parse(l)) {
+                        return Err(ArmError::Controller {
+                            command: text,
+                            error,
+                        });
+                    }
+                    return Ok(reply);
+                }
+            }
+            if Instant::now() >= deadline {
+                return Err(ArmError::Timeout {
+                    command: if text.is_empty() { "<CR>".into() } else { text },
+                    after: timeout,
+                });
+            }
+            self.fill(deadline)?;
+        }
+    }
+
+    /// Decides whether a framed reply answers `text`: `None` when it is
+    /// output nobody asked for (kept as unsolicited).
+    fn classify(&mut self, raw: RawReply, text: &str) -> Result<Option<Reply>, ArmError> {
+        let head = raw.head.trim();
+        if text.is_empty() {
+            // A bare CR echoes nothing; any text before the prompt is stale.
+            self.keep_unsolicited(head, Vec::new());
+            return Ok(Some(Reply { lines: raw.lines }));
+        }
+        if head.eq_ignore_ascii_case(text) {
+            self.echo = Some(true);
+            return Ok(Some(Reply { lines: raw.lines }));
+        }
+        if head.is_empty() {
+            if self.echo == Some(true) {
+                // With echo on, a reply without the echo is a message the
+                // controller printed (and re-prompted) on its own.
+                self.keep_unsolicited("", raw.lines);
+                return Ok(None);
+            }
+            self.echo = Some(false);
+            return Ok(Some(Reply { lines: raw.lines }));
+        }
+        let upper = head.to_ascii_uppercase();
+        if let Some(prefix) = upper.strip_suffix(text) {
+            // Unasked text without a line break, then the echo.
+            self.keep_unsolicited(prefix.trim(), Vec::new());
+            self.echo = Some(true);
+            return Ok(Some(Reply { lines: raw.lines }));
+        }
+        Err(ArmError::Echo {
+            sent: text.to_string(),
+            echoed: head.to_string(),
+        })
+    }
+}
