@@ -48,7 +48,10 @@ pub enum ArmError {
         last: Vec<f64>,
     },
     #[error("move to {target:?} stopped at {position:?} (all axes done, not at the target)")]
-    Stopped { target: Vec<f64>, position: Vec<f64> },
+    Stopped {
+        target: Vec<f64>,
+        position: Vec<f64>,
+    },
     #[error("`{sent}`: the controller echoed `{echoed}` (garbled line?)")]
     Echo { sent: String, echoed: String },
     #[error("`{command}`: unreadable reply: {message}")]

@@ -31,11 +31,11 @@ pub mod state;
 pub mod transport;
 pub mod units;
 
+#[cfg(any(test, feature = "mocks"))]
+pub use arm::MockArm;
 pub use arm::{
     Arm, ControllerInfo, HaltSignal, Position, Progress, ProgressSink, StreamReport, Waypoint,
 };
-#[cfg(any(test, feature = "mocks"))]
-pub use arm::MockArm;
 pub use driver::CrsArm;
 pub use error::ArmError;
 pub use model::{ArmModel, Coupling, JointSpec, LimitError, ModelError, PulseTable};

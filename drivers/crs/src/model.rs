@@ -224,7 +224,10 @@ mod tests {
         let q = [12.3, -45.6, 78.9, -20.0, 33.3];
         let back = t.to_degrees(&t.to_pulses(&q).iter().map(|p| p.0).collect::<Vec<_>>());
         for j in 0..5 {
-            assert!((back[j] - q[j]).abs() <= t.resolution_deg(j), "joint {j}: {back:?}");
+            assert!(
+                (back[j] - q[j]).abs() <= t.resolution_deg(j),
+                "joint {j}: {back:?}"
+            );
         }
     }
 

@@ -110,7 +110,8 @@ impl DriverSettings {
     /// Poll period while moving: a `W2` reply's transfer time and half again
     /// (≈ 150 ms at 38400 baud), at least `min_poll`.
     pub fn poll_period(&self) -> Duration {
-        self.min_poll.max(self.transfer_time(W2_REPLY_BYTES).mul_f64(1.5))
+        self.min_poll
+            .max(self.transfer_time(W2_REPLY_BYTES).mul_f64(1.5))
     }
 
     /// Deadline of a joint move from `from` to `to` at `speed`.
@@ -128,7 +129,9 @@ impl DriverSettings {
             .fold(0.0, f64::max);
         let d = self.deadline;
         d.slack
-            .saturating_add(Duration::from_secs_f64((d.factor * t).min(d.cap.as_secs_f64())))
+            .saturating_add(Duration::from_secs_f64(
+                (d.factor * t).min(d.cap.as_secs_f64()),
+            ))
             .min(d.cap)
     }
 }

@@ -47,9 +47,15 @@ pub enum Command {
     W2,
     Speed(Percent),
     /// Relative move of one axis (1-based). Never retried by the driver.
-    Joint { axis: u8, delta: Degrees },
+    Joint {
+        axis: u8,
+        delta: Degrees,
+    },
     /// Define a precision point in encoder pulses, one per axis.
-    Point { name: PointName, pulses: Vec<Pulses> },
+    Point {
+        name: PointName,
+        pulses: Vec<Pulses>,
+    },
     /// Joint-interpolated move to a precision point.
     Move(PointName),
     Ready,
@@ -202,7 +208,9 @@ impl Command {
                 _ => Err(err("expected JOINT <axis>,<degrees>")),
             },
             "POINT" => {
-                let (name, values) = args.split_first().ok_or_else(|| err("expected a point name"))?;
+                let (name, values) = args
+                    .split_first()
+                    .ok_or_else(|| err("expected a point name"))?;
                 let pulses = values
                     .iter()
                     .map(|v| {

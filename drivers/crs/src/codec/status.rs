@@ -49,9 +49,7 @@ const VERSION: &str = "RAPL-II VERSION ";
 const ROW_WIDTH: usize = 13;
 
 fn after<'a>(line: &'a str, upper: &str, label: &str) -> Option<&'a str> {
-    upper
-        .starts_with(label)
-        .then(|| line[label.len()..].trim())
+    upper.starts_with(label).then(|| line[label.len()..].trim())
 }
 
 fn flags(line: &str, rest: &str, axes: usize) -> Result<Vec<bool>, StatusError> {
@@ -126,7 +124,8 @@ impl Status {
             } else if let Some(rest) = after(line, &upper, "LAST ERROR CODE:") {
                 s.last_error = ErrorLine::parse(rest).filter(|e| e.code != 0);
             } else if let Some(rest) = after(line, &upper, "SPEED (% OF FULL) :") {
-                s.speed_percent = parse_signed_int(rest).ok_or_else(|| bad(line, "speed is not a signed integer"))?;
+                s.speed_percent = parse_signed_int(rest)
+                    .ok_or_else(|| bad(line, "speed is not a signed integer"))?;
                 have_speed = true;
             } else if let Some(rest) = after(line, &upper, "MAX LINEAR SPEED:") {
                 s.max_linear_speed = Some(
@@ -186,11 +185,7 @@ impl Status {
         if !have_speed {
             return Err(StatusError::Missing("SPEED (% OF FULL) :"));
         }
-        for (v, name) in [
-            (&s.done, "DONE"),
-            (&s.limp, "LIMP"),
-            (&s.homed, "HOMED"),
-        ] {
+        for (v, name) in [(&s.done, "DONE"), (&s.limp, "LIMP"), (&s.homed, "HOMED")] {
             if v.is_empty() {
                 return Err(StatusError::Missing(name));
             }
@@ -234,8 +229,14 @@ impl Status {
         };
         let mut out = vec![
             format!("RAPL-II Version {}     {}", self.version, self.robot),
-            format!("LAST ERROR CODE: {}", self.last_error.as_ref().unwrap_or(&none)),
-            format!("SPEED (% OF FULL) : {:>6}", format!("{:+}", self.speed_percent)),
+            format!(
+                "LAST ERROR CODE: {}",
+                self.last_error.as_ref().unwrap_or(&none)
+            ),
+            format!(
+                "SPEED (% OF FULL) : {:>6}",
+                format!("{:+}", self.speed_percent)
+            ),
         ];
         if let Some(v) = self.max_linear_speed {
             out.push(format!("MAX LINEAR SPEED: {}", format_decimal(v, 3, 4)));
@@ -306,7 +307,12 @@ mod tests {
         assert!(e.contains("5 flags for 6 axes"), "{e}");
         let mut f = fixture();
         f[14] = "LIMP         Y Y Q Y Y Y".into();
-        assert!(Status::parse(&f).unwrap_err().to_string().contains("`Q` is not Y or N"));
+        assert!(
+            Status::parse(&f)
+                .unwrap_err()
+                .to_string()
+                .contains("`Q` is not Y or N")
+        );
         let mut f = fixture();
         f[2] = "SPEED (% OF FULL) :    50".into();
         assert!(Status::parse(&f).is_err());

@@ -81,7 +81,10 @@ impl W2 {
                 tokens.next();
                 seen[r as usize] = true;
                 row = Some(r);
-            } else if upper == "NAME" || line.trim().eq_ignore_ascii_case("CURRENT ACTUAL POSITION :")
+            } else if upper == "NAME"
+                || line
+                    .trim()
+                    .eq_ignore_ascii_case("CURRENT ACTUAL POSITION :")
             {
                 row = None;
                 continue;
@@ -145,7 +148,11 @@ impl W2 {
             .map(|j| format_decimal(*j, 3, 4))
             .collect();
         wrapped("JOINTS   ", &joints, &mut out);
-        let world: Vec<String> = self.world.iter().map(|v| format_decimal(*v, 3, 4)).collect();
+        let world: Vec<String> = self
+            .world
+            .iter()
+            .map(|v| format_decimal(*v, 3, 4))
+            .collect();
         out.push(format!("WORLD     {}", world.join(" ")));
         out
     }
@@ -166,17 +173,32 @@ mod tests {
 
     #[test]
     fn rejects_garbled_rows() {
-        let good: Vec<String> = crate::fixtures::W2_G3000.iter().map(|s| s.to_string()).collect();
+        let good: Vec<String> = crate::fixtures::W2_G3000
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         assert!(W2::parse(&good).is_ok());
         let mut dropped = good.clone();
         dropped[6] = dropped[6].replacen("+000.0150", "+00.0150", 1);
-        assert!(matches!(W2::parse(&dropped), Err(W2Error::Number { row: "JOINTS", .. })));
+        assert!(matches!(
+            W2::parse(&dropped),
+            Err(W2Error::Number { row: "JOINTS", .. })
+        ));
         let mut short = good.clone();
         short.remove(4);
-        assert!(matches!(W2::parse(&short), Err(W2Error::Columns { pulses: 5, joints: 6 })));
+        assert!(matches!(
+            W2::parse(&short),
+            Err(W2Error::Columns {
+                pulses: 5,
+                joints: 6
+            })
+        ));
         let mut extra = good.clone();
         extra.insert(3, "SOMETHING ELSE".into());
         assert!(matches!(W2::parse(&extra), Err(W2Error::Line(_))));
-        assert!(matches!(W2::parse(&good[..6]), Err(W2Error::Missing("JOINTS"))));
+        assert!(matches!(
+            W2::parse(&good[..6]),
+            Err(W2Error::Missing("JOINTS"))
+        ));
     }
 }

@@ -38,7 +38,10 @@ impl<T: Transport> CrsArm<T> {
             Err(ArmError::Timeout { .. }) => return Err(self.gone(ArmError::NoPrompt)),
             Err(e) => return Err(self.gone(e)),
         }
-        // Whatever preceded the first prompt (boot text, handshake bytes) is stale.
+        // Whatever preceded the first prompt (boot text, handshake bytes,
+        // prompts answering earlier CRs) is stale.
+        let quiet = self.settings.transfer_time(16) + std::time::Duration::from_millis(20);
+        self.link.settle(quiet).map_err(|e| self.gone(e))?;
         let stale = self.link.take_unsolicited();
         if !stale.is_empty() {
             tracing::debug!(?stale, "discarded output from before the prompt");
@@ -105,6 +108,10 @@ impl<T: Transport> CrsArm<T> {
             tracing::warn!(?v, reply = ?r, "expected EOT in the ACI handshake");
         }
         self.link.write_raw(v.finish())?;
+        // The controller greets terminal mode with a prompt (S5).
+        if !self.link.await_prompt(step)? {
+            tracing::warn!(?v, "no prompt after the ACI handshake");
+        }
         Ok(true)
     }
 

@@ -4,6 +4,7 @@
 
 use std::time::{Duration, Instant};
 
+use crate::arm::HaltSignal;
 use crate::codec::{Command, ErrorLine, RawReply, ReplyParser};
 use crate::error::ArmError;
 use crate::transport::{Transport, TransportError};
@@ -27,15 +28,19 @@ pub struct Link<T> {
     /// Whether the controller echoes commands, once seen.
     pub echo: Option<bool>,
     unsolicited: Vec<String>,
+    /// Interrupts the wait for a motion command's prompt, which may only
+    /// come when the motion ends.
+    halt: HaltSignal,
 }
 
 impl<T: Transport> Link<T> {
-    pub fn new(port: T) -> Self {
+    pub fn new(port: T, halt: HaltSignal) -> Self {
         Self {
             port: Some(port),
             parser: ReplyParser::new(),
             echo: None,
             unsolicited: Vec::new(),
+            halt,
         }
     }
 
@@ -49,9 +54,9 @@ impl<T: Transport> Link<T> {
     }
 
     fn port(&mut self) -> Result<&mut T, ArmError> {
-        self.port
-            .as_mut()
-            .ok_or_else(|| ArmError::Disconnected("the port was closed after an earlier failure".into()))
+        self.port.as_mut().ok_or_else(|| {
+            ArmError::Disconnected("the port was closed after an earlier failure".into())
+        })
     }
 
     fn lost(&mut self, e: TransportError) -> ArmError {
@@ -110,6 +115,36 @@ impl<T: Transport> Link<T> {
         }
     }
 
+    /// Reads until one prompt has framed or `timeout` passed; discards it.
+    pub fn await_prompt(&mut self, timeout: Duration) -> Result<bool, ArmError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Some(r) = self.parser.next_reply() {
+                self.keep_unsolicited(r.head.trim(), r.lines);
+                return Ok(true);
+            }
+            if Instant::now() >= deadline {
+                return Ok(false);
+            }
+            self.fill(deadline)?;
+        }
+    }
+
+    /// Reads until nothing has arrived for `quiet`, keeping it as
+    /// unsolicited (stale prompts after a resync).
+    pub fn settle(&mut self, quiet: Duration) -> Result<(), ArmError> {
+        let mut buf = [0u8; 512];
+        loop {
+            let r = self.port()?.read(&mut buf, quiet);
+            match r {
+                Ok(0) => break,
+                Ok(n) => self.parser.push(&buf[..n]),
+                Err(e) => return Err(self.lost(e)),
+            }
+        }
+        self.drain()
+    }
+
     /// Takes everything already received as unsolicited text.
     pub fn drain(&mut self) -> Result<(), ArmError> {
         let mut buf = [0u8; 512];
@@ -163,6 +198,9 @@ impl<T: Transport> Link<T> {
                     }
                     return Ok(reply);
                 }
+            }
+            if cmd.moves() && self.halt.take() {
+                return Err(ArmError::HaltRequested);
             }
             if Instant::now() >= deadline {
                 return Err(ArmError::Timeout {

@@ -44,14 +44,15 @@ pub struct CrsArm<T> {
 impl<T: Transport> CrsArm<T> {
     /// A driver over an open port; nothing is sent until `connect`.
     pub fn new(transport: T, model: ArmModel, settings: DriverSettings) -> Self {
+        let halt = HaltSignal::new();
         Self {
-            link: Link::new(transport),
+            link: Link::new(transport, halt.clone()),
             speed: settings.speed,
             model,
             settings,
             state: State::Closed,
             position: None,
-            halt: HaltSignal::new(),
+            halt,
             next_point: 0,
         }
     }

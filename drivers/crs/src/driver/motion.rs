@@ -85,7 +85,13 @@ impl<T: Transport> CrsArm<T> {
         let pulses = self.model.pulses.to_pulses(&wp.joints_deg);
         // With echo on, the echo of POINT is checked before MOVE is sent, so
         // a point garbled on the way in is never moved to.
-        self.link.exchange(&Command::Point { name: name.clone(), pulses }, cfg)?;
+        self.link.exchange(
+            &Command::Point {
+                name: name.clone(),
+                pulses,
+            },
+            cfg,
+        )?;
         self.check_unsolicited(progress)?;
         let budget =
             self.settings
@@ -277,9 +283,9 @@ impl<T: Transport> CrsArm<T> {
             let from = self.fresh_position()?.joints_deg.clone();
             self.position = None;
             self.state = State::Busy;
-            let budget = self
-                .settings
-                .motion_deadline(&self.model.joints, &from, &target, self.speed);
+            let budget =
+                self.settings
+                    .motion_deadline(&self.model.joints, &from, &target, self.speed);
             let deadline = Instant::now() + budget;
             self.link
                 .exchange(&Command::Ready, budget + self.settings.query_timeout)?;

@@ -10,9 +10,16 @@ use std::time::Instant;
 enum Profile {
     Hold,
     /// Rest to rest over `dist` (signed) with peak speed `v` and accel `a`.
-    Trapezoid { dist: f64, v: f64, a: f64 },
+    Trapezoid {
+        dist: f64,
+        v: f64,
+        a: f64,
+    },
     /// From speed `v0` (signed) to rest at `a`.
-    Brake { v0: f64, a: f64 },
+    Brake {
+        v0: f64,
+        a: f64,
+    },
 }
 
 /// One joint's motion since `t0`, from `p0` degrees.
@@ -44,11 +51,7 @@ impl JointMotion {
         Self {
             t0: now,
             p0,
-            profile: Profile::Trapezoid {
-                dist,
-                v,
-                a: accel,
-            },
+            profile: Profile::Trapezoid { dist, v, a: accel },
         }
     }
 

@@ -59,7 +59,11 @@ pub struct Machine {
 
 impl Machine {
     pub fn new(s: SimSettings, world: Option<WorldFn>, now: Instant) -> Self {
-        let joints = s.start_deg.iter().map(|&p| JointMotion::hold(now, p)).collect();
+        let joints = s
+            .start_deg
+            .iter()
+            .map(|&p| JointMotion::hold(now, p))
+            .collect();
         Self {
             aci: s.start_in_aci.then(AciSide::new),
             joints,
@@ -199,7 +203,10 @@ impl Machine {
             .rsplit(|&c| c == b'\r')
             .next()
             .unwrap_or_default();
-        if String::from_utf8_lossy(last).trim().eq_ignore_ascii_case("HALT") {
+        if String::from_utf8_lossy(last)
+            .trim()
+            .eq_ignore_ascii_case("HALT")
+        {
             self.brake_all(at);
         }
     }
@@ -236,7 +243,11 @@ impl Machine {
         if !executed {
             return;
         }
-        let word = text.split_whitespace().next().unwrap_or("").to_ascii_uppercase();
+        let word = text
+            .split_whitespace()
+            .next()
+            .unwrap_or("")
+            .to_ascii_uppercase();
         let n = {
             let c = self.counts.entry(word.clone()).or_default();
             *c += 1;
@@ -252,7 +263,8 @@ impl Machine {
             })
             .collect();
         if !fired.is_empty() {
-            self.triggers.retain(|(t, _)| !(t.word == word && t.nth == n));
+            self.triggers
+                .retain(|(t, _)| !(t.word == word && t.nth == n));
         }
         let outcome = if text.len() > MAX_LINE {
             Err(errors::COMMAND)
@@ -429,8 +441,7 @@ impl Machine {
     /// unsolicited lines.
     pub fn tick(&mut self, now: Instant) {
         let due: Vec<Fault> = {
-            let (due, later): (Vec<_>, Vec<_>) =
-                self.timed.drain(..).partition(|(t, _)| *t <= now);
+            let (due, later): (Vec<_>, Vec<_>) = self.timed.drain(..).partition(|(t, _)| *t <= now);
             self.timed = later;
             due.into_iter().map(|(_, f)| f).collect()
         };

@@ -1,0 +1,269 @@
+//! Every injected fault ends in a clear error and a `HALT` (or a closed
+//! port), never a retried move, never a point outside the limits.
+
+mod common;
+
+use std::time::Duration;
+
+use common::*;
+use visroad_crs::sim::{EstopOutput, Fault, PromptMode, SimSettings, Trigger};
+use visroad_crs::{Arm, ArmError, DriverSettings, JointSpec, Progress, State, Waypoint};
+
+/// Moves long enough (at 10% speed) that a fault lands mid-motion.
+fn slow() -> DriverSettings {
+    let mut d = driver_settings();
+    d.speed = visroad_crs::Percent::new(10).unwrap();
+    d
+}
+
+fn wps(n: usize) -> Vec<Waypoint> {
+    (0..n)
+        .map(|i| {
+            Waypoint::new(vec![
+                4.0 * ((i % 2) as f64 * 2.0 - 1.0),
+                0.0,
+                0.0,
+                0.0,
+                5.0,
+                0.0,
+            ])
+        })
+        .collect()
+}
+
+/// Streams, expecting failure; returns the error and the events seen.
+fn stream_fails(rig: &mut Rig, n: usize) -> (ArmError, Vec<Progress>) {
+    let mut events = Vec::new();
+    let err = rig
+        .arm
+        .stream(&wps(n), &mut |p: Progress| events.push(p))
+        .expect_err("the stream should fail");
+    match events.last() {
+        Some(Progress::Failed { error, .. }) => assert_eq!(error, &err),
+        other => panic!("last event {other:?}"),
+    }
+    (err, events)
+}
+
+fn connected(sim: SimSettings, d: DriverSettings) -> Rig {
+    let mut rig = Rig::new(sim, d);
+    rig.connect();
+    rig
+}
+
+#[test]
+fn estop_mid_move_with_an_error_line() {
+    for prompt in [PromptMode::OnAccept, PromptMode::OnFinish] {
+        let mut sim = sim_settings();
+        sim.prompt = prompt;
+        let mut rig = connected(sim, slow());
+        rig.handle().schedule(
+            Trigger::after("MOVE", 2, Duration::from_millis(30)),
+            Fault::EStop,
+        );
+        let (err, _) = stream_fails(&mut rig, 5);
+        let ArmError::Controller { error, .. } = &err else {
+            panic!("{prompt:?}: {err}");
+        };
+        assert_eq!(error.code, 99, "{err}");
+        assert_eq!(rig.arm.state(), State::Fault(Some(99)));
+        assert_eq!(executed(&rig.handle().received(), "MOVE").len(), 2);
+        assert_halted(&rig);
+        // The fault stays visible: the arm is limp, nothing moves.
+        rig.arm.position().unwrap();
+        assert_eq!(rig.arm.state(), State::Limp);
+        assert_eq!(rig.arm.move_to(&wps(1)[0]), Err(ArmError::Limp));
+    }
+}
+
+#[test]
+fn silent_estop_is_found_by_status() {
+    let mut sim = sim_settings();
+    sim.estop_output = EstopOutput::Silent;
+    let mut rig = connected(sim, slow());
+    rig.handle().schedule(
+        Trigger::after("MOVE", 1, Duration::from_millis(30)),
+        Fault::EStop,
+    );
+    let (err, _) = stream_fails(&mut rig, 3);
+    assert_eq!(err, ArmError::Limp);
+    assert_eq!(rig.arm.state(), State::Limp);
+    assert_halted(&rig);
+}
+
+#[test]
+fn dropped_bytes() {
+    let mut rig = connected(sim_settings(), driver_settings());
+    rig.handle().schedule(
+        Trigger::after("MOVE", 3, Duration::ZERO),
+        Fault::DropBytes(0.02),
+    );
+    let (err, _) = stream_fails(&mut rig, 50);
+    assert!(
+        matches!(
+            err,
+            ArmError::Timeout { .. }
+                | ArmError::Reply { .. }
+                | ArmError::Echo { .. }
+                | ArmError::PulseTable { .. }
+        ),
+        "{err}"
+    );
+    assert_halted(&rig);
+}
+
+#[test]
+fn garbled_output() {
+    let mut rig = connected(sim_settings(), driver_settings());
+    rig.handle().schedule(
+        Trigger::after("MOVE", 2, Duration::ZERO),
+        Fault::GarbleOutput(0.01),
+    );
+    let (err, _) = stream_fails(&mut rig, 50);
+    assert!(!err.is_bad_input(), "{err}");
+    assert!(!matches!(err, ArmError::Limit(_)), "{err}");
+    assert_halted(&rig);
+}
+
+#[test]
+fn garbled_input_is_caught_by_the_echo_before_moving() {
+    let mut rig = connected(sim_settings(), driver_settings());
+    rig.handle().schedule(
+        Trigger::after("MOVE", 2, Duration::ZERO),
+        Fault::GarbleInput(0.05),
+    );
+    let (err, _) = stream_fails(&mut rig, 60);
+    assert!(
+        matches!(err, ArmError::Echo { .. } | ArmError::Controller { .. }),
+        "{err}"
+    );
+    // Whatever the controller received garbled, it never moved to a point
+    // the driver did not define: every executed MOVE's point came from an
+    // intact POINT line.
+    let log = rig.handle().received();
+    let sent = rig.sent_lines();
+    for m in executed(&log, "MOVE") {
+        let name = m.line.split_whitespace().nth(1).unwrap();
+        let def = log
+            .iter()
+            .rev()
+            .filter(|r| r.at <= m.at && r.executed)
+            .find(|r| r.line.starts_with(&format!("POINT {name},")))
+            .unwrap_or_else(|| panic!("{} has no POINT", m.line));
+        assert!(
+            sent.contains(&def.line),
+            "moved to a garbled point: {}",
+            def.line
+        );
+    }
+    assert_sane(&rig);
+}
+
+#[test]
+fn silence_closes_the_port() {
+    let mut rig = connected(sim_settings(), slow());
+    rig.handle().schedule(
+        Trigger::after("MOVE", 2, Duration::from_millis(10)),
+        Fault::Silence,
+    );
+    let (err, _) = stream_fails(&mut rig, 5);
+    assert!(matches!(err, ArmError::Timeout { .. }), "{err}");
+    assert_eq!(rig.arm.state(), State::Disconnected);
+    // The HALT went out; the silent controller read it.
+    let log = rig.handle().received();
+    assert_eq!(
+        log.last().map(|r| (r.line.as_str(), r.executed)),
+        Some(("HALT", false))
+    );
+    assert_halted(&rig);
+    assert!(matches!(
+        rig.arm.position(),
+        Err(ArmError::NotReady(State::Disconnected))
+    ));
+}
+
+#[test]
+fn unsolicited_lines() {
+    let mut rig = connected(sim_settings(), slow());
+    rig.handle().schedule(
+        Trigger::after("MOVE", 2, Duration::from_millis(20)),
+        Fault::Unsolicited("AXIS 3 FOLLOWING ERROR WARNING".into()),
+    );
+    let (err, events) = stream_fails(&mut rig, 5);
+    assert_eq!(
+        err,
+        ArmError::Unsolicited(vec!["AXIS 3 FOLLOWING ERROR WARNING".into()])
+    );
+    assert!(events.iter().any(|e| matches!(e, Progress::Unsolicited(_))));
+    assert_halted(&rig);
+
+    // Configured to carry on, the line is reported and the stream completes.
+    let mut d = driver_settings();
+    d.halt_on_unsolicited = false;
+    let mut rig = connected(sim_settings(), d);
+    rig.handle().schedule(
+        Trigger::after("MOVE", 2, Duration::ZERO),
+        Fault::Unsolicited("HELLO".into()),
+    );
+    let mut seen = Vec::new();
+    rig.arm
+        .stream(&wps(4), &mut |p: Progress| {
+            if let Progress::Unsolicited(l) = p {
+                seen.extend(l);
+            }
+        })
+        .unwrap();
+    assert_eq!(seen, vec!["HELLO".to_string()]);
+}
+
+#[test]
+fn slow_prompts() {
+    // Slower than usual but within the deadline: works.
+    let mut rig = connected(sim_settings(), driver_settings());
+    rig.handle()
+        .inject(Fault::SlowPrompt(Duration::from_millis(100)));
+    rig.arm.position().unwrap();
+    rig.arm.stream(&wps(2), &mut |_: Progress| {}).unwrap();
+    // Beyond it: a timeout, a HALT (which times out too, so the port closes).
+    rig.handle()
+        .inject(Fault::SlowPrompt(Duration::from_secs(2)));
+    let err = rig.arm.position().unwrap_err();
+    assert!(
+        matches!(err, ArmError::Timeout { ref command, .. } if command == "W2"),
+        "{err}"
+    );
+    assert_halted(&rig);
+}
+
+#[test]
+fn losing_the_home_mid_stream() {
+    let mut rig = connected(sim_settings(), driver_settings());
+    rig.handle()
+        .schedule(Trigger::after("MOVE", 3, Duration::ZERO), Fault::NotHomed);
+    let (err, _) = stream_fails(&mut rig, 10);
+    let ArmError::Controller { command, error } = &err else {
+        panic!("{err}");
+    };
+    assert_eq!((command.as_str(), error.code), ("MOVE #WP004", 53));
+    assert_halted(&rig);
+    rig.arm.position().unwrap();
+    assert_eq!(rig.arm.state(), State::NotHomed);
+}
+
+#[test]
+fn a_controller_limit_error_halts() {
+    // The controller's limits are narrower than the host's.
+    let mut sim = sim_settings();
+    sim.model.joints[0] = JointSpec {
+        min_deg: -2.0,
+        max_deg: 2.0,
+        ..sim.model.joints[0].clone()
+    };
+    let mut rig = connected(sim, driver_settings());
+    let (err, _) = stream_fails(&mut rig, 3);
+    let ArmError::Controller { error, .. } = &err else {
+        panic!("{err}");
+    };
+    assert_eq!(error.code, 61);
+    assert_halted(&rig);
+}
