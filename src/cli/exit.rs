@@ -27,6 +27,9 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         if e.is::<ConfigError>() {
             return true;
         }
+        if let Some(a) = e.downcast_ref::<visroad_crs::ArmError>() {
+            return a.is_bad_input();
+        }
         if let Some(i) = e.downcast_ref::<ImageError>() {
             return image_is_bad_input(i);
         }

@@ -2,12 +2,16 @@
 //! the mapping of failures to exit codes (0 success, 2 bad usage or bad
 //! input, 1 runtime failure).
 
+mod arm_cmd;
+mod arm_setup;
 mod bench_cmd;
 mod bench_sim;
 mod dataset_cmd;
 mod exit;
 mod progress;
 mod sim_cmd;
+mod sim_controller;
+mod waypoints_csv;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -45,6 +49,8 @@ enum Command {
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
+    /// Bring-up of the CRS arm controller over its serial port.
+    Arm(arm_cmd::ArmArgs),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -77,6 +83,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
         Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
+        Command::Arm(args) => arm_cmd::run(&ctx, args),
     }
 }
 

@@ -6,6 +6,7 @@ use anyhow::Context as _;
 use clap::{Args, Subcommand};
 
 use super::exit::BadInput;
+use super::sim_controller;
 use super::{Angles, Context};
 use crate::imageio;
 use crate::kinematics::collision;
@@ -15,6 +16,9 @@ use crate::sim::Renderer;
 pub enum SimCommand {
     /// Render both camera views and the arm's silhouettes at given joint angles.
     Render(RenderArgs),
+    /// Run a simulated CRS controller on a pseudo-terminal: prints the
+    /// slave path (/dev/pts/N) on the first line, then runs until interrupted.
+    Controller(sim_controller::ControllerArgs),
 }
 
 #[derive(Debug, Args)]
@@ -33,6 +37,7 @@ pub struct RenderArgs {
 pub fn run(ctx: &Context, cmd: SimCommand) -> anyhow::Result<()> {
     match cmd {
         SimCommand::Render(args) => render(ctx, args),
+        SimCommand::Controller(args) => sim_controller::run(ctx, args),
     }
 }
 

@@ -5,6 +5,7 @@
 
 mod arm;
 mod camera;
+mod crs;
 mod dataset;
 mod locate;
 mod seeds;
@@ -18,9 +19,13 @@ use serde::Deserialize;
 
 pub use arm::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
+pub use crs::{
+    AciConfig, AciReplyConfig, CompletionConfig, CouplingConfig, CrsConfig, CrsSimConfig,
+    EstopOutputConfig, PromptConfig,
+};
 pub use dataset::DatasetConfig;
 pub use seeds::Seeds;
-pub use serial::SerialConfig;
+pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, SimConfig};
 
 /// The embedded default configuration's text.
@@ -35,6 +40,7 @@ pub struct Config {
     pub arm: ArmConfig,
     pub cameras: Vec<CameraConfig>,
     pub serial: SerialConfig,
+    pub crs: CrsConfig,
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
     pub seeds: Seeds,

@@ -10,4 +10,6 @@ pub struct Seeds {
     pub dataset: u64,
     /// Simulator sensor noise.
     pub sim_noise: u64,
+    /// Byte faults (drops, bit flips) of the simulated CRS controller.
+    pub crs_sim: u64,
 }

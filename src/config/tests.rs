@@ -121,3 +121,40 @@ fn full_joints_fills_fixed_angles() {
     assert!(!cfg.arm.within_limits(&[10.0, f64::NAN, -30.0]));
     assert!(!cfg.arm.within_limits(&[10.0, 20.0]));
 }
+
+#[test]
+fn crs_pulse_table_must_cover_every_joint() {
+    let err = with(
+        "pulses_per_deg = [200.0, 200.0, 200.0, 44.4, 44.4, 22.2]",
+        "pulses_per_deg = [200.0, 200.0, 200.0, 44.4, 44.4]",
+    )
+    .unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("crs.pulses_per_deg") && msg.contains("expected 6 values"),
+        "{msg}"
+    );
+    assert!(msg.contains("t.toml:"), "{msg}");
+    let err = with(
+        "pulses_per_deg = [200.0, 200.0, 200.0, 44.4, 44.4, 22.2]",
+        "pulses_per_deg = [200.0, 0.0, 200.0, 44.4, 44.4, 22.2]",
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("non-zero"), "{err}");
+}
+
+#[test]
+fn crs_speeds_and_poses_are_checked() {
+    let err = with("speed_percent = 20 ", "speed_percent = 70 ").unwrap_err();
+    assert!(err.to_string().contains("crs.speed_percent"), "{err}");
+    let err = with(
+        "ready_deg = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+        "ready_deg = [0.0, 95.0, 0.0, 0.0, 0.0, 0.0]",
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("crs.ready_deg"), "{err}");
+    let err = with("prompt = \"on_accept\"", "prompt = \"later\"").unwrap_err();
+    assert!(err.to_string().contains("prompt"), "{err}");
+    let err = with("stop_bits = 1", "stop_bits = 3").unwrap_err();
+    assert!(err.to_string().contains("serial.stop_bits"), "{err}");
+}

@@ -44,6 +44,17 @@ impl Config {
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
         }
+        if !matches!(self.serial.stop_bits, 1 | 2) {
+            return fail(
+                "serial.stop_bits",
+                format!("must be 1 or 2, got {}", self.serial.stop_bits),
+            );
+        }
+        if self.serial.write_timeout_ms == 0 {
+            return fail("serial.write_timeout_ms", "must be at least 1 ms");
+        }
+        let limits: Vec<[f64; 2]> = self.arm.joints.iter().map(|j| j.limits_deg).collect();
+        self.crs.validate(&limits)?;
         Ok(())
     }
 

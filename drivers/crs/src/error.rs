@@ -11,7 +11,7 @@ use crate::transport::TransportError;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ArmError {
-    #[error("refused before sending: {0}")]
+    #[error("refused before sending")]
     Limit(#[from] LimitError),
     #[error("refused before sending: SPEED {asked} is above the configured maximum {max}")]
     SpeedCap { asked: u8, max: u8 },

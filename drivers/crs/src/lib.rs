@@ -39,6 +39,8 @@ pub use arm::{
 pub use driver::CrsArm;
 pub use error::ArmError;
 pub use model::{ArmModel, Coupling, JointSpec, LimitError, ModelError, PulseTable};
+/// The serial crate this one is built on (its `SerialPort` trait names a pty).
+pub use serialport;
 pub use settings::{AciMode, Completion, DeadlineModel, DriverSettings};
 pub use state::State;
 pub use transport::{LineSettings, SerialTransport, Transport, TransportError};

@@ -125,7 +125,7 @@ impl<T: Transport> CrsArm<T> {
         let position = self.read_w2()?;
         self.check_unsolicited(&mut |_: Progress| {})?;
         self.state = Self::state_from(&status);
-        tracing::info!(
+        tracing::debug!(
             version = %status.version,
             robot = %status.robot,
             state = ?self.state,

@@ -122,6 +122,8 @@ impl<T: Transport> CrsArm<T> {
         let (tol, stable) = (self.settings.tolerance_deg, self.settings.stable_deg);
         let mut prev: Option<Vec<f64>> = None;
         let mut stalls = 0;
+        // Polls start a period apart, however long each reply takes.
+        let mut next_poll = Instant::now() + period;
         loop {
             let now = Instant::now();
             if now >= deadline {
@@ -131,7 +133,8 @@ impl<T: Transport> CrsArm<T> {
                     last: prev.unwrap_or_default(),
                 });
             }
-            std::thread::sleep(period.min(deadline - now));
+            std::thread::sleep(next_poll.min(deadline).saturating_duration_since(now));
+            next_poll = Instant::now() + period;
             if self.halt.take() {
                 return Err(ArmError::HaltRequested);
             }
