@@ -69,7 +69,9 @@ pub fn run(ctx: &Context, args: ArmArgs) -> anyhow::Result<()> {
     let (mut arm, _sim) = open(cfg, &args)?;
     install_ctrl_c(arm.halt_signal())?;
     let info = arm.connect().context("connecting to the controller")?;
-    report_connect(&info);
+    if !ctx.quiet {
+        report_connect(&info);
+    }
     match args.action {
         ArmAction::Status => {
             print_status(&info.status);

@@ -147,3 +147,35 @@ pub trait Arm {
     /// A handle other threads use to stop a move in flight.
     fn halt_signal(&self) -> HaltSignal;
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The mock is usable the way a daemon's unit test needs it: a stream
+    /// expectation can feed progress to the caller's sink and fail.
+    #[test]
+    fn mock_feeds_progress_and_errors() {
+        let mut arm = MockArm::new();
+        arm.expect_stream()
+            .withf(|wps, _| wps.len() == 2)
+            .times(1)
+            .returning(|_, sink| {
+                sink.report(Progress::Accepted { index: 0 });
+                sink.report(Progress::Failed {
+                    index: 0,
+                    error: ArmError::HaltRequested,
+                });
+                Err(ArmError::HaltRequested)
+            });
+        arm.expect_halt_signal().returning(HaltSignal::new);
+        let wps = vec![Waypoint::new(vec![0.0; 6]); 2];
+        let mut seen = Vec::new();
+        let r = arm.stream(&wps, &mut |p: Progress| seen.push(p));
+        assert_eq!(r, Err(ArmError::HaltRequested));
+        assert_eq!(seen.len(), 2);
+        let s = arm.halt_signal();
+        s.raise();
+        assert!(s.take() && !s.take());
+    }
+}

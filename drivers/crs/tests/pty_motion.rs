@@ -296,3 +296,18 @@ fn a_requested_halt_stops_the_move() {
         assert_eq!(rig.arm.state(), State::Idle);
     }
 }
+
+#[test]
+fn a_controller_without_echo_is_detected_and_driven() {
+    let mut sim = sim_settings();
+    sim.echo = false;
+    let mut rig = Rig::new(sim, driver_settings());
+    let info = rig.arm.connect().unwrap();
+    assert!(!info.echo);
+    let wps = waypoints(5);
+    assert_eq!(
+        rig.arm.stream(&wps, &mut |_: Progress| {}).unwrap().reached,
+        5
+    );
+    assert!(max_diff(&rig.handle().joints_deg(), &wps[4].joints_deg) <= 0.1);
+}
