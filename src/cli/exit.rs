@@ -4,6 +4,7 @@
 use crate::config::ConfigError;
 use crate::dataset::DatasetError;
 use crate::imageio::ImageError;
+use crate::vision::VisionError;
 
 /// An error in what the user asked for (arguments that parse but make no sense).
 #[derive(Debug, thiserror::Error)]
@@ -29,6 +30,10 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         }
         if let Some(a) = e.downcast_ref::<visroad_crs::ArmError>() {
             return a.is_bad_input();
+        }
+        // Frames of the wrong size or format, corrupt MJPEG: the input's fault.
+        if e.is::<VisionError>() {
+            return true;
         }
         if let Some(i) = e.downcast_ref::<ImageError>() {
             return image_is_bad_input(i);

@@ -6,9 +6,11 @@ mod arm_cmd;
 mod arm_setup;
 mod bench_cmd;
 mod bench_sim;
+mod bench_vision;
 mod dataset_cmd;
 mod exit;
 mod progress;
+mod silhouettes_cmd;
 mod sim_cmd;
 mod sim_controller;
 mod waypoints_csv;
@@ -46,6 +48,9 @@ enum Command {
     /// The simulated arm and cameras.
     #[command(subcommand)]
     Sim(sim_cmd::SimCommand),
+    /// Background subtraction over a dataset: writes the masks, scores them
+    /// against the ground truth.
+    Silhouettes(silhouettes_cmd::SilhouettesArgs),
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
@@ -82,6 +87,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
         Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
+        Command::Silhouettes(args) => silhouettes_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
         Command::Arm(args) => arm_cmd::run(&ctx, args),
     }

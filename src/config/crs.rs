@@ -5,7 +5,7 @@
 
 use serde::Deserialize;
 
-use super::validate::Violation;
+use super::validate::{Violation, fail, positive};
 
 /// `[crs]`
 #[derive(Debug, Clone, Deserialize)]
@@ -106,35 +106,20 @@ pub struct CrsSimConfig {
     pub max_linear_speed_mm_s: f64,
 }
 
-fn violation<T>(key: impl Into<String>, message: impl Into<String>) -> Result<T, Violation> {
-    Err(Violation {
-        key: key.into(),
-        message: message.into(),
-    })
-}
-
 fn percent(key: &str, v: u8) -> Result<(), Violation> {
     if (1..=100).contains(&v) {
         Ok(())
     } else {
-        violation(
+        fail(
             key,
             format!("must be a percent of full speed, 1 to 100, got {v}"),
         )
     }
 }
 
-fn positive(key: &str, v: f64) -> Result<(), Violation> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        violation(key, format!("must be a positive number, got {v}"))
-    }
-}
-
 fn per_joint(key: &str, v: &[f64], limits: &[[f64; 2]]) -> Result<(), Violation> {
     if v.len() != limits.len() {
-        return violation(
+        return fail(
             key,
             format!(
                 "expected {} angles (one per [[arm.joints]]), got {}",
@@ -145,7 +130,7 @@ fn per_joint(key: &str, v: &[f64], limits: &[[f64; 2]]) -> Result<(), Violation>
     }
     for (k, (&a, l)) in v.iter().zip(limits).enumerate() {
         if !(a.is_finite() && a >= l[0] && a <= l[1]) {
-            return violation(
+            return fail(
                 key,
                 format!("angle {k} = {a} lies outside joint {k}'s limits {l:?}"),
             );
@@ -159,7 +144,7 @@ impl CrsConfig {
     pub(super) fn validate(&self, limits: &[[f64; 2]]) -> Result<(), Violation> {
         let n = limits.len();
         if self.pulses_per_deg.len() != n {
-            return violation(
+            return fail(
                 "crs.pulses_per_deg",
                 format!(
                     "expected {n} values (one per [[arm.joints]]), got {}",
@@ -169,7 +154,7 @@ impl CrsConfig {
         }
         for (k, &p) in self.pulses_per_deg.iter().enumerate() {
             if !(p.is_finite() && p != 0.0) {
-                return violation(
+                return fail(
                     "crs.pulses_per_deg",
                     format!("value {k} = {p} must be a non-zero number"),
                 );
@@ -178,7 +163,7 @@ impl CrsConfig {
         for (i, c) in self.coupling.iter().enumerate() {
             let key = format!("crs.coupling[{i}]");
             if c.joint >= n || c.motor >= n || c.joint == c.motor || !c.ratio.is_finite() {
-                return violation(
+                return fail(
                     key,
                     format!(
                         "joint {} and motor {} must be two different joints 0..{}",
@@ -189,7 +174,7 @@ impl CrsConfig {
                 );
             }
             if self.coupling.iter().any(|d| d.joint == c.motor) {
-                return violation(
+                return fail(
                     key,
                     format!(
                         "motor {} is itself coupled; chains are not supported",
@@ -205,7 +190,7 @@ impl CrsConfig {
         percent("crs.max_speed_percent", self.max_speed_percent)?;
         percent("crs.sim.speed_percent", self.sim.speed_percent)?;
         if self.speed_percent > self.max_speed_percent {
-            return violation(
+            return fail(
                 "crs.speed_percent",
                 format!(
                     "{} is above crs.max_speed_percent {}",
@@ -223,7 +208,7 @@ impl CrsConfig {
             self.sim.max_linear_speed_mm_s,
         )?;
         if !(self.deadline_slack_s.is_finite() && self.deadline_slack_s >= 0.0) {
-            return violation("crs.deadline_slack_s", "must be zero or more seconds");
+            return fail("crs.deadline_slack_s", "must be zero or more seconds");
         }
         for (key, v) in [
             ("crs.probe_timeout_ms", self.probe_timeout_ms),
@@ -234,14 +219,14 @@ impl CrsConfig {
             ("crs.position_max_age_ms", self.position_max_age_ms),
         ] {
             if v == 0 {
-                return violation(key, "must be at least 1 ms");
+                return fail(key, "must be at least 1 ms");
             }
         }
         if self.stall_polls == 0 {
-            return violation("crs.stall_polls", "must be at least 1");
+            return fail("crs.stall_polls", "must be at least 1");
         }
         if self.sim.version.trim().is_empty() || self.sim.robot.trim().is_empty() {
-            return violation("crs.sim.version", "version and robot must not be empty");
+            return fail("crs.sim.version", "version and robot must not be empty");
         }
         Ok(())
     }

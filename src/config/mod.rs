@@ -12,6 +12,7 @@ mod seeds;
 mod serial;
 mod sim;
 mod validate;
+mod vision;
 
 use std::path::{Path, PathBuf};
 
@@ -27,6 +28,7 @@ pub use dataset::DatasetConfig;
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, SimConfig};
+pub use vision::{GaussianConfig, PostFilterStep, SubtractorKind, VibeConfig, VisionConfig};
 
 /// The embedded default configuration's text.
 pub const DEFAULT_TOML: &str = include_str!("../../calibration/sim-a465.toml");
@@ -43,6 +45,7 @@ pub struct Config {
     pub crs: CrsConfig,
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
+    pub vision: VisionConfig,
     pub seeds: Seeds,
 }
 

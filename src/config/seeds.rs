@@ -12,4 +12,8 @@ pub struct Seeds {
     pub sim_noise: u64,
     /// Byte faults (drops, bit flips) of the simulated CRS controller.
     pub crs_sim: u64,
+    /// Background subtractor models (ViBe's random sampling), one stream per camera.
+    pub vibe: u64,
+    /// Sparse random projection matrices, one stream per camera and stage.
+    pub projection: u64,
 }
