@@ -125,10 +125,8 @@ impl Frontend {
     /// the post-filter does not run on given masks.
     pub fn features_from_masks(&mut self, masks: [&GrayImage; 2]) -> Result<Vec<f32>, VisionError> {
         self.check_pair(masks, "mask")?;
-        for c in 0..2 {
-            self.masks[c]
-                .pixels_mut()
-                .copy_from_slice(masks[c].pixels());
+        for (dst, src) in self.masks.iter_mut().zip(masks) {
+            dst.pixels_mut().copy_from_slice(src.pixels());
         }
         self.times.subtraction = Duration::ZERO;
         self.times.post_filter = Duration::ZERO;

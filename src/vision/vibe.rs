@@ -227,7 +227,7 @@ impl Vibe {
     /// A uniform sample index from bits 16..48 (multiply-shift, bias < N/2^32).
     #[inline(always)]
     fn sample_index(&self, bits: u64) -> usize {
-        (((bits >> 16) & 0xFFFF_FFFF) * self.samples as u64 >> 32) as usize
+        ((((bits >> 16) & 0xFFFF_FFFF) * self.samples as u64) >> 32) as usize
     }
 }
 
