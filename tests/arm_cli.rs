@@ -28,16 +28,16 @@ fn fast_config(dir: &std::path::Path) -> std::path::PathBuf {
     path
 }
 
+/// `visroad --config CONFIG -q ARGS...`
+fn visroad(config: &std::path::Path, args: &[&str]) -> Command {
+    let mut c = Command::new(BIN);
+    c.args(["--config", config.to_str().unwrap(), "-q"])
+        .args(args);
+    c
+}
+
 fn arm(config: &std::path::Path, port: &str, args: &[&str]) -> std::process::Output {
-    let out = Command::new(BIN)
-        .args([
-            "--config",
-            config.to_str().unwrap(),
-            "-q",
-            "arm",
-            "--port",
-            port,
-        ])
+    let out = visroad(config, &["arm", "--port", port])
         .args(args)
         .output()
         .unwrap();
@@ -54,14 +54,7 @@ fn arm(config: &std::path::Path, port: &str, args: &[&str]) -> std::process::Out
 fn stream_a_waypoint_file_against_the_simulated_controller() {
     let dir = tempfile::tempdir().unwrap();
     let config = fast_config(dir.path());
-    let mut child = Command::new(BIN)
-        .args([
-            "--config",
-            config.to_str().unwrap(),
-            "-q",
-            "sim",
-            "controller",
-        ])
+    let mut child = visroad(&config, &["sim", "controller"])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
@@ -90,7 +83,7 @@ fn stream_a_waypoint_file_against_the_simulated_controller() {
     let csv = dir.path().join("w.csv");
     let mut text = String::from("j0_deg,j1_deg,j2_deg\n");
     for i in 0..8 {
-        text.push_str(&format!("{},{},{}\n", 2 * i, i, -(i as i32)));
+        text.push_str(&format!("{},{},{}\n", 2 * i, i, -i));
     }
     std::fs::write(&csv, text).unwrap();
     let t0 = Instant::now();
@@ -137,14 +130,7 @@ fn stream_a_waypoint_file_against_the_simulated_controller() {
 fn dry_run_needs_no_port() {
     let dir = tempfile::tempdir().unwrap();
     let config = fast_config(dir.path());
-    let out = Command::new(BIN)
-        .args([
-            "--config",
-            config.to_str().unwrap(),
-            "-q",
-            "arm",
-            "--dry-run",
-        ])
+    let out = visroad(&config, &["arm", "--dry-run"])
         .args(["move", "--joints", "10,-10,20", "--speed", "50"])
         .output()
         .unwrap();

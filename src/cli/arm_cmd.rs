@@ -17,7 +17,7 @@ use visroad_crs::{
 
 use super::bench_cmd::p50_p95;
 use super::exit::BadInput;
-use super::{Angles, Context, arm_setup, progress, waypoints_csv};
+use super::{Angles, Context, arm_setup, check_learned_count, progress, waypoints_csv};
 use crate::config::Config;
 
 #[derive(Debug, Args)]
@@ -229,16 +229,7 @@ fn waypoint(
     speed: Option<u8>,
     what: &str,
 ) -> anyhow::Result<Waypoint> {
-    let names: Vec<&str> = cfg.arm.learned_joints().map(|j| j.name.as_str()).collect();
-    if learned.len() != names.len() {
-        return Err(BadInput(format!(
-            "{what} has {} angles; expected {} ({})",
-            learned.len(),
-            names.len(),
-            names.join(",")
-        ))
-        .into());
-    }
+    check_learned_count(cfg, learned, what)?;
     let speed = speed
         .map(|s| {
             Percent::new(s)

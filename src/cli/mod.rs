@@ -109,6 +109,21 @@ fn init_logging(verbose: u8, quiet: bool) {
         .init();
 }
 
+/// Checks that `angles` holds one value per learned joint; the error names
+/// `what` (the argument or file row) and the learned joints.
+pub fn check_learned_count(cfg: &Config, angles: &[f64], what: &str) -> Result<(), exit::BadInput> {
+    let names: Vec<&str> = cfg.arm.learned_joints().map(|j| j.name.as_str()).collect();
+    if angles.len() == names.len() {
+        return Ok(());
+    }
+    Err(exit::BadInput(format!(
+        "{what} has {} angles; expected {} ({})",
+        angles.len(),
+        names.len(),
+        names.join(",")
+    )))
+}
+
 /// Comma-separated degrees such as `10,20,-30`, as given on the command line.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Angles(pub Vec<f64>);

@@ -7,7 +7,7 @@ use clap::{Args, Subcommand};
 
 use super::exit::BadInput;
 use super::sim_controller;
-use super::{Angles, Context};
+use super::{Angles, Context, check_learned_count};
 use crate::imageio;
 use crate::kinematics::collision;
 use crate::sim::Renderer;
@@ -44,16 +44,7 @@ pub fn run(ctx: &Context, cmd: SimCommand) -> anyhow::Result<()> {
 fn render(ctx: &Context, args: RenderArgs) -> anyhow::Result<()> {
     let cfg = &ctx.config;
     let joints = &args.joints.0;
-    let names: Vec<&str> = cfg.arm.learned_joints().map(|j| j.name.as_str()).collect();
-    if joints.len() != names.len() {
-        return Err(BadInput(format!(
-            "--joints has {} angles; expected {} ({})",
-            joints.len(),
-            names.len(),
-            names.join(",")
-        ))
-        .into());
-    }
+    check_learned_count(cfg, joints, "--joints")?;
     for (j, (&a, joint)) in joints.iter().zip(cfg.arm.learned_joints()).enumerate() {
         let [lo, hi] = joint.limits_deg;
         if a < lo || a > hi {
