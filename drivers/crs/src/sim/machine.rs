@@ -218,9 +218,7 @@ impl Machine {
                 self.line.clear();
                 self.execute(&text, at);
             }
-            0x08 | 0x7f if self.line.pop().is_some() && self.s.echo && !self.faults.silent => {
-                self.out.extend_from_slice(b"\x08 \x08");
-            }
+            0x08 | 0x7f => self.backspace(),
             0x20..=0x7e if self.line.len() < 2 * MAX_LINE => {
                 self.line.push(b);
                 if self.s.echo && !self.faults.silent {
@@ -228,6 +226,13 @@ impl Machine {
                 }
             }
             _ => {}
+        }
+    }
+
+    /// Rubs out the last typed character, on screen too.
+    fn backspace(&mut self) {
+        if self.line.pop().is_some() && self.s.echo && !self.faults.silent {
+            self.out.extend_from_slice(b"\x08 \x08");
         }
     }
 
@@ -478,5 +483,88 @@ impl Machine {
                 self.prompt();
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::time::Duration;
+
+    use super::*;
+    use crate::codec::{ReplyParser, W2};
+    use crate::model::{JointSpec, PulseTable};
+
+    fn machine() -> (Machine, Instant) {
+        let joints = (0..3)
+            .map(|k| JointSpec {
+                name: format!("j{k}"),
+                min_deg: -90.0,
+                max_deg: 90.0,
+                max_speed_deg_s: 100.0,
+                max_accel_deg_s2: 1000.0,
+            })
+            .collect();
+        let table = PulseTable::new(vec![100.0; 3], vec![]).unwrap();
+        let model = crate::model::ArmModel::new(joints, table, vec![0.0; 3]).unwrap();
+        let now = Instant::now();
+        (Machine::new(SimSettings::new(9600, model), None, now), now)
+    }
+
+    /// Types `line` and CR at `at`; returns the framed reply.
+    fn send(m: &mut Machine, line: &str, at: Instant) -> crate::codec::RawReply {
+        for b in line.bytes().chain([b'\r']) {
+            m.on_byte(b, at);
+        }
+        m.tick(at);
+        let mut p = ReplyParser::new();
+        p.push(&m.take_output());
+        p.next_reply().expect("a prompt")
+    }
+
+    #[test]
+    fn relative_joint_moves_and_limits() {
+        let (mut m, t0) = machine();
+        let r = send(&mut m, "joint 2,+10.000", t0);
+        assert_eq!((r.head.as_str(), r.lines.len()), ("joint 2,+10.000", 0));
+        let later = t0 + Duration::from_secs(1);
+        assert_eq!(m.joints_deg(later), vec![0.0, 10.0, 0.0]);
+        let r = send(&mut m, "JOINT 2,+85", later);
+        assert_eq!(r.errors().next().unwrap().code, errors::JOINT_LIMIT.0);
+        let r = send(&mut m, "JOINT 9,+1", later);
+        assert_eq!(r.errors().next().unwrap().code, errors::COMMAND.0);
+        let w = W2::parse(&send(&mut m, "W2", later).lines).unwrap();
+        assert_eq!(
+            (w.pulses, w.joints_deg),
+            (vec![0, 1000, 0], vec![0.0, 10.0, 0.0])
+        );
+    }
+
+    #[test]
+    fn halt_brakes_and_limp_refuses_motion() {
+        let (mut m, t0) = machine();
+        send(&mut m, "POINT #A,+8000,+0,+0", t0);
+        send(&mut m, "MOVE #A", t0);
+        let mid = t0 + Duration::from_millis(300);
+        send(&mut m, "HALT", mid);
+        let stopped = m.joints_deg(mid + Duration::from_secs(2))[0];
+        assert!(stopped > 10.0 && stopped < 79.0, "{stopped}");
+        assert!(m.done(mid + Duration::from_secs(2)).iter().all(|&d| d));
+        send(&mut m, "LIMP", mid);
+        let r = send(&mut m, "MOVE #A", mid);
+        assert_eq!(r.errors().next().unwrap().code, errors::ARM_POWER.0);
+        send(&mut m, "NOLIMP", mid);
+        assert!(send(&mut m, "MOVE #A", mid).errors().next().is_none());
+        let r = send(&mut m, "MOVE #B", mid);
+        assert_eq!(r.errors().next().unwrap().code, errors::NO_POINT.0);
+    }
+
+    #[test]
+    fn backspace_and_long_lines() {
+        let (mut m, t0) = machine();
+        let r = send(&mut m, "W3\x082", t0);
+        assert!(r.head.ends_with("W3\x08 \x082"), "{:?}", r.head);
+        assert!(W2::parse(&r.lines).is_ok());
+        let r = send(&mut m, &"X".repeat(90), t0);
+        assert_eq!(r.errors().next().unwrap().code, errors::COMMAND.0);
     }
 }
