@@ -122,6 +122,7 @@ impl HaltSignal {
 #[cfg_attr(any(test, feature = "mocks"), mockall::automock)]
 pub trait Arm {
     /// Opens the conversation: prompt, `NOHELP`, `STATUS`, `SPEED`, `W2`.
+    /// After `Disconnected` the port is closed: reopen it in a new driver.
     fn connect(&mut self) -> Result<ControllerInfo, ArmError>;
     /// Where the link stands.
     fn state(&self) -> State;
