@@ -2,6 +2,8 @@
 //! the mapping of failures to exit codes (0 success, 2 bad usage or bad
 //! input, 1 runtime failure).
 
+mod arm_cmd;
+mod arm_setup;
 mod bench_cmd;
 mod bench_sim;
 mod bench_vision;
@@ -11,6 +13,8 @@ mod exit;
 mod progress;
 mod silhouettes_cmd;
 mod sim_cmd;
+mod sim_controller;
+mod waypoints_csv;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -51,6 +55,8 @@ enum Command {
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
+    /// Bring-up of the CRS arm controller over its serial port.
+    Arm(arm_cmd::ArmArgs),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -84,6 +90,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
         Command::Silhouettes(args) => silhouettes_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
+        Command::Arm(args) => arm_cmd::run(&ctx, args),
     }
 }
 
@@ -101,6 +108,21 @@ fn init_logging(verbose: u8, quiet: bool) {
         .with_writer(std::io::stderr)
         .with_target(false)
         .init();
+}
+
+/// Checks that `angles` holds one value per learned joint; the error names
+/// `what` (the argument or file row) and the learned joints.
+pub fn check_learned_count(cfg: &Config, angles: &[f64], what: &str) -> Result<(), exit::BadInput> {
+    let names: Vec<&str> = cfg.arm.learned_joints().map(|j| j.name.as_str()).collect();
+    if angles.len() == names.len() {
+        return Ok(());
+    }
+    Err(exit::BadInput(format!(
+        "{what} has {} angles; expected {} ({})",
+        angles.len(),
+        names.len(),
+        names.join(",")
+    )))
 }
 
 /// Comma-separated degrees such as `10,20,-30`, as given on the command line.
