@@ -11,6 +11,7 @@
 //! - [`sim`]: the simulator (rendered camera views, motion profiles);
 //! - [`dataset`]: the image-folder dataset format and synthesis;
 //! - [`imageio`]: PNG in and out;
+//! - [`learn`]: reducers, GP regression, the model file;
 //! - [`cli`]: the `visroad` command line.
 
 pub mod cli;
@@ -18,4 +19,5 @@ pub mod config;
 pub mod dataset;
 pub mod imageio;
 pub mod kinematics;
+pub mod learn;
 pub mod sim;

@@ -1,0 +1,44 @@
+//! Learning: from feature vectors to joint angles with uncertainty.
+//!
+//! The training features (N × 7175) are first projected on a PCA basis of a
+//! few hundred components ([`Basis`]); every reducer, neighbour search and
+//! kernel then works in that basis, so nothing scans the N × 7175 matrix per
+//! frame. A [`Reducer`] (PCA, Isomap, LLE) maps basis coordinates to a
+//! low-dimensional embedding with an out-of-sample `transform`; GP regression
+//! ([`Gp`]) maps the embedding to angles ± σ. Methods compared by `eval`
+//! (reducer + GP pipelines, the kNN baseline, and later ones that predict
+//! angles themselves) share the [`Method`] trait.
+
+mod error;
+mod gp;
+mod hyper;
+mod isomap;
+mod kernel;
+mod likelihood;
+pub(crate) mod linalg;
+mod lle;
+mod neighbors;
+
+mod optim;
+mod pca;
+mod points;
+mod reducer;
+mod standardise;
+pub mod synthetic;
+
+pub use error::LearnError;
+pub use gp::{Gp, GpFitReport, GpGroup, GpSettings, Prediction};
+pub use hyper::{HyperFit, HyperSettings, fit_kernel};
+pub use isomap::Isomap;
+pub use kernel::{LengthScales, SeKernel};
+pub use likelihood::log_marginal;
+pub use lle::Lle;
+pub use neighbors::{Neighbor, knn_graph, nearest};
+pub use optim::{LbfgsSettings, Minimum, minimize_bounded};
+pub use pca::{Pca, Randomized};
+pub use points::{Points, sq_dist};
+pub use reducer::{AnyReducer, PcaReducer, Reducer, ReducerKind};
+pub use standardise::Standardiser;
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,225 @@
+//! L-BFGS minimisation inside box bounds. The bounds are enforced by a smooth
+//! change of variables, `θ = lo + (hi − lo)·sigmoid(u)`, so the unconstrained
+//! two-loop recursion runs on `u` and gradients follow by the chain rule;
+//! a backtracking (Armijo) line search treats a failed evaluation (e.g. a
+//! kernel matrix that is not positive definite) as "step too long".
+
+/// Iteration limits and tolerances.
+#[derive(Debug, Clone, Copy)]
+pub struct LbfgsSettings {
+    pub max_iters: usize,
+    /// Pairs of correction vectors kept.
+    pub memory: usize,
+    /// Stop when the largest |∂f/∂u| falls below this.
+    pub grad_tol: f64,
+    /// Stop when an iteration improves f by less than `f_tol · max(1, |f|)`.
+    pub f_tol: f64,
+}
+
+impl Default for LbfgsSettings {
+    fn default() -> Self {
+        Self {
+            max_iters: 100,
+            memory: 10,
+            grad_tol: 1e-6,
+            f_tol: 1e-10,
+        }
+    }
+}
+
+/// The result of a minimisation.
+#[derive(Debug, Clone)]
+pub struct Minimum {
+    pub x: Vec<f64>,
+    pub f: f64,
+    pub iters: usize,
+    pub evals: usize,
+}
+
+struct Box_<'a> {
+    lo: &'a [f64],
+    hi: &'a [f64],
+}
+
+impl Box_<'_> {
+    fn to_theta(&self, u: &[f64]) -> Vec<f64> {
+        u.iter()
+            .zip(self.lo.iter().zip(self.hi))
+            .map(|(u, (lo, hi))| lo + (hi - lo) / (1.0 + (-u).exp()))
+            .collect()
+    }
+
+    fn to_u(&self, theta: &[f64]) -> Vec<f64> {
+        theta
+            .iter()
+            .zip(self.lo.iter().zip(self.hi))
+            .map(|(t, (lo, hi))| {
+                // Starts on a bound would sit at u = ±∞: pull them inside.
+                let p = ((t - lo) / (hi - lo)).clamp(1e-6, 1.0 - 1e-6);
+                (p / (1.0 - p)).ln()
+            })
+            .collect()
+    }
+
+    /// dθ/du at θ.
+    fn jacobian(&self, theta: &[f64]) -> Vec<f64> {
+        theta
+            .iter()
+            .zip(self.lo.iter().zip(self.hi))
+            .map(|(t, (lo, hi))| (t - lo) * (hi - t) / (hi - lo))
+            .collect()
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Minimises `f` (value and gradient with respect to θ) inside `lo ≤ θ ≤ hi`
+/// from `theta0`. An error of `f` at the start is returned; later ones shorten
+/// the step.
+pub fn minimize_bounded<E>(
+    mut f: impl FnMut(&[f64]) -> Result<(f64, Vec<f64>), E>,
+    theta0: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    settings: &LbfgsSettings,
+) -> Result<Minimum, E> {
+    let bx = Box_ { lo, hi };
+    let mut evals = 0;
+    let mut eval_u = |u: &[f64], evals: &mut usize| -> Result<(f64, Vec<f64>), E> {
+        *evals += 1;
+        let theta = bx.to_theta(u);
+        let (v, g) = f(&theta)?;
+        let jac = bx.jacobian(&theta);
+        Ok((v, g.iter().zip(&jac).map(|(g, j)| g * j).collect()))
+    };
+    let mut u = bx.to_u(theta0);
+    let (mut fx, mut g) = eval_u(&u, &mut evals)?;
+    let mut s_hist: Vec<Vec<f64>> = Vec::new();
+    let mut y_hist: Vec<Vec<f64>> = Vec::new();
+    let mut iters = 0;
+    while iters < settings.max_iters {
+        if g.iter().all(|v| v.abs() < settings.grad_tol) {
+            break;
+        }
+        iters += 1;
+        let d = two_loop(&g, &s_hist, &y_hist);
+        let slope = dot(&g, &d);
+        let (d, slope) = if slope < 0.0 {
+            (d, slope)
+        } else {
+            // Not a descent direction (bad curvature pairs): restart from steepest descent.
+            s_hist.clear();
+            y_hist.clear();
+            let d: Vec<f64> = g.iter().map(|v| -v).collect();
+            let slope = dot(&g, &d);
+            (d, slope)
+        };
+        let mut step = if s_hist.is_empty() {
+            (1.0 / d.iter().map(|v| v.abs()).fold(0.0, f64::max)).min(1.0)
+        } else {
+            1.0
+        };
+        let mut accepted = None;
+        for _ in 0..40 {
+            let trial: Vec<f64> = u.iter().zip(&d).map(|(u, d)| u + step * d).collect();
+            if let Ok((ft, gt)) = eval_u(&trial, &mut evals)
+                && ft.is_finite()
+                && ft <= fx + 1e-4 * step * slope
+            {
+                accepted = Some((trial, ft, gt));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((un, fn_, gn)) = accepted else { break };
+        let s: Vec<f64> = un.iter().zip(&u).map(|(a, b)| a - b).collect();
+        let y: Vec<f64> = gn.iter().zip(&g).map(|(a, b)| a - b).collect();
+        let improvement = fx - fn_;
+        if dot(&s, &y) > 1e-12 * dot(&y, &y).sqrt() * dot(&s, &s).sqrt() {
+            s_hist.push(s);
+            y_hist.push(y);
+            if s_hist.len() > settings.memory {
+                s_hist.remove(0);
+                y_hist.remove(0);
+            }
+        }
+        u = un;
+        fx = fn_;
+        g = gn;
+        if improvement < settings.f_tol * fx.abs().max(1.0) {
+            break;
+        }
+    }
+    Ok(Minimum {
+        x: bx.to_theta(&u),
+        f: fx,
+        iters,
+        evals,
+    })
+}
+
+/// The L-BFGS direction `−H g` from the stored pairs.
+fn two_loop(g: &[f64], s_hist: &[Vec<f64>], y_hist: &[Vec<f64>]) -> Vec<f64> {
+    let mut q = g.to_vec();
+    let mut alpha = vec![0.0; s_hist.len()];
+    for k in (0..s_hist.len()).rev() {
+        let rho = 1.0 / dot(&y_hist[k], &s_hist[k]);
+        alpha[k] = rho * dot(&s_hist[k], &q);
+        for (qi, yi) in q.iter_mut().zip(&y_hist[k]) {
+            *qi -= alpha[k] * yi;
+        }
+    }
+    if let (Some(s), Some(y)) = (s_hist.last(), y_hist.last()) {
+        let gamma = dot(s, y) / dot(y, y);
+        q.iter_mut().for_each(|v| *v *= gamma);
+    }
+    for k in 0..s_hist.len() {
+        let rho = 1.0 / dot(&y_hist[k], &s_hist[k]);
+        let beta = rho * dot(&y_hist[k], &q);
+        for (qi, si) in q.iter_mut().zip(&s_hist[k]) {
+            *qi += (alpha[k] - beta) * si;
+        }
+    }
+    q.iter_mut().for_each(|v| *v = -*v);
+    q
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn minimises_rosenbrock_inside_bounds() {
+        let f = |x: &[f64]| -> Result<(f64, Vec<f64>), ()> {
+            let (a, b) = (x[0], x[1]);
+            let v = (1.0 - a).powi(2) + 100.0 * (b - a * a).powi(2);
+            let g = vec![
+                -2.0 * (1.0 - a) - 400.0 * a * (b - a * a),
+                200.0 * (b - a * a),
+            ];
+            Ok((v, g))
+        };
+        let settings = LbfgsSettings {
+            max_iters: 500,
+            ..Default::default()
+        };
+        let m = minimize_bounded(f, &[-1.2, 1.0], &[-5.0, -5.0], &[5.0, 5.0], &settings).unwrap();
+        assert!(
+            (m.x[0] - 1.0).abs() < 1e-4 && (m.x[1] - 1.0).abs() < 1e-4,
+            "{:?}",
+            m
+        );
+    }
+
+    #[test]
+    fn an_active_bound_holds() {
+        // Minimum of (x − 3)² inside [−1, 2] is the bound 2.
+        let f = |x: &[f64]| -> Result<(f64, Vec<f64>), ()> {
+            Ok(((x[0] - 3.0).powi(2), vec![2.0 * (x[0] - 3.0)]))
+        };
+        let m = minimize_bounded(f, &[0.0], &[-1.0], &[2.0], &LbfgsSettings::default()).unwrap();
+        assert!(m.x[0] <= 2.0 && m.x[0] > 1.99, "{:?}", m);
+    }
+}
