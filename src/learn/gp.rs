@@ -20,7 +20,7 @@ use super::points::{Points, sq_dist};
 use super::standardise::Standardiser;
 
 /// How a GP is fitted.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GpSettings {
     pub hyper: HyperSettings,
     /// One kernel for all outputs (true) or one per output.
@@ -61,7 +61,7 @@ pub struct Gp {
 }
 
 /// What a fit did, for logs and reports.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct GpFitReport {
     pub log_likelihoods: Vec<f64>,
     pub evaluations: usize,

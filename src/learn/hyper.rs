@@ -15,7 +15,7 @@ use super::optim::{LbfgsSettings, minimize_bounded};
 use super::points::Points;
 
 /// How hyperparameters are searched.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HyperSettings {
     pub kind: LengthScales,
     /// Points the likelihood is evaluated on (all when fewer).

@@ -9,35 +9,45 @@
 //! (reducer + GP pipelines, the kNN baseline, and later ones that predict
 //! angles themselves) share the [`Method`] trait.
 
+mod basis;
 mod error;
 mod gp;
 mod hyper;
 mod isomap;
 mod kernel;
+mod knn;
 mod likelihood;
 pub(crate) mod linalg;
 mod lle;
+mod method;
+pub mod model;
 mod neighbors;
 
 mod optim;
 mod pca;
 mod points;
 mod reducer;
+mod silhouette;
 mod standardise;
 pub mod synthetic;
 
+pub use basis::Basis;
 pub use error::LearnError;
 pub use gp::{Gp, GpFitReport, GpGroup, GpSettings, Prediction};
 pub use hyper::{HyperFit, HyperSettings, fit_kernel};
 pub use isomap::Isomap;
 pub use kernel::{LengthScales, SeKernel};
+pub use knn::Knn;
 pub use likelihood::log_marginal;
 pub use lle::Lle;
+pub use method::{Method, Pipeline};
+pub use model::{Model, ModelError};
 pub use neighbors::{Neighbor, knn_graph, nearest};
 pub use optim::{LbfgsSettings, Minimum, minimize_bounded};
 pub use pca::{Pca, Randomized};
 pub use points::{Points, sq_dist};
 pub use reducer::{AnyReducer, PcaReducer, Reducer, ReducerKind};
+pub use silhouette::Silhouettes;
 pub use standardise::Standardiser;
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 //! kernel matrix that is not positive definite) as "step too long".
 
 /// Iteration limits and tolerances.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LbfgsSettings {
     pub max_iters: usize,
     /// Pairs of correction vectors kept.

@@ -1,0 +1,79 @@
+//! The interface `eval` compares methods through: fitted on training inputs
+//! (PCA-basis coordinates) and angles, applied to one input at a time in two
+//! timed steps, `transform` (input → latent) and `predict_latent` (latent →
+//! angles ± σ). Reducer + GP pipelines are methods; so is the kNN baseline,
+//! and so are models that predict angles themselves (the shared GPLVM).
+
+use super::error::LearnError;
+use super::gp::{Gp, GpFitReport, GpSettings, Prediction};
+use super::points::Points;
+use super::reducer::{AnyReducer, Reducer};
+
+/// A way of estimating joint angles from basis coordinates.
+pub trait Method {
+    /// The name `eval` reports (`knn`, `pca`, `isomap`, …).
+    fn name(&self) -> String;
+    /// Fits on training inputs `y` (N × basis dims) and angles (N × joints, degrees).
+    fn fit(&mut self, y: &Points, angles: &Points) -> Result<(), LearnError>;
+    /// The latent representation of one input (the out-of-sample mapping).
+    fn transform(&self, y: &[f64]) -> Result<Vec<f64>, LearnError>;
+    /// Angles ± σ (degrees) from a latent point.
+    fn predict_latent(&self, x: &[f64]) -> Result<Prediction, LearnError>;
+    /// Both steps.
+    fn predict(&self, y: &[f64]) -> Result<Prediction, LearnError> {
+        self.predict_latent(&self.transform(y)?)
+    }
+}
+
+/// A reducer followed by GP regression on its embedding.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pipeline {
+    pub reducer: AnyReducer,
+    pub gp: Option<Gp>,
+    pub settings: GpSettings,
+    /// What the last fit did (not stored in model files).
+    pub report: Option<GpFitReport>,
+}
+
+impl Pipeline {
+    /// An unfitted pipeline.
+    pub fn new(reducer: AnyReducer, settings: GpSettings) -> Self {
+        Self {
+            reducer,
+            gp: None,
+            settings,
+            report: None,
+        }
+    }
+
+    fn gp(&self) -> Result<&Gp, LearnError> {
+        self.gp.as_ref().ok_or_else(|| {
+            LearnError::Invalid(format!(
+                "the {} pipeline is used before it was fitted",
+                self.name()
+            ))
+        })
+    }
+}
+
+impl Method for Pipeline {
+    fn name(&self) -> String {
+        self.reducer.kind().name().into()
+    }
+
+    fn fit(&mut self, y: &Points, angles: &Points) -> Result<(), LearnError> {
+        let x = self.reducer.fit(y)?;
+        let (gp, report) = Gp::fit(&x, angles, &self.settings)?;
+        self.gp = Some(gp);
+        self.report = Some(report);
+        Ok(())
+    }
+
+    fn transform(&self, y: &[f64]) -> Result<Vec<f64>, LearnError> {
+        self.reducer.transform(y)
+    }
+
+    fn predict_latent(&self, x: &[f64]) -> Result<Prediction, LearnError> {
+        self.gp()?.predict(x)
+    }
+}

@@ -1,0 +1,351 @@
+//! Encoding of each learned part (basis, reducers, GP, silhouettes, images)
+//! into model-file sections, and decoding with shape checks, so a damaged
+//! section is an error, never a panic or a silently wrong model.
+
+use visroad_camera::GrayImage;
+
+use super::codec::{ReadResult, Reader, Writer};
+use crate::learn::{
+    AnyReducer, Basis, Gp, GpGroup, GpSettings, HyperSettings, Isomap, LbfgsSettings, LengthScales,
+    Lle, Pca, PcaReducer, Pipeline, Points, SeKernel, Silhouettes, Standardiser,
+};
+
+fn check(ok: bool, what: &str) -> ReadResult<()> {
+    if ok {
+        Ok(())
+    } else {
+        Err(format!("{what}: inconsistent sizes"))
+    }
+}
+
+pub fn put_points(w: &mut Writer, p: &Points) {
+    w.usize(p.len());
+    w.usize(p.dim());
+    w.f64s(p.as_slice());
+}
+
+pub fn get_points(r: &mut Reader<'_>, what: &str) -> ReadResult<Points> {
+    let n = r.usize(what)?;
+    let d = r.usize(what)?;
+    let data = r.f64s(what)?;
+    check(n.checked_mul(d) == Some(data.len()), what)?;
+    Ok(Points::new(n, d, data))
+}
+
+fn put_standardiser(w: &mut Writer, s: &Standardiser) {
+    w.f64s(&s.mean);
+    w.f64s(&s.scale);
+}
+
+fn get_standardiser(r: &mut Reader<'_>, what: &str) -> ReadResult<Standardiser> {
+    let mean = r.f64s(what)?;
+    let scale = r.f64s(what)?;
+    check(mean.len() == scale.len(), what)?;
+    Ok(Standardiser { mean, scale })
+}
+
+fn put_kernel(w: &mut Writer, k: &SeKernel) {
+    w.f64s(&k.log_ell);
+    w.f64(k.log_sf2);
+    w.f64(k.log_sn2);
+}
+
+fn get_kernel(r: &mut Reader<'_>) -> ReadResult<SeKernel> {
+    let log_ell = r.f64s("GP kernel length scales")?;
+    check(!log_ell.is_empty(), "GP kernel length scales")?;
+    Ok(SeKernel {
+        log_ell,
+        log_sf2: r.f64("GP kernel")?,
+        log_sn2: r.f64("GP kernel")?,
+    })
+}
+
+fn put_gp(w: &mut Writer, gp: &Gp) {
+    put_standardiser(w, &gp.input);
+    put_standardiser(w, &gp.output);
+    w.usize(gp.groups.len());
+    for g in &gp.groups {
+        w.usize(g.outputs.len());
+        g.outputs.iter().for_each(|&o| w.usize(o));
+        put_kernel(w, &g.kernel);
+        put_points(w, &g.x);
+        put_points(w, &g.alpha);
+        put_points(w, &g.u);
+        w.f64s(&g.p);
+    }
+}
+
+fn get_gp(r: &mut Reader<'_>) -> ReadResult<Gp> {
+    let input = get_standardiser(r, "GP input normalisation")?;
+    let output = get_standardiser(r, "GP output normalisation")?;
+    let n_groups = r.usize("GP groups")?;
+    let mut groups = Vec::with_capacity(n_groups);
+    for _ in 0..n_groups {
+        let n_out = r.usize("GP group outputs")?;
+        let outputs = (0..n_out)
+            .map(|_| r.usize("GP group outputs"))
+            .collect::<ReadResult<Vec<_>>>()?;
+        let kernel = get_kernel(r)?;
+        let x = get_points(r, "GP training inputs")?;
+        let alpha = get_points(r, "GP weights")?;
+        let u = get_points(r, "GP inducing inputs")?;
+        let p = r.f64s("GP variance matrix")?;
+        let q = input.mean.len();
+        check(
+            outputs.iter().all(|&o| o < output.mean.len())
+                && x.dim() == q
+                && u.dim() == q
+                && alpha.len() == x.len()
+                && alpha.dim() == outputs.len()
+                && p.len() == u.len() * u.len()
+                && (kernel.log_ell.len() == 1 || kernel.log_ell.len() == q),
+            "GP group",
+        )?;
+        groups.push(GpGroup {
+            outputs,
+            kernel,
+            x,
+            alpha,
+            u,
+            p,
+        });
+    }
+    Ok(Gp {
+        input,
+        output,
+        groups,
+    })
+}
+
+fn put_settings(w: &mut Writer, s: &GpSettings) {
+    w.u8(match s.hyper.kind {
+        LengthScales::Iso => 0,
+        LengthScales::Ard => 1,
+    });
+    w.usize(s.hyper.subset);
+    w.usize(s.hyper.restarts);
+    w.usize(s.hyper.lbfgs.max_iters);
+    w.usize(s.hyper.lbfgs.memory);
+    w.f64(s.hyper.lbfgs.grad_tol);
+    w.f64(s.hyper.lbfgs.f_tol);
+    w.u8(u8::from(s.shared));
+    w.usize(s.inducing);
+    w.u64(s.seed);
+}
+
+fn get_settings(r: &mut Reader<'_>) -> ReadResult<GpSettings> {
+    let what = "GP settings";
+    let kind = match r.u8(what)? {
+        0 => LengthScales::Iso,
+        1 => LengthScales::Ard,
+        k => return Err(format!("{what}: unknown kernel kind {k}")),
+    };
+    Ok(GpSettings {
+        hyper: HyperSettings {
+            kind,
+            subset: r.usize(what)?,
+            restarts: r.usize(what)?,
+            lbfgs: LbfgsSettings {
+                max_iters: r.usize(what)?,
+                memory: r.usize(what)?,
+                grad_tol: r.f64(what)?,
+                f_tol: r.f64(what)?,
+            },
+        },
+        shared: r.u8(what)? != 0,
+        inducing: r.usize(what)?,
+        seed: r.u64(what)?,
+    })
+}
+
+fn put_reducer(w: &mut Writer, red: &AnyReducer) {
+    match red {
+        AnyReducer::Pca(p) => {
+            w.u8(0);
+            w.usize(p.dims);
+            w.f64s(&p.pca.mean);
+            put_points(w, &p.pca.components);
+            w.f64s(&p.pca.variances);
+        }
+        AnyReducer::Isomap(i) => {
+            w.u8(1);
+            w.usize(i.dims);
+            w.usize(i.k);
+            put_points(w, &i.train);
+            w.f32s(&i.geodesic);
+            put_points(w, &i.projection);
+            w.f64s(&i.col_mean_sq);
+            w.f64(i.grand_mean_sq);
+        }
+        AnyReducer::Lle(l) => {
+            w.u8(2);
+            w.usize(l.dims);
+            w.usize(l.k);
+            w.f64(l.reg);
+            put_points(w, &l.train);
+            put_points(w, &l.embedding);
+        }
+    }
+}
+
+fn get_reducer(r: &mut Reader<'_>) -> ReadResult<AnyReducer> {
+    match r.u8("reducer kind")? {
+        0 => {
+            let dims = r.usize("PCA reducer")?;
+            let mean = r.f64s("PCA reducer mean")?;
+            let components = get_points(r, "PCA reducer components")?;
+            let variances = r.f64s("PCA reducer variances")?;
+            check(
+                components.dim() == mean.len()
+                    && components.len() == dims
+                    && variances.len() == dims,
+                "PCA reducer",
+            )?;
+            Ok(AnyReducer::Pca(PcaReducer {
+                dims,
+                pca: Pca {
+                    mean,
+                    components,
+                    variances,
+                },
+            }))
+        }
+        1 => {
+            let dims = r.usize("Isomap")?;
+            let k = r.usize("Isomap")?;
+            let train = get_points(r, "Isomap training inputs")?;
+            let geodesic = r.f32s("Isomap geodesic distances")?;
+            let projection = get_points(r, "Isomap projection")?;
+            let col_mean_sq = r.f64s("Isomap centring")?;
+            let grand_mean_sq = r.f64("Isomap centring")?;
+            let n = train.len();
+            check(
+                geodesic.len() == n * n
+                    && projection.len() == n
+                    && projection.dim() == dims
+                    && col_mean_sq.len() == n
+                    && k >= 1
+                    && k <= n,
+                "Isomap",
+            )?;
+            Ok(AnyReducer::Isomap(Isomap {
+                dims,
+                k,
+                train,
+                geodesic,
+                projection,
+                col_mean_sq,
+                grand_mean_sq,
+            }))
+        }
+        2 => {
+            let dims = r.usize("LLE")?;
+            let k = r.usize("LLE")?;
+            let reg = r.f64("LLE")?;
+            let train = get_points(r, "LLE training inputs")?;
+            let embedding = get_points(r, "LLE embedding")?;
+            check(
+                embedding.len() == train.len()
+                    && embedding.dim() == dims
+                    && k >= 1
+                    && k <= train.len(),
+                "LLE",
+            )?;
+            Ok(AnyReducer::Lle(Lle {
+                dims,
+                k,
+                reg,
+                train,
+                embedding,
+            }))
+        }
+        k => Err(format!("unknown reducer kind {k}")),
+    }
+}
+
+pub fn put_pipeline(w: &mut Writer, p: &Pipeline) {
+    put_reducer(w, &p.reducer);
+    put_settings(w, &p.settings);
+    match &p.gp {
+        Some(gp) => {
+            w.u8(1);
+            put_gp(w, gp);
+        }
+        None => w.u8(0),
+    }
+}
+
+pub fn get_pipeline(r: &mut Reader<'_>) -> ReadResult<Pipeline> {
+    let reducer = get_reducer(r)?;
+    let settings = get_settings(r)?;
+    let gp = match r.u8("GP present")? {
+        0 => return Err("the pipeline has no fitted GP".into()),
+        _ => get_gp(r)?,
+    };
+    check(
+        gp.input_dim() == crate::learn::Reducer::dim(&reducer),
+        "pipeline (GP input vs reducer output)",
+    )?;
+    Ok(Pipeline {
+        reducer,
+        gp: Some(gp),
+        settings,
+        report: None,
+    })
+}
+
+pub fn put_basis(w: &mut Writer, b: &Basis) {
+    w.f32s(&b.mean);
+    w.f32s(&b.components);
+    w.f64s(&b.variances);
+}
+
+pub fn get_basis(r: &mut Reader<'_>) -> ReadResult<Basis> {
+    let mean = r.f32s("PCA basis mean")?;
+    let components = r.f32s("PCA basis components")?;
+    let variances = r.f64s("PCA basis variances")?;
+    check(
+        components.len() == mean.len() * variances.len(),
+        "PCA basis",
+    )?;
+    Ok(Basis {
+        mean,
+        components,
+        variances,
+    })
+}
+
+pub fn put_silhouettes(w: &mut Writer, s: &Silhouettes) {
+    w.u32(s.width);
+    w.u32(s.height);
+    w.u64s(&s.words);
+}
+
+pub fn get_silhouettes(r: &mut Reader<'_>) -> ReadResult<Silhouettes> {
+    let width = r.u32("silhouettes")?;
+    let height = r.u32("silhouettes")?;
+    let words = r.u64s("silhouette bits")?;
+    let s = Silhouettes {
+        width,
+        height,
+        words,
+    };
+    check(
+        s.words.len() % (2 * s.words_per_image()).max(1) == 0,
+        "silhouettes",
+    )?;
+    Ok(s)
+}
+
+pub fn put_image(w: &mut Writer, img: &GrayImage) {
+    w.u32(img.width());
+    w.u32(img.height());
+    w.bytes(img.pixels());
+}
+
+pub fn get_image(r: &mut Reader<'_>, what: &str) -> ReadResult<GrayImage> {
+    let width = r.u32(what)?;
+    let height = r.u32(what)?;
+    let pixels = r.bytes(what)?.to_vec();
+    GrayImage::from_vec(width, height, pixels).map_err(|e| format!("{what}: {e}"))
+}

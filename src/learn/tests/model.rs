@@ -1,0 +1,157 @@
+//! The model file: round trip, and a clear error for every kind of damage.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use visroad_camera::GrayImage;
+
+use super::random_points;
+use crate::learn::{
+    AnyReducer, Basis, GpSettings, HyperSettings, Isomap, LbfgsSettings, LengthScales, Lle, Method,
+    Model, ModelError, PcaReducer, Pipeline, Points, Randomized, Silhouettes,
+};
+
+fn settings() -> GpSettings {
+    GpSettings {
+        hyper: HyperSettings {
+            kind: LengthScales::Ard,
+            subset: 40,
+            restarts: 1,
+            lbfgs: LbfgsSettings {
+                max_iters: 20,
+                ..Default::default()
+            },
+        },
+        shared: true,
+        inducing: 10,
+        seed: 3,
+    }
+}
+
+/// A small but complete model with the given reducer.
+pub fn small_model(reducer: AnyReducer) -> Model {
+    let n = 60;
+    let feats = random_points(n, 12, 31);
+    let f32s: Vec<f32> = feats.as_slice().iter().map(|&v| v as f32).collect();
+    let sketch = Randomized {
+        oversample: 2,
+        power_iters: 1,
+        seed: 1,
+    };
+    let basis = Basis::fit(&f32s, n, 12, 6, &sketch).unwrap();
+    let y = basis.project_all(&f32s, n).unwrap();
+    let angles = Points::new(
+        n,
+        3,
+        y.rows()
+            .flat_map(|r| [10.0 * r[0], 5.0 * r[1], r[0] * r[1]])
+            .collect(),
+    );
+    let mut pipeline = Pipeline::new(reducer, settings());
+    pipeline.fit(&y, &angles).unwrap();
+    pipeline.report = None;
+    let mut silhouettes = Silhouettes::new(5, 3);
+    let fill: Vec<f32> = (0..15).map(|i| i as f32 / 15.0).collect();
+    for _ in 0..n {
+        silhouettes.push([&fill, &fill], 0.5);
+    }
+    let mut extra = BTreeMap::new();
+    extra.insert(*b"TEST", vec![1, 2, 3]);
+    Model {
+        config_toml: "# config text\n".into(),
+        backgrounds: Some([
+            GrayImage::new(4, 3),
+            GrayImage::from_vec(2, 2, vec![1, 2, 3, 4]).unwrap(),
+        ]),
+        basis,
+        pipeline,
+        nodes: angles,
+        silhouettes,
+        extra,
+    }
+}
+
+#[test]
+fn every_reducer_round_trips_and_predicts_the_same() {
+    for reducer in [
+        AnyReducer::Pca(PcaReducer::new(3)),
+        AnyReducer::Isomap(Isomap::new(3, 8)),
+        AnyReducer::Lle(Lle::new(3, 8, 1e-3)),
+    ] {
+        let model = small_model(reducer);
+        let back = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm")).unwrap();
+        assert_eq!(back, model);
+        let q = vec![0.1; 6];
+        assert_eq!(
+            back.pipeline.predict(&q).unwrap(),
+            model.pipeline.predict(&q).unwrap()
+        );
+    }
+}
+
+#[test]
+fn save_and_load_through_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("m.vrm");
+    let model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    model.save(&path).unwrap();
+    assert_eq!(Model::load(&path).unwrap(), model);
+    let missing = Model::load(&dir.path().join("none.vrm")).unwrap_err();
+    assert!(matches!(missing, ModelError::Io { .. }), "{missing}");
+}
+
+#[test]
+fn damage_of_every_kind_is_a_clear_error() {
+    let bytes = small_model(AnyReducer::Pca(PcaReducer::new(2))).to_bytes();
+    let p = Path::new("m.vrm");
+    let mut flipped = bytes.clone();
+    flipped[bytes.len() / 2] ^= 0x40;
+    let e = Model::from_bytes(&flipped, p).unwrap_err();
+    assert!(
+        matches!(e, ModelError::Checksum { .. }) && e.to_string().contains("m.vrm"),
+        "{e}"
+    );
+    let e = Model::from_bytes(&bytes[..bytes.len() - 100], p).unwrap_err();
+    assert!(
+        matches!(e, ModelError::Truncated { .. }) && e.to_string().contains("truncated"),
+        "{e}"
+    );
+    let e = Model::from_bytes(&bytes[..10], p).unwrap_err();
+    assert!(matches!(e, ModelError::Truncated { .. }), "{e}");
+    let mut other = bytes.clone();
+    other[8..12].copy_from_slice(&7u32.to_le_bytes());
+    let e = Model::from_bytes(&other, p).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ModelError::Version {
+                found: 7,
+                supported: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = Model::from_bytes(b"PNG\x89 not a model at all, no", p).unwrap_err();
+    assert!(
+        matches!(e, ModelError::NotAModel { .. }) && e.to_string().contains("not a visroad model"),
+        "{e}"
+    );
+    let e = Model::from_bytes(&[], p).unwrap_err();
+    assert!(matches!(e, ModelError::NotAModel { .. }), "{e}");
+}
+
+#[test]
+fn a_damaged_section_with_a_valid_checksum_is_refused() {
+    // Shrink the NODE section's row count but fix up the CRC: decoding must notice.
+    let model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    let mut bytes = model.to_bytes();
+    let pos = bytes.windows(4).position(|w| w == b"NODE").unwrap();
+    let rows = pos + 4 + 8;
+    bytes[rows..rows + 8].copy_from_slice(&59u64.to_le_bytes());
+    let body = bytes.len() - 4;
+    let crc = crc32fast::hash(&bytes[..body]);
+    bytes[body..].copy_from_slice(&crc.to_le_bytes());
+    let e = Model::from_bytes(&bytes, Path::new("m.vrm")).unwrap_err();
+    assert!(matches!(e, ModelError::Section { .. }), "{e}");
+}
