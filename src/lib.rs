@@ -12,6 +12,7 @@
 //! - [`dataset`]: the image-folder dataset format and synthesis;
 //! - [`imageio`]: PNG in and out;
 //! - [`learn`]: reducers, GP regression, the model file;
+//! - [`vision`]: frames to silhouettes to the feature vector `y`;
 //! - [`cli`]: the `visroad` command line.
 
 pub mod cli;
@@ -21,3 +22,4 @@ pub mod imageio;
 pub mod kinematics;
 pub mod learn;
 pub mod sim;
+pub mod vision;

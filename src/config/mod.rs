@@ -6,11 +6,13 @@
 mod arm;
 mod camera;
 mod dataset;
+mod learn;
 mod locate;
 mod seeds;
 mod serial;
 mod sim;
 mod validate;
+mod vision;
 
 use std::path::{Path, PathBuf};
 
@@ -19,9 +21,11 @@ use serde::Deserialize;
 pub use arm::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
 pub use dataset::DatasetConfig;
+pub use learn::LearnConfig;
 pub use seeds::Seeds;
 pub use serial::SerialConfig;
 pub use sim::{BoxObstacle, SimConfig};
+pub use vision::{GaussianConfig, PostFilterStep, SubtractorKind, VibeConfig, VisionConfig};
 
 /// The embedded default configuration's text.
 pub const DEFAULT_TOML: &str = include_str!("../../calibration/sim-a465.toml");
@@ -37,6 +41,8 @@ pub struct Config {
     pub serial: SerialConfig,
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
+    pub vision: VisionConfig,
+    pub learn: LearnConfig,
     pub seeds: Seeds,
 }
 

@@ -10,4 +10,14 @@ pub struct Seeds {
     pub dataset: u64,
     /// Simulator sensor noise.
     pub sim_noise: u64,
+    /// Background subtractor models (ViBe's random sampling), one stream per camera.
+    pub vibe: u64,
+    /// Sparse random projection matrices, one stream per camera and stage.
+    pub projection: u64,
+    /// Train/test (and validation) split of `visroad train` and `eval`.
+    pub learn_split: u64,
+    /// Randomized PCA sketch of the training features.
+    pub learn_basis: u64,
+    /// GP hyperparameter subset, restarts and inducing points.
+    pub learn_gp: u64,
 }

@@ -11,6 +11,7 @@
 
 mod basis;
 mod error;
+pub mod features;
 mod gp;
 mod hyper;
 mod isomap;
@@ -20,6 +21,7 @@ mod likelihood;
 pub(crate) mod linalg;
 mod lle;
 mod method;
+pub mod metrics;
 pub mod model;
 mod neighbors;
 
@@ -27,6 +29,7 @@ mod optim;
 mod pca;
 mod points;
 mod reducer;
+pub mod setup;
 mod silhouette;
 mod standardise;
 pub mod synthetic;

@@ -1,0 +1,96 @@
+//! `[learn]`: the reducers, the GP and how training splits and samples data.
+//! Every tuned value here was chosen on a validation split of the training
+//! set (`visroad eval --validation`), never on a test set.
+
+use serde::Deserialize;
+
+use super::validate::{Violation, fail};
+use crate::learn::{LengthScales, ReducerKind};
+
+/// `[learn]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LearnConfig {
+    /// Reducer `visroad train` fits when `--reducer` is not given.
+    pub reducer: ReducerKind,
+    /// Dimension of the reduced space the GP regresses from.
+    pub dims: usize,
+    /// Components of the PCA basis every per-frame computation works in.
+    pub basis_dims: usize,
+    /// Power iterations of the randomized PCA of the training features.
+    pub basis_power_iters: usize,
+    /// Neighbours of the Isomap graph.
+    pub isomap_neighbors: usize,
+    /// Neighbours of LLE and its regulariser (times the local Gram trace).
+    pub lle_neighbors: usize,
+    pub lle_reg: f64,
+    /// Neighbours of the kNN baseline.
+    pub knn_neighbors: usize,
+    /// GP kernel: `iso` (one length scale) or `ard` (one per input).
+    pub kernel: LengthScales,
+    /// One kernel shared by all joints (true) or one per joint.
+    pub shared_hyperparameters: bool,
+    /// Training points the hyperparameters are fitted on (seeded subset).
+    pub hyper_subset: usize,
+    /// Hyperparameter optimisations from different starts.
+    pub hyper_restarts: usize,
+    /// L-BFGS iteration cap per start.
+    pub hyper_max_iters: usize,
+    /// Inducing points of the predictive σ.
+    pub inducing: usize,
+    /// Train/test sizes of the seeded split when the dataset holds at least
+    /// their sum (smaller datasets split 84/16).
+    pub train: usize,
+    pub test: usize,
+    /// Share of the training split held out by `eval --validation`.
+    pub validation_fraction: f64,
+    /// A downscaled cell is part of a stored silhouette when the arm fills at least this share of it.
+    pub silhouette_min_fill: f32,
+}
+
+impl LearnConfig {
+    pub(super) fn validate(&self) -> Result<(), Violation> {
+        if self.dims == 0 || self.dims > self.basis_dims {
+            return fail(
+                "learn.dims",
+                format!("must be between 1 and learn.basis_dims ({}), got {}", self.basis_dims, self.dims),
+            );
+        }
+        if self.basis_dims == 0 || self.basis_dims > 2000 {
+            return fail("learn.basis_dims", format!("must be 1 to 2000, got {}", self.basis_dims));
+        }
+        for (key, v) in [
+            ("learn.isomap_neighbors", self.isomap_neighbors),
+            ("learn.lle_neighbors", self.lle_neighbors),
+            ("learn.knn_neighbors", self.knn_neighbors),
+            ("learn.hyper_subset", self.hyper_subset),
+            ("learn.hyper_restarts", self.hyper_restarts),
+            ("learn.inducing", self.inducing),
+            ("learn.train", self.train),
+            ("learn.test", self.test),
+        ] {
+            if v == 0 {
+                return fail(key, "must be at least 1");
+            }
+        }
+        if self.hyper_subset < 2 {
+            return fail("learn.hyper_subset", "must be at least 2");
+        }
+        if !(self.lle_reg.is_finite() && self.lle_reg > 0.0) {
+            return fail("learn.lle_reg", format!("must be a positive number, got {}", self.lle_reg));
+        }
+        if !(self.validation_fraction > 0.0 && self.validation_fraction < 1.0) {
+            return fail(
+                "learn.validation_fraction",
+                format!("must be between 0 and 1 (exclusive), got {}", self.validation_fraction),
+            );
+        }
+        if !(self.silhouette_min_fill > 0.0 && self.silhouette_min_fill <= 1.0) {
+            return fail(
+                "learn.silhouette_min_fill",
+                format!("must be in (0, 1], got {}", self.silhouette_min_fill),
+            );
+        }
+        Ok(())
+    }
+}
