@@ -5,7 +5,7 @@
 use clap::Subcommand;
 
 use super::Context;
-use super::{bench_sim, bench_vision};
+use super::{bench_model, bench_sim, bench_vision};
 
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
@@ -13,12 +13,15 @@ pub enum BenchCommand {
     Sim(bench_sim::SimBenchArgs),
     /// Vision front end: subtraction, downscale, projection per frame pair on one thread.
     Vision(bench_vision::VisionBenchArgs),
+    /// Model file: load time (checksum included) and per-sample estimation cost.
+    Model(bench_model::ModelBenchArgs),
 }
 
 pub fn run(ctx: &Context, cmd: BenchCommand) -> anyhow::Result<()> {
     match cmd {
         BenchCommand::Sim(args) => bench_sim::run(ctx, args),
         BenchCommand::Vision(args) => bench_vision::run(ctx, args),
+        BenchCommand::Model(args) => bench_model::run(ctx, args),
     }
 }
 

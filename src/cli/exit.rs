@@ -4,6 +4,8 @@
 use crate::config::ConfigError;
 use crate::dataset::DatasetError;
 use crate::imageio::ImageError;
+use crate::learn::ModelError;
+use crate::learn::features::FeatureError;
 use crate::vision::VisionError;
 
 /// An error in what the user asked for (arguments that parse but make no sense).
@@ -30,6 +32,16 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         }
         // Frames of the wrong size or format, corrupt MJPEG: the input's fault.
         if e.is::<VisionError>() {
+            return true;
+        }
+        // A model file that is missing, corrupt or of another version was given by the user.
+        if let Some(m) = e.downcast_ref::<ModelError>() {
+            return !matches!(m, ModelError::Write { .. });
+        }
+        if matches!(
+            e.downcast_ref::<FeatureError>(),
+            Some(FeatureError::NoMasks { .. })
+        ) {
             return true;
         }
         if let Some(i) = e.downcast_ref::<ImageError>() {

@@ -3,13 +3,18 @@
 //! input, 1 runtime failure).
 
 mod bench_cmd;
+mod bench_model;
 mod bench_sim;
 mod bench_vision;
 mod dataset_cmd;
+mod estimate_cmd;
+mod eval_cmd;
 mod exit;
+mod learn_data;
 mod progress;
 mod silhouettes_cmd;
 mod sim_cmd;
+mod train_cmd;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -47,6 +52,12 @@ enum Command {
     /// Background subtraction over a dataset: writes the masks, scores them
     /// against the ground truth.
     Silhouettes(silhouettes_cmd::SilhouettesArgs),
+    /// Fit the PCA basis, a reducer and the GP on a labelled dataset; write a model file.
+    Train(train_cmd::TrainArgs),
+    /// Accuracy of methods or of a model on held-out data (the report's Table 3.1).
+    Eval(eval_cmd::EvalArgs),
+    /// Joint angles ± σ from one image pair through a model.
+    Estimate(estimate_cmd::EstimateArgs),
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
@@ -55,6 +66,8 @@ enum Command {
 /// What every subcommand gets: the loaded configuration and output settings.
 pub struct Context {
     pub config: Config,
+    /// The configuration's TOML text, as loaded (stored in model files).
+    pub config_text: String,
     pub quiet: bool,
 }
 
@@ -74,14 +87,22 @@ pub fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     let config = Config::load(cli.config.as_deref())?;
+    let config_text = match &cli.config {
+        Some(p) => std::fs::read_to_string(p)?,
+        None => crate::config::DEFAULT_TOML.to_string(),
+    };
     let ctx = Context {
         config,
+        config_text,
         quiet: cli.quiet,
     };
     match cli.command {
         Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
         Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
         Command::Silhouettes(args) => silhouettes_cmd::run(&ctx, args),
+        Command::Train(args) => train_cmd::run(&ctx, args),
+        Command::Eval(args) => eval_cmd::run(&ctx, args),
+        Command::Estimate(args) => estimate_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
     }
 }

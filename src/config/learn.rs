@@ -53,11 +53,17 @@ impl LearnConfig {
         if self.dims == 0 || self.dims > self.basis_dims {
             return fail(
                 "learn.dims",
-                format!("must be between 1 and learn.basis_dims ({}), got {}", self.basis_dims, self.dims),
+                format!(
+                    "must be between 1 and learn.basis_dims ({}), got {}",
+                    self.basis_dims, self.dims
+                ),
             );
         }
         if self.basis_dims == 0 || self.basis_dims > 2000 {
-            return fail("learn.basis_dims", format!("must be 1 to 2000, got {}", self.basis_dims));
+            return fail(
+                "learn.basis_dims",
+                format!("must be 1 to 2000, got {}", self.basis_dims),
+            );
         }
         for (key, v) in [
             ("learn.isomap_neighbors", self.isomap_neighbors),
@@ -77,12 +83,18 @@ impl LearnConfig {
             return fail("learn.hyper_subset", "must be at least 2");
         }
         if !(self.lle_reg.is_finite() && self.lle_reg > 0.0) {
-            return fail("learn.lle_reg", format!("must be a positive number, got {}", self.lle_reg));
+            return fail(
+                "learn.lle_reg",
+                format!("must be a positive number, got {}", self.lle_reg),
+            );
         }
         if !(self.validation_fraction > 0.0 && self.validation_fraction < 1.0) {
             return fail(
                 "learn.validation_fraction",
-                format!("must be between 0 and 1 (exclusive), got {}", self.validation_fraction),
+                format!(
+                    "must be between 0 and 1 (exclusive), got {}",
+                    self.validation_fraction
+                ),
             );
         }
         if !(self.silhouette_min_fill > 0.0 && self.silhouette_min_fill <= 1.0) {

@@ -49,7 +49,9 @@ impl FeatureSet {
 
     /// The rows `idx`, in that order.
     pub fn select_rows(&self, idx: &[usize]) -> Vec<f32> {
-        idx.iter().flat_map(|&k| self.row(k).iter().copied()).collect()
+        idx.iter()
+            .flat_map(|&k| self.row(k).iter().copied())
+            .collect()
     }
 }
 
@@ -65,7 +67,12 @@ pub enum FeatureError {
 }
 
 /// Runs the front end over every pair of `ds` (`progress(k)` after pair k).
-pub fn compute(cfg: &Config, ds: &Dataset, source: Source, progress: &dyn Fn(usize)) -> Result<FeatureSet, FeatureError> {
+pub fn compute(
+    cfg: &Config,
+    ds: &Dataset,
+    source: Source,
+    progress: &dyn Fn(usize),
+) -> Result<FeatureSet, FeatureError> {
     if source == Source::Masks && !ds.has_masks() {
         return Err(FeatureError::NoMasks {
             path: ds.root().to_path_buf(),
@@ -96,7 +103,8 @@ pub fn compute(cfg: &Config, ds: &Dataset, source: Source, progress: &dyn Fn(usi
             }
         };
         out.features.extend_from_slice(&y);
-        out.silhouettes.push(fe.last_downscaled(), cfg.learn.silhouette_min_fill);
+        out.silhouettes
+            .push(fe.last_downscaled(), cfg.learn.silhouette_min_fill);
         progress(k + 1);
     }
     Ok(out)
@@ -116,7 +124,7 @@ pub fn cache_key(cfg: &Config, ds: &Dataset, source: Source) -> Result<u64, Feat
     let csv = ds.root().join(JOINTS_CSV);
     let labels = std::fs::read(&csv).map_err(|source| DatasetError::Io { path: csv, source })?;
     let text = format!(
-        "{CACHE_MAGIC:?}|{source:?}|{:?}|{:?}|{}|{}|{}|{}",
+        "{CACHE_MAGIC:?}|{source:?}|{:?}|{:?}|{}|{}|{}|{}|{}",
         cfg.vision,
         cfg.cameras,
         cfg.seeds.vibe,
@@ -125,11 +133,16 @@ pub fn cache_key(cfg: &Config, ds: &Dataset, source: Source) -> Result<u64, Feat
         ds.has_background(),
         ds.len()
     );
-    Ok(fnv1a(&labels, fnv1a(text.as_bytes(), 0xcbf2_9ce4_8422_2325)))
+    Ok(fnv1a(
+        &labels,
+        fnv1a(text.as_bytes(), 0xcbf2_9ce4_8422_2325),
+    ))
 }
 
 fn cache_path(ds: &Dataset, key: u64) -> PathBuf {
-    ds.root().join(".visroad-cache").join(format!("features-{key:016x}.bin"))
+    ds.root()
+        .join(".visroad-cache")
+        .join(format!("features-{key:016x}.bin"))
 }
 
 fn encode(set: &FeatureSet, key: u64) -> Vec<u8> {
@@ -171,7 +184,11 @@ fn decode(bytes: &[u8], key: u64) -> Result<FeatureSet, String> {
         features,
         silhouettes,
     };
-    if dim == 0 || set.features.len() % dim != 0 || set.silhouettes.len() != set.len() || !r.is_done() {
+    if dim == 0
+        || set.features.len() % dim != 0
+        || set.silhouettes.len() != set.len()
+        || !r.is_done()
+    {
         return Err("inconsistent sizes".into());
     }
     Ok(set)
@@ -190,8 +207,12 @@ pub fn cached(
     if let Ok(bytes) = std::fs::read(&path) {
         match decode(&bytes, key) {
             Ok(set) if set.len() == ds.len() => return Ok((set, true)),
-            Ok(_) => tracing::warn!(path = %path.display(), "feature cache has the wrong number of pairs; recomputing"),
-            Err(e) => tracing::warn!(path = %path.display(), error = %e, "feature cache unusable; recomputing"),
+            Ok(_) => {
+                tracing::warn!(path = %path.display(), "feature cache has the wrong number of pairs; recomputing")
+            }
+            Err(e) => {
+                tracing::warn!(path = %path.display(), error = %e, "feature cache unusable; recomputing")
+            }
         }
     }
     let set = compute(cfg, ds, source, progress)?;
@@ -226,7 +247,11 @@ mod tests {
         };
         let bytes = encode(&set, 42);
         assert_eq!(decode(&bytes, 42).unwrap(), set);
-        assert!(decode(&bytes, 43).unwrap_err().contains("another configuration"));
+        assert!(
+            decode(&bytes, 43)
+                .unwrap_err()
+                .contains("another configuration")
+        );
         let mut bad = bytes.clone();
         bad[20] ^= 1;
         assert!(decode(&bad, 42).unwrap_err().contains("checksum"));

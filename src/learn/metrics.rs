@@ -16,13 +16,19 @@ pub struct MethodReport {
     pub per_joint_mean_deg: Vec<f64>,
     pub coverage_1sigma: f64,
     pub coverage_2sigma: f64,
-    pub fit_s: f64,
+    /// Reducer + GP (or kNN) fitting time; null for a loaded model.
+    pub fit_s: Option<f64>,
     pub transform_us_per_sample: f64,
     pub predict_us_per_sample: f64,
 }
 
 /// Errors of predictions `pred` (with `sigma`) against `truth`, all N × joints row-major.
-pub fn summarize(name: &str, truth: &[Vec<f64>], pred: &[Vec<f64>], sigma: &[Vec<f64>]) -> MethodReport {
+pub fn summarize(
+    name: &str,
+    truth: &[Vec<f64>],
+    pred: &[Vec<f64>],
+    sigma: &[Vec<f64>],
+) -> MethodReport {
     let joints = truth.first().map_or(0, Vec::len);
     let mut all = Vec::new();
     let mut per_joint = vec![0.0; joints];
@@ -45,10 +51,13 @@ pub fn summarize(name: &str, truth: &[Vec<f64>], pred: &[Vec<f64>], sigma: &[Vec
         min_deg: all.iter().copied().fold(f64::INFINITY, f64::min),
         max_deg: all.iter().copied().fold(0.0, f64::max),
         std_deg: var.sqrt(),
-        per_joint_mean_deg: per_joint.iter().map(|s| s / truth.len().max(1) as f64).collect(),
+        per_joint_mean_deg: per_joint
+            .iter()
+            .map(|s| s / truth.len().max(1) as f64)
+            .collect(),
         coverage_1sigma: in1 as f64 / n,
         coverage_2sigma: in2 as f64 / n,
-        fit_s: 0.0,
+        fit_s: None,
         transform_us_per_sample: 0.0,
         predict_us_per_sample: 0.0,
     }

@@ -27,6 +27,7 @@ mod neighbors;
 
 mod optim;
 mod pca;
+pub mod plots;
 mod points;
 mod reducer;
 pub mod setup;

@@ -96,7 +96,10 @@ pub fn method(cfg: &Config, name: &str) -> Result<Box<dyn Method>, LearnError> {
             )));
         }
     };
-    Ok(Box::new(Pipeline::new(reducer(cfg, kind), gp_settings(cfg))))
+    Ok(Box::new(Pipeline::new(
+        reducer(cfg, kind),
+        gp_settings(cfg),
+    )))
 }
 
 #[cfg(test)]

@@ -1,0 +1,74 @@
+//! `visroad estimate`: joint angles ± one standard deviation from one image
+//! pair, through a trained model (front end initialised from the model's
+//! stored background frames, then basis, reducer and GP).
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use clap::Args;
+
+use super::Context;
+use super::exit::BadInput;
+use crate::config::{Config, ConfigSource};
+use crate::imageio;
+use crate::learn::{Method, Model};
+use crate::vision::Frontend;
+
+#[derive(Debug, Args)]
+pub struct EstimateArgs {
+    /// Trained model file (`visroad train --out`).
+    #[arg(long, value_name = "FILE")]
+    model: PathBuf,
+    /// The frame pair: camera 0 then camera 1 (PNG).
+    #[arg(long, num_args = 2, value_names = ["CAM0", "CAM1"])]
+    images: Vec<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(_ctx: &Context, args: EstimateArgs) -> anyhow::Result<()> {
+    let model = Model::load(&args.model)?;
+    let cfg = Config::from_toml(&model.config_toml, ConfigSource::File(args.model.clone()))
+        .with_context(|| format!("the configuration stored in model {}", args.model.display()))?;
+    let Some(bg) = &model.backgrounds else {
+        return Err(BadInput(format!(
+            "model {} has no background frames, so one pair cannot be segmented: train it on a dataset with background/",
+            args.model.display()
+        ))
+        .into());
+    };
+    let pair = [
+        imageio::read_gray(&args.images[0])?,
+        imageio::read_gray(&args.images[1])?,
+    ];
+    let mut fe = Frontend::new(&cfg, Some([&bg[0], &bg[1]]))?;
+    let y = fe.features([&pair[0], &pair[1]]).with_context(|| {
+        format!(
+            "images {} and {}",
+            args.images[0].display(),
+            args.images[1].display()
+        )
+    })?;
+    let p = model.pipeline.predict(&model.basis.project(&y)?)?;
+    let names: Vec<String> = cfg
+        .arm
+        .learned
+        .iter()
+        .map(|&i| cfg.arm.joints[i].name.clone())
+        .collect();
+    if args.json {
+        let v = serde_json::json!({
+            "joints": names,
+            "angles_deg": p.mean,
+            "sigma_deg": p.sigma,
+            "method": model.pipeline.name(),
+        });
+        println!("{v}");
+    } else {
+        for ((n, m), s) in names.iter().zip(&p.mean).zip(&p.sigma) {
+            println!("{n:>10}  {m:8.3} ± {s:.3} deg");
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,173 @@
+//! PNG plots of an evaluation (plotters, bitmap backend): predicted against
+//! true angles per joint over the test points (the report's Fig. 3.6–3.8)
+//! and the mean error of every method per joint (Fig. 3.9). Text uses an
+//! embedded DejaVu Sans Mono (see `assets/fonts/`), so no system font
+//! library is needed.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+
+use super::metrics::MethodReport;
+
+static FONT: Once = Once::new();
+
+/// A plot could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write plot {path}: {message}")]
+pub struct PlotError {
+    pub path: String,
+    pub message: String,
+}
+
+fn font() {
+    FONT.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../../assets/fonts/DejaVuSansMono.ttf");
+        if register_font("sans-serif", FontStyle::Normal, bytes).is_err() {
+            tracing::warn!("embedded plot font rejected: plots will have no text");
+        }
+    });
+}
+
+fn err(path: &Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+/// One panel per joint: true angle (line) and prediction (dots) over the test points.
+pub fn predicted_vs_truth(
+    path: &Path,
+    method: &str,
+    joints: &[String],
+    truth: &[Vec<f64>],
+    pred: &[Vec<f64>],
+) -> Result<(), PlotError> {
+    font();
+    let n_j = joints.len().max(1);
+    let root = BitMapBackend::new(path, (1200, 320 * n_j as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    for (j, area) in root.split_evenly((n_j, 1)).iter().enumerate() {
+        let vals = truth.iter().map(|t| t[j]).chain(pred.iter().map(|p| p[j]));
+        let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        let pad = ((hi - lo) * 0.05).max(1.0);
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!("{method}: {} (deg), true vs predicted", joints[j]),
+                ("sans-serif", 18),
+            )
+            .margin(8)
+            .x_label_area_size(28)
+            .y_label_area_size(48)
+            .build_cartesian_2d(0usize..truth.len().max(1), (lo - pad)..(hi + pad))
+            .map_err(|e| err(path, e))?;
+        chart
+            .configure_mesh()
+            .x_desc("test point")
+            .draw()
+            .map_err(|e| err(path, e))?;
+        chart
+            .draw_series(LineSeries::new(
+                truth.iter().enumerate().map(|(i, t)| (i, t[j])),
+                BLUE.stroke_width(2),
+            ))
+            .map_err(|e| err(path, e))?
+            .label("true")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLUE));
+        chart
+            .draw_series(
+                pred.iter()
+                    .enumerate()
+                    .map(|(i, p)| Circle::new((i, p[j]), 2, RED.filled())),
+            )
+            .map_err(|e| err(path, e))?
+            .label("predicted")
+            .legend(|(x, y)| Circle::new((x + 8, y), 3, RED.filled()));
+        chart
+            .configure_series_labels()
+            .background_style(WHITE)
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(path, e))?;
+    }
+    root.present().map_err(|e| err(path, e))
+}
+
+/// Grouped bars: mean absolute error per joint (and overall) for each method.
+pub fn error_comparison(
+    path: &Path,
+    reports: &[MethodReport],
+    joints: &[String],
+) -> Result<(), PlotError> {
+    font();
+    let root = BitMapBackend::new(path, (1000, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let groups = joints.len() + 1;
+    let top = reports
+        .iter()
+        .flat_map(|r| r.per_joint_mean_deg.iter().copied().chain([r.mean_deg]))
+        .fold(0.0f64, f64::max)
+        .max(1e-3)
+        * 1.15;
+    let slots = reports.len() * (groups + 1);
+    let mut chart = ChartBuilder::on(&root)
+        .caption("mean absolute error per joint (deg)", ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0f64..slots.max(1) as f64, 0f64..top)
+        .map_err(|e| err(path, e))?;
+    let names: Vec<&str> = reports.iter().map(|r| r.name.as_str()).collect();
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(reports.len().max(1) * 2 + 1)
+        .x_label_formatter(&|x| {
+            let slot = (*x / (groups + 1) as f64).floor() as usize;
+            if (x - (slot * (groups + 1)) as f64 - groups as f64 / 2.0).abs() < 1.0 {
+                names.get(slot).map_or(String::new(), |s| s.to_string())
+            } else {
+                String::new()
+            }
+        })
+        .draw()
+        .map_err(|e| err(path, e))?;
+    let colour = |g: usize| Palette99::pick(g).to_rgba();
+    for (m, r) in reports.iter().enumerate() {
+        let vals = r.per_joint_mean_deg.iter().copied().chain([r.mean_deg]);
+        for (g, v) in vals.enumerate() {
+            let x0 = (m * (groups + 1) + g) as f64 + 0.5;
+            chart
+                .draw_series([Rectangle::new(
+                    [(x0, 0.0), (x0 + 0.9, v)],
+                    colour(g).filled(),
+                )])
+                .map_err(|e| err(path, e))?;
+        }
+    }
+    for g in 0..groups {
+        let label = joints
+            .get(g)
+            .cloned()
+            .unwrap_or_else(|| "all joints".into());
+        chart
+            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
+            .map_err(|e| err(path, e))?
+            .label(label)
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour(g).filled())
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(path, e))?;
+    root.present().map_err(|e| err(path, e))
+}
