@@ -11,6 +11,7 @@
 //! - [`sim`]: the simulator (rendered camera views, motion profiles);
 //! - [`dataset`]: the image-folder dataset format and synthesis;
 //! - [`imageio`]: PNG in and out;
+//! - [`learn`]: reducers, GP regression, the model file;
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
 //! - [`cli`]: the `visroad` command line.
 
@@ -19,5 +20,6 @@ pub mod config;
 pub mod dataset;
 pub mod imageio;
 pub mod kinematics;
+pub mod learn;
 pub mod sim;
 pub mod vision;

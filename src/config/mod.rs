@@ -7,6 +7,7 @@ mod arm;
 mod camera;
 mod crs;
 mod dataset;
+mod learn;
 mod locate;
 mod seeds;
 mod serial;
@@ -25,6 +26,7 @@ pub use crs::{
     EstopOutputConfig, PromptConfig,
 };
 pub use dataset::DatasetConfig;
+pub use learn::LearnConfig;
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, SimConfig};
@@ -46,6 +48,7 @@ pub struct Config {
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
     pub vision: VisionConfig,
+    pub learn: LearnConfig,
     pub seeds: Seeds,
 }
 

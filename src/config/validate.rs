@@ -45,6 +45,7 @@ impl Config {
         self.validate_sim()?;
         self.validate_dataset()?;
         self.vision.validate(&self.cameras[0])?;
+        self.learn.validate()?;
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
         }
