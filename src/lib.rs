@@ -12,10 +12,12 @@
 //! - [`dataset`]: the image-folder dataset format and synthesis;
 //! - [`imageio`]: PNG in and out;
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
+//! - [`daemon`]: the online daemon (threads, IPC, supervision);
 //! - [`cli`]: the `visroad` command line.
 
 pub mod cli;
 pub mod config;
+pub mod daemon;
 pub mod dataset;
 pub mod imageio;
 pub mod kinematics;

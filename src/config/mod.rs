@@ -5,6 +5,7 @@
 
 mod arm;
 mod camera;
+mod daemon;
 mod dataset;
 mod locate;
 mod seeds;
@@ -19,6 +20,7 @@ use serde::Deserialize;
 
 pub use arm::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
+pub use daemon::DaemonConfig;
 pub use dataset::DatasetConfig;
 pub use seeds::Seeds;
 pub use serial::SerialConfig;
@@ -41,6 +43,7 @@ pub struct Config {
     pub dataset: DatasetConfig,
     pub vision: VisionConfig,
     pub seeds: Seeds,
+    pub daemon: DaemonConfig,
 }
 
 /// Where a configuration came from, for messages.

@@ -42,8 +42,36 @@ impl Config {
         self.validate_sim()?;
         self.validate_dataset()?;
         self.vision.validate(&self.cameras[0])?;
+        self.validate_daemon()?;
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
+        }
+        Ok(())
+    }
+
+    fn validate_daemon(&self) -> Result<(), Violation> {
+        let d = &self.daemon;
+        let p = &d.ipc_prefix;
+        if p.is_empty()
+            || p.len() > 64
+            || !p
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+        {
+            return fail(
+                "daemon.ipc_prefix",
+                format!("`{p}`: expected 1 to 64 letters, digits, `_` or `-`"),
+            );
+        }
+        for (key, v) in [
+            ("daemon.max_goal_sigma_deg", d.max_goal_sigma_deg),
+            ("daemon.divergence_deg", d.divergence_deg),
+            ("daemon.divergence_s", d.divergence_s),
+            ("daemon.estimate_stale_s", d.estimate_stale_s),
+            ("daemon.position_fresh_s", d.position_fresh_s),
+            ("daemon.heartbeat_max_age_s", d.heartbeat_max_age_s),
+        ] {
+            positive(key, v)?;
         }
         Ok(())
     }

@@ -2,6 +2,17 @@
 //! from an untrusted peer, so each enum converts with `TryFrom<u32>` and an
 //! unknown value is an error, never a guess.
 
+/// A code that travels as a `u32`.
+pub trait WireCode: TryFrom<u32, Error = u32> + Copy {
+    /// The value's name, for logs and printed output.
+    fn name(self) -> &'static str;
+
+    /// The name of `code`, or `unknown N` for a value this version does not know.
+    fn describe(code: u32) -> String {
+        Self::try_from(code).map_or_else(|c| format!("unknown {c}"), |v| v.name().to_string())
+    }
+}
+
 macro_rules! wire_enum {
     ($(#[$m:meta])* $name:ident { $($(#[$vm:meta])* $variant:ident = $value:expr),+ $(,)? }) => {
         $(#[$m])*
@@ -22,6 +33,12 @@ macro_rules! wire_enum {
             /// The value's name, for logs and printed output.
             pub fn name(self) -> &'static str {
                 match self { $(Self::$variant => stringify!($variant)),+ }
+            }
+        }
+
+        impl WireCode for $name {
+            fn name(self) -> &'static str {
+                $name::name(self)
             }
         }
     };

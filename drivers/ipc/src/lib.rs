@@ -13,6 +13,7 @@ mod services;
 
 pub use codes::{
     AbortReason, ArmState, CameraState, GoalEvent, GoalKind, Mode, PixelCode, RejectReason,
+    WireCode,
 };
 pub use goal::{GoalLimits, ValidGoal, validate_goal};
 pub use messages::{

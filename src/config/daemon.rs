@@ -1,0 +1,27 @@
+//! How the daemon runs: its model, its IPC domain, and the thresholds of
+//! goal acceptance and supervision.
+
+use serde::Deserialize;
+
+/// `[daemon]`
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DaemonConfig {
+    /// The trained model file (`visroad train --out`); `--model` overrides it.
+    pub model: String,
+    /// iceoryx2 prefix: only processes with the same prefix see each other,
+    /// so dry runs and tests use their own.
+    pub ipc_prefix: String,
+    /// Image goals whose estimate has a larger σ on any joint are rejected (`Uncertain`).
+    pub max_goal_sigma_deg: f64,
+    /// The visual estimate and the controller's position may differ by this much…
+    pub divergence_deg: f64,
+    /// …for at most this long before the arm is halted (`Diverged`).
+    pub divergence_s: f64,
+    /// No estimate for this long while moving means the cameras are lost.
+    pub estimate_stale_s: f64,
+    /// A position reading older than this is not fresh enough to plan from.
+    pub position_fresh_s: f64,
+    /// The systemd watchdog is fed only while every thread beat within this time.
+    pub heartbeat_max_age_s: f64,
+}
