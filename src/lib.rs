@@ -13,10 +13,12 @@
 //! - [`imageio`]: PNG in and out;
 //! - [`learn`]: reducers, GP regression, the model file;
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
+//! - [`daemon`]: the online daemon (threads, IPC, supervision);
 //! - [`cli`]: the `visroad` command line.
 
 pub mod cli;
 pub mod config;
+pub mod daemon;
 pub mod dataset;
 pub mod imageio;
 pub mod kinematics;

@@ -6,6 +6,7 @@
 mod arm;
 mod camera;
 mod crs;
+mod daemon;
 mod dataset;
 mod learn;
 mod locate;
@@ -25,6 +26,7 @@ pub use crs::{
     AciConfig, AciReplyConfig, CompletionConfig, CouplingConfig, CrsConfig, CrsSimConfig,
     EstopOutputConfig, PromptConfig,
 };
+pub use daemon::DaemonConfig;
 pub use dataset::DatasetConfig;
 pub use learn::LearnConfig;
 pub use seeds::Seeds;
@@ -50,6 +52,7 @@ pub struct Config {
     pub vision: VisionConfig,
     pub learn: LearnConfig,
     pub seeds: Seeds,
+    pub daemon: DaemonConfig,
 }
 
 /// Where a configuration came from, for messages.
