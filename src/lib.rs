@@ -11,15 +11,19 @@
 //! - [`sim`]: the simulator (rendered camera views, motion profiles);
 //! - [`dataset`]: the image-folder dataset format and synthesis;
 //! - [`imageio`]: PNG in and out;
+//! - [`learn`]: reducers, GP regression, the model file;
 //! - [`record`]: MCAP recordings (write, read, play back, convert to datasets);
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
+//! - [`daemon`]: the online daemon (threads, IPC, supervision);
 //! - [`cli`]: the `visroad` command line.
 
 pub mod cli;
 pub mod config;
+pub mod daemon;
 pub mod dataset;
 pub mod imageio;
 pub mod kinematics;
+pub mod learn;
 pub mod record;
 pub mod sim;
 pub mod vision;

@@ -6,6 +6,8 @@ use visroad_camera::FrameError;
 use crate::config::ConfigError;
 use crate::dataset::DatasetError;
 use crate::imageio::ImageError;
+use crate::learn::ModelError;
+use crate::learn::features::FeatureError;
 use crate::record::{ConvertError, RecordError};
 use crate::vision::VisionError;
 
@@ -59,8 +61,21 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         if e.is::<ConfigError>() {
             return true;
         }
+        if let Some(a) = e.downcast_ref::<visroad_crs::ArmError>() {
+            return a.is_bad_input();
+        }
         // Frames of the wrong size or format, corrupt MJPEG: the input's fault.
         if e.is::<VisionError>() {
+            return true;
+        }
+        // A model file that is missing, corrupt or of another version was given by the user.
+        if let Some(m) = e.downcast_ref::<ModelError>() {
+            return !matches!(m, ModelError::Write { .. });
+        }
+        if matches!(
+            e.downcast_ref::<FeatureError>(),
+            Some(FeatureError::NoMasks { .. })
+        ) {
             return true;
         }
         if let Some(i) = e.downcast_ref::<ImageError>() {

@@ -2,17 +2,27 @@
 //! the mapping of failures to exit codes (0 success, 2 bad usage or bad
 //! input, 1 runtime failure).
 
+mod arm_cmd;
+mod arm_setup;
 mod bench_cmd;
+mod bench_model;
 mod bench_sim;
 mod bench_vision;
 mod cameras_cmd;
+pub mod cpu_clock;
 mod dataset_cmd;
 mod devices;
+mod estimate_cmd;
+mod eval_cmd;
 mod exit;
+mod learn_data;
 mod progress;
 mod record_cmd;
 mod silhouettes_cmd;
 mod sim_cmd;
+mod sim_controller;
+mod train_cmd;
+mod waypoints_csv;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -50,9 +60,17 @@ enum Command {
     /// Background subtraction over a dataset: writes the masks, scores them
     /// against the ground truth.
     Silhouettes(silhouettes_cmd::SilhouettesArgs),
+    /// Fit the PCA basis, a reducer and the GP on a labelled dataset; write a model file.
+    Train(train_cmd::TrainArgs),
+    /// Accuracy of methods or of a model on held-out data (the report's Table 3.1).
+    Eval(eval_cmd::EvalArgs),
+    /// Joint angles ± σ from one image pair through a model.
+    Estimate(estimate_cmd::EstimateArgs),
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
+    /// Bring-up of the CRS arm controller over its serial port.
+    Arm(arm_cmd::ArmArgs),
     /// The V4L2 cameras of this machine.
     #[command(subcommand)]
     Cameras(cameras_cmd::CamerasCommand),
@@ -97,7 +115,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
         Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
         Command::Silhouettes(args) => silhouettes_cmd::run(&ctx, args),
+        Command::Train(args) => train_cmd::run(&ctx, args),
+        Command::Eval(args) => eval_cmd::run(&ctx, args),
+        Command::Estimate(args) => estimate_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
+        Command::Arm(args) => arm_cmd::run(&ctx, args),
         Command::Cameras(cmd) => cameras_cmd::run(&ctx, cmd),
         Command::Record(args) => record_cmd::run(&ctx, args),
     }
@@ -117,6 +139,21 @@ fn init_logging(verbose: u8, quiet: bool) {
         .with_writer(std::io::stderr)
         .with_target(false)
         .init();
+}
+
+/// Checks that `angles` holds one value per learned joint; the error names
+/// `what` (the argument or file row) and the learned joints.
+pub fn check_learned_count(cfg: &Config, angles: &[f64], what: &str) -> Result<(), exit::BadInput> {
+    let names: Vec<&str> = cfg.arm.learned_joints().map(|j| j.name.as_str()).collect();
+    if angles.len() == names.len() {
+        return Ok(());
+    }
+    Err(exit::BadInput(format!(
+        "{what} has {} angles; expected {} ({})",
+        angles.len(),
+        names.len(),
+        names.join(",")
+    )))
 }
 
 /// Comma-separated degrees such as `10,20,-30`, as given on the command line.

@@ -33,13 +33,17 @@ pub struct RecordArgs {
     devices: DeviceArgs,
 }
 
-/// Set by SIGINT/SIGTERM; a second signal ends the process at once.
-fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+/// Set by the first Ctrl-C, so the file is finished; a second one exits at once.
+pub(super) fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
-    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register_conditional_shutdown(sig, 1, flag.clone())?;
-        signal_hook::flag::register(sig, flag.clone())?;
-    }
+    let set = flag.clone();
+    ctrlc::set_handler(move || {
+        if set.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("stopping (Ctrl-C again to exit at once)");
+    })
+    .context("installing the Ctrl-C handler")?;
     Ok(flag)
 }
 

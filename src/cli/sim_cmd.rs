@@ -6,7 +6,8 @@ use anyhow::Context as _;
 use clap::{Args, Subcommand};
 
 use super::exit::BadInput;
-use super::{Angles, Context};
+use super::sim_controller;
+use super::{Angles, Context, check_learned_count};
 use crate::imageio;
 use crate::kinematics::collision;
 use crate::sim::Renderer;
@@ -15,6 +16,9 @@ use crate::sim::Renderer;
 pub enum SimCommand {
     /// Render both camera views and the arm's silhouettes at given joint angles.
     Render(RenderArgs),
+    /// Run a simulated CRS controller on a pseudo-terminal: prints the
+    /// slave path (/dev/pts/N) on the first line, then runs until interrupted.
+    Controller(sim_controller::ControllerArgs),
 }
 
 #[derive(Debug, Args)]
@@ -33,22 +37,14 @@ pub struct RenderArgs {
 pub fn run(ctx: &Context, cmd: SimCommand) -> anyhow::Result<()> {
     match cmd {
         SimCommand::Render(args) => render(ctx, args),
+        SimCommand::Controller(args) => sim_controller::run(ctx, args),
     }
 }
 
 fn render(ctx: &Context, args: RenderArgs) -> anyhow::Result<()> {
     let cfg = &ctx.config;
     let joints = &args.joints.0;
-    let names: Vec<&str> = cfg.arm.learned_joints().map(|j| j.name.as_str()).collect();
-    if joints.len() != names.len() {
-        return Err(BadInput(format!(
-            "--joints has {} angles; expected {} ({})",
-            joints.len(),
-            names.len(),
-            names.join(",")
-        ))
-        .into());
-    }
+    check_learned_count(cfg, joints, "--joints")?;
     for (j, (&a, joint)) in joints.iter().zip(cfg.arm.learned_joints()).enumerate() {
         let [lo, hi] = joint.limits_deg;
         if a < lo || a > hi {

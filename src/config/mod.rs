@@ -6,7 +6,10 @@
 mod arm;
 mod camera;
 mod capture;
+mod crs;
+mod daemon;
 mod dataset;
+mod learn;
 mod locate;
 mod record;
 mod seeds;
@@ -22,10 +25,16 @@ use serde::Deserialize;
 pub use arm::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
 pub use capture::{CaptureConfig, CaptureFormat};
+pub use crs::{
+    AciConfig, AciReplyConfig, CompletionConfig, CouplingConfig, CrsConfig, CrsSimConfig,
+    EstopOutputConfig, PromptConfig,
+};
+pub use daemon::DaemonConfig;
 pub use dataset::DatasetConfig;
+pub use learn::LearnConfig;
 pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;
-pub use serial::SerialConfig;
+pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, SimConfig};
 pub use vision::{GaussianConfig, PostFilterStep, SubtractorKind, VibeConfig, VisionConfig};
 
@@ -41,10 +50,13 @@ pub struct Config {
     pub arm: ArmConfig,
     pub cameras: Vec<CameraConfig>,
     pub serial: SerialConfig,
+    pub crs: CrsConfig,
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
     pub vision: VisionConfig,
+    pub learn: LearnConfig,
     pub seeds: Seeds,
+    pub daemon: DaemonConfig,
     pub capture: CaptureConfig,
     pub record: RecordConfig,
 }

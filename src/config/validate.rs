@@ -1,6 +1,9 @@
 //! Whole-configuration checks that serde cannot express: ranges, orderings,
 //! indices and sizes. Each failure names the key it is about.
 
+// `!(x > y)` is meant: it also refuses NaN, which `x <= y` would let through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::Config;
 
 /// One failed check: the dotted key and what was expected.
@@ -42,10 +45,50 @@ impl Config {
         self.validate_sim()?;
         self.validate_dataset()?;
         self.vision.validate(&self.cameras[0])?;
+        self.learn.validate()?;
+        self.validate_daemon()?;
         self.capture.validate()?;
         self.record.validate()?;
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
+        }
+        if !matches!(self.serial.stop_bits, 1 | 2) {
+            return fail(
+                "serial.stop_bits",
+                format!("must be 1 or 2, got {}", self.serial.stop_bits),
+            );
+        }
+        if self.serial.write_timeout_ms == 0 {
+            return fail("serial.write_timeout_ms", "must be at least 1 ms");
+        }
+        let limits: Vec<[f64; 2]> = self.arm.joints.iter().map(|j| j.limits_deg).collect();
+        self.crs.validate(&limits)?;
+        Ok(())
+    }
+
+    fn validate_daemon(&self) -> Result<(), Violation> {
+        let d = &self.daemon;
+        let p = &d.ipc_prefix;
+        if p.is_empty()
+            || p.len() > 64
+            || !p
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+        {
+            return fail(
+                "daemon.ipc_prefix",
+                format!("`{p}`: expected 1 to 64 letters, digits, `_` or `-`"),
+            );
+        }
+        for (key, v) in [
+            ("daemon.max_goal_sigma_deg", d.max_goal_sigma_deg),
+            ("daemon.divergence_deg", d.divergence_deg),
+            ("daemon.divergence_s", d.divergence_s),
+            ("daemon.estimate_stale_s", d.estimate_stale_s),
+            ("daemon.position_fresh_s", d.position_fresh_s),
+            ("daemon.heartbeat_max_age_s", d.heartbeat_max_age_s),
+        ] {
+            positive(key, v)?;
         }
         Ok(())
     }

@@ -29,6 +29,9 @@ pub use gaussian::RunningGaussian;
 pub use iou::iou;
 pub use mjpeg::with_huffman_tables;
 pub use postfilter::PostFilter;
-pub use projection::SparseProjection;
+pub use projection::{Layout, SparseProjection};
 pub use subtractor::{Subtractor, build as build_subtractor};
 pub use vibe::Vibe;
+
+#[cfg(test)]
+mod tests;

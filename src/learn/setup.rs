@@ -1,0 +1,121 @@
+//! From the configuration to runnable experiments: the seeded train/test
+//! (and validation) split, and each named method with its settings.
+
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use super::error::LearnError;
+use super::gp::GpSettings;
+use super::hyper::HyperSettings;
+use super::isomap::Isomap;
+use super::knn::Knn;
+use super::lle::Lle;
+use super::method::{Method, Pipeline};
+use super::optim::LbfgsSettings;
+use super::pca::Randomized;
+use super::reducer::{AnyReducer, PcaReducer, ReducerKind};
+use crate::config::Config;
+
+/// Methods `eval --compare` knows.
+pub const METHODS: &[&str] = &["knn", "pca", "isomap", "lle"];
+
+/// Train/test sizes for a dataset of `n` pairs: the configured sizes (the
+/// report's 3645/675) when it holds their sum, else 84/16.
+pub fn split_sizes(cfg: &Config, n: usize) -> (usize, usize) {
+    let (tr, te) = (cfg.learn.train, cfg.learn.test);
+    if n >= tr + te {
+        (tr, te)
+    } else {
+        let train = (n as f64 * 0.84).round() as usize;
+        (train, n - train)
+    }
+}
+
+/// Seeded shuffle of `0..n`, cut into the first `n_train` and the next `n_test`
+/// (each part sorted, so video order is kept inside it).
+pub fn split(n: usize, n_train: usize, n_test: usize, seed: u64) -> (Vec<usize>, Vec<usize>) {
+    let mut idx: Vec<usize> = (0..n).collect();
+    idx.shuffle(&mut Xoshiro256PlusPlus::seed_from_u64(seed));
+    let mut train = idx[..n_train.min(n)].to_vec();
+    let mut test = idx[n_train.min(n)..(n_train + n_test).min(n)].to_vec();
+    train.sort_unstable();
+    test.sort_unstable();
+    (train, test)
+}
+
+/// The randomized-PCA sketch of the feature basis.
+pub fn basis_sketch(cfg: &Config) -> Randomized {
+    Randomized {
+        oversample: 20,
+        power_iters: cfg.learn.basis_power_iters,
+        seed: cfg.seeds.learn_basis,
+    }
+}
+
+/// GP settings from `[learn]`.
+pub fn gp_settings(cfg: &Config) -> GpSettings {
+    let l = &cfg.learn;
+    GpSettings {
+        hyper: HyperSettings {
+            kind: l.kernel,
+            subset: l.hyper_subset,
+            restarts: l.hyper_restarts,
+            lbfgs: LbfgsSettings {
+                max_iters: l.hyper_max_iters,
+                ..Default::default()
+            },
+        },
+        shared: l.shared_hyperparameters,
+        inducing: l.inducing,
+        seed: cfg.seeds.learn_gp,
+    }
+}
+
+/// An unfitted reducer of `kind` with the configured dimension and neighbours.
+pub fn reducer(cfg: &Config, kind: ReducerKind) -> AnyReducer {
+    let l = &cfg.learn;
+    match kind {
+        ReducerKind::Pca => AnyReducer::Pca(PcaReducer::new(l.dims)),
+        ReducerKind::Isomap => AnyReducer::Isomap(Isomap::new(l.dims, l.isomap_neighbors)),
+        ReducerKind::Lle => AnyReducer::Lle(Lle::new(l.dims, l.lle_neighbors, l.lle_reg)),
+    }
+}
+
+/// An unfitted method by name (one of [`METHODS`]).
+pub fn method(cfg: &Config, name: &str) -> Result<Box<dyn Method>, LearnError> {
+    let kind = match name {
+        "knn" => return Ok(Box::new(Knn::new(cfg.learn.knn_neighbors))),
+        "pca" => ReducerKind::Pca,
+        "isomap" => ReducerKind::Isomap,
+        "lle" => ReducerKind::Lle,
+        other => {
+            return Err(LearnError::Invalid(format!(
+                "unknown method `{other}`: expected one of {}",
+                METHODS.join(", ")
+            )));
+        }
+    };
+    Ok(Box::new(Pipeline::new(
+        reducer(cfg, kind),
+        gp_settings(cfg),
+    )))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_is_seeded_disjoint_and_sized() {
+        let (a, b) = split(100, 84, 16, 5);
+        assert_eq!((a.len(), b.len()), (84, 16));
+        assert!(a.iter().all(|i| !b.contains(i)));
+        assert_eq!(split(100, 84, 16, 5), (a.clone(), b));
+        assert_ne!(split(100, 84, 16, 6).0, a);
+        let cfg = Config::embedded().unwrap();
+        assert_eq!(split_sizes(&cfg, 4320), (3645, 675));
+        assert_eq!(split_sizes(&cfg, 100), (84, 16));
+        assert!(method(&cfg, "nope").is_err());
+    }
+}
