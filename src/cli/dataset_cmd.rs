@@ -11,7 +11,7 @@ use super::Context;
 use super::exit::BadInput;
 use super::progress;
 use crate::dataset::synth::{self, Mode, SynthSpec};
-use crate::record::export::{self, ExportOptions};
+use crate::record::export::{self, ExportOptions, LabelMode};
 use crate::record::import;
 
 #[derive(Debug, Subcommand)]
@@ -42,6 +42,47 @@ pub struct ExportArgs {
     /// Label a pair only between joint readings at most this far apart, in milliseconds.
     #[arg(long, value_name = "MS", default_value_t = 250.0)]
     max_label_gap_ms: f64,
+    #[command(flatten)]
+    label: LabelArgs,
+}
+
+/// How frame pairs are labelled from joint readings (`export` and `collect`).
+#[derive(Debug, Clone, Args)]
+pub struct LabelArgs {
+    /// `stationary`: only pairs taken while the arm held still; `interpolated`:
+    /// also pairs taken while moving, dropped when the label's estimated
+    /// uncertainty exceeds --max-sigma-deg (written to labels_sigma.csv).
+    #[arg(long, value_enum, default_value = "interpolated")]
+    pub label: LabelKind,
+    /// Largest estimated label uncertainty kept in `interpolated` mode, degrees.
+    #[arg(long, value_name = "DEG", default_value_t = 0.3)]
+    pub max_sigma_deg: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LabelKind {
+    Stationary,
+    Interpolated,
+}
+
+impl LabelArgs {
+    /// The mode, with the readings' timing uncertainty and the stillness tolerance.
+    pub fn mode(&self, timing_ns: u64, still_deg: f64) -> anyhow::Result<LabelMode> {
+        if !(self.max_sigma_deg > 0.0 && self.max_sigma_deg.is_finite()) {
+            return Err(BadInput(format!(
+                "--max-sigma-deg {}: expected a positive number of degrees",
+                self.max_sigma_deg
+            ))
+            .into());
+        }
+        Ok(match self.label {
+            LabelKind::Stationary => LabelMode::Stationary { still_deg },
+            LabelKind::Interpolated => LabelMode::Interpolated {
+                max_sigma_deg: self.max_sigma_deg,
+                timing_ns,
+            },
+        })
+    }
 }
 
 #[derive(Debug, Args)]
@@ -139,6 +180,8 @@ fn export_cmd(ctx: &Context, args: ExportArgs) -> anyhow::Result<()> {
         .into());
     }
     let opts = ExportOptions {
+        // A recording says nothing of its readings' timing: taken as exact.
+        label: args.label.mode(0, ctx.config.crs.stable_deg)?,
         overwrite: args.force,
         salvage: args.salvage,
         max_label_gap_ns: (args.max_label_gap_ms * 1e6) as u64,
@@ -162,10 +205,11 @@ fn export_cmd(ctx: &Context, args: ExportArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     tracing::info!(pairing = %report.pairing, "pairing");
     println!(
-        "wrote {} labelled frame pairs to {} ({} pairs outside the joint readings dropped; {})",
+        "wrote {} labelled frame pairs to {} ({} pairs outside the joint readings and {} rejected by --label dropped; {})",
         report.pairs,
         args.out.display(),
         report.unlabeled,
+        report.rejected,
         report.pairing
     );
     if let Some(d) = report.damage {

@@ -9,6 +9,7 @@ mod bench_model;
 mod bench_sim;
 mod bench_vision;
 mod cameras_cmd;
+mod collect_cmd;
 pub mod cpu_clock;
 mod dataset_cmd;
 mod devices;
@@ -76,6 +77,9 @@ enum Command {
     Cameras(cameras_cmd::CamerasCommand),
     /// Record both cameras to an MCAP file (Foxglove opens it).
     Record(record_cmd::RecordArgs),
+    /// Drive the arm through random configurations, record both cameras,
+    /// and write a dataset labelled from the controller's W2 readings.
+    Collect(collect_cmd::CollectArgs),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -122,6 +126,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Arm(args) => arm_cmd::run(&ctx, args),
         Command::Cameras(cmd) => cameras_cmd::run(&ctx, cmd),
         Command::Record(args) => record_cmd::run(&ctx, args),
+        Command::Collect(args) => collect_cmd::run(&ctx, args),
     }
 }
 

@@ -74,7 +74,9 @@ pub fn sample_free(cfg: &Config, rng: &mut impl Rng) -> Vec<f64> {
     }
 }
 
-fn path_is_free(cfg: &Config, from: &[f64], to: &[f64]) -> bool {
+/// Whether the straight joint-space path between two learned-joint
+/// configurations touches nothing (checked at 8 points).
+pub fn path_is_free(cfg: &Config, from: &[f64], to: &[f64]) -> bool {
     const STEPS: usize = 8;
     (1..=STEPS).all(|s| {
         let t = s as f64 / STEPS as f64;

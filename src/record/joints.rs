@@ -1,5 +1,6 @@
 //! Joint readings over time, and labels for frames taken between them:
-//! linear interpolation between the readings that bracket a frame's time.
+//! linear interpolation between the readings that bracket a frame's time,
+//! with an estimate of how far off that can be.
 
 /// Joint angles (degrees) read at one instant.
 #[derive(Debug, Clone, PartialEq)]
@@ -92,6 +93,80 @@ impl JointTimeline {
     }
 }
 
+/// A label for a frame at some instant, with its estimated uncertainty.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Label {
+    pub deg: Vec<f64>,
+    /// Per joint: bound on the interpolation error from the acceleration
+    /// seen around the instant, plus speed times the readings' timing uncertainty.
+    pub sigma_deg: Vec<f64>,
+    /// Whether the bracketing readings agree within the stillness tolerance.
+    pub still: bool,
+}
+
+impl JointTimeline {
+    /// The label at `t_ns` from the readings that bracket it (at most
+    /// `max_gap_ns` apart). `accel_cap` caps each joint's acceleration
+    /// estimate (deg/s², the joint's limit); `timing_ns` is how uncertain
+    /// the readings' sample times are; `still_deg` decides `still`.
+    pub fn label(
+        &self,
+        t_ns: u64,
+        max_gap_ns: u64,
+        accel_cap: &[f64],
+        timing_ns: u64,
+        still_deg: f64,
+    ) -> Option<Label> {
+        let deg = self.at(t_ns, max_gap_ns)?;
+        let i = self.t_ns.partition_point(|&t| t <= t_ns).max(1) - 1;
+        let j = (i + 1).min(self.t_ns.len() - 1);
+        let secs = |a: usize, b: usize| (self.t_ns[b] - self.t_ns[a]) as f64 / 1e9;
+        let vel = |a: usize, b: usize, k: usize| {
+            let dt = secs(a, b);
+            if dt > 0.0 {
+                (self.deg[b][k] - self.deg[a][k]) / dt
+            } else {
+                0.0
+            }
+        };
+        let (before, after) = (
+            (t_ns - self.t_ns[i]) as f64 / 1e9,
+            self.t_ns[j].saturating_sub(t_ns) as f64 / 1e9,
+        );
+        let mut sigma = Vec::with_capacity(deg.len());
+        let mut still = true;
+        for k in 0..deg.len() {
+            let v = vel(i, j, k);
+            still &= (self.deg[j][k] - self.deg[i][k]).abs() <= still_deg;
+            // Acceleration around the interval, from the velocity change to
+            // its neighbours; the joint's limit where a neighbour is missing.
+            let cap = accel_cap.get(k).copied().unwrap_or(f64::MAX);
+            let mut a: f64 = 0.0;
+            for (p, q) in [(i.wrapping_sub(1), i), (j, j + 1)] {
+                if p >= self.t_ns.len() || q >= self.t_ns.len() || p == q {
+                    a = cap;
+                    continue;
+                }
+                let span = (secs(p, q) + secs(i, j)) / 2.0;
+                if span > 0.0 {
+                    a = a.max(((vel(p, q, k) - v) / span).abs());
+                }
+            }
+            let interp = if i == j {
+                0.0
+            } else {
+                a.min(cap) * before * after / 2.0
+            };
+            sigma.push(interp + v.abs() * timing_ns as f64 / 1e9);
+        }
+        Some(Label {
+            deg,
+            sigma_deg: sigma,
+            still,
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -119,6 +194,36 @@ mod tests {
         assert_eq!(tl.at(600, 1000), Some(vec![15.0, 5.0]));
         assert_eq!(tl.indices_of(&["b"]).unwrap(), vec![1]);
         assert!(tl.indices_of(&["c"]).unwrap_err().contains("`c`"));
+    }
+
+    #[test]
+    fn labels_know_stillness_and_grow_uncertain_where_motion_changes() {
+        let mut tl = JointTimeline::default();
+        // Still at 0, then 10 deg/s from t = 1 s: readings every 0.1 s.
+        for k in 0..30u64 {
+            let t = k as f64 * 0.1;
+            let q = if t <= 1.0 { 0.0 } else { 10.0 * (t - 1.0) };
+            tl.push(s(k * 100_000_000, &[q, 5.0])).unwrap();
+        }
+        let cap = [1000.0, 1000.0];
+        let rest = tl.label(450_000_000, 200_000_000, &cap, 0, 0.01).unwrap();
+        assert!(rest.still && rest.sigma_deg == vec![0.0, 0.0], "{rest:?}");
+        let start = tl.label(1_050_000_000, 200_000_000, &cap, 0, 0.01).unwrap();
+        assert!(!start.still && start.sigma_deg[0] > 0.1, "{start:?}");
+        let cruise = tl.label(2_050_000_000, 200_000_000, &cap, 0, 0.01).unwrap();
+        assert!((cruise.deg[0] - 10.5).abs() < 1e-9);
+        assert!(
+            cruise.sigma_deg[0] < 1e-9,
+            "constant speed interpolates exactly: {cruise:?}"
+        );
+        let timed = tl
+            .label(2_050_000_000, 200_000_000, &cap, 5_000_000, 0.01)
+            .unwrap();
+        assert!(
+            (timed.sigma_deg[0] - 0.05).abs() < 1e-9,
+            "10 deg/s x 5 ms: {timed:?}"
+        );
+        assert_eq!(timed.sigma_deg[1], 0.0);
     }
 
     #[test]

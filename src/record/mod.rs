@@ -16,6 +16,7 @@
 //! version, the whole configuration (TOML), the source and the cameras'
 //! formats. MJPEG frames are stored with their Huffman tables repaired.
 
+pub mod collect;
 mod error;
 pub mod export;
 pub mod foxglove;
@@ -27,7 +28,7 @@ mod reader;
 mod writer;
 
 pub use error::{ConvertError, RecordError};
-pub use joints::{JointSample, JointTimeline};
+pub use joints::{JointSample, JointTimeline, Label};
 pub use playback::{Pace, Playback};
 pub use reader::{Entry, RecordingReader};
 pub use writer::{RecordCounts, RecordingInfo, RecordingWriter};

@@ -363,6 +363,10 @@ fn write_dataset(root: &Path, n: u64) {
 
 fn opts() -> ExportOptions {
     ExportOptions {
+        label: super::export::LabelMode::Interpolated {
+            max_sigma_deg: 1e9,
+            timing_ns: 0,
+        },
         overwrite: false,
         salvage: false,
         max_label_gap_ns: 250_000_000,
@@ -427,6 +431,13 @@ fn export_interpolates_labels_and_drops_pairs_outside_the_readings() {
     let out = tmp.path().join("out");
     let report = export(&path, &cfg, &out, &opts(), &|_, _| {}).unwrap();
     assert_eq!((report.pairs, report.unlabeled), (3, 2));
+    assert_eq!(report.exported[1].seq, [2, 2]);
+    assert!(
+        tmp.path()
+            .join("out")
+            .join(super::export::LABELS_SIGMA_CSV)
+            .is_file()
+    );
     let ds = Dataset::open(&out, &cfg).unwrap();
     assert_eq!(ds.angles(0), &[0.0, 10.0, -20.0]);
     assert_eq!(ds.angles(1), &[10.0, 10.0, -30.0]);

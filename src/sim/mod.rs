@@ -2,6 +2,7 @@
 //! (demo, tests, CI): both camera views rendered from the true joint state,
 //! with the exact silhouettes, and the motion profiles the arm moves with.
 
+pub mod camera;
 mod noise;
 pub mod pinhole;
 mod render;

@@ -1,0 +1,120 @@
+//! The simulator as a camera: a [`FrameSource`] that renders one view of
+//! the arm at whatever joint state a function reports now (the simulated
+//! controller's), paced at `sim.fps` and stamped on `CLOCK_MONOTONIC` like
+//! a V4L2 frame, so recording, pairing and labelling run on it unchanged.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use visroad_camera::clock::monotonic_ns;
+use visroad_camera::{Frame, FrameError, FrameSource, PixelFormat};
+
+use super::{Renderer, Scratch};
+use crate::config::ArmConfig;
+use crate::kinematics::forward;
+
+/// Every axis's angle now, in degrees.
+pub type JointsNow = Arc<dyn Fn() -> Vec<f64> + Send + Sync>;
+
+/// Camera `cam` of the simulated scene.
+pub struct SimCamera {
+    cam: usize,
+    name: String,
+    renderer: Arc<Renderer>,
+    arm: ArmConfig,
+    joints: JointsNow,
+    start: Instant,
+    period: Duration,
+    seq: u64,
+    scratch: Scratch,
+}
+
+impl SimCamera {
+    /// Frames start at `start` and follow every `1/fps`; give both cameras
+    /// the same `start` and they expose together, as triggered cameras would.
+    pub fn new(
+        cam: usize,
+        renderer: Arc<Renderer>,
+        arm: &ArmConfig,
+        fps: f64,
+        joints: JointsNow,
+        start: Instant,
+    ) -> Self {
+        Self {
+            cam,
+            name: format!("sim cam{cam}"),
+            renderer,
+            arm: arm.clone(),
+            joints,
+            start,
+            period: Duration::from_secs_f64(1.0 / fps),
+            seq: 0,
+            scratch: Scratch::default(),
+        }
+    }
+}
+
+impl FrameSource for SimCamera {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn next_frame(&mut self) -> Result<Option<Frame>, FrameError> {
+        let due = self.start + self.period.mul_f64(self.seq as f64);
+        if let Some(wait) = due.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        // The exposure instant: the joint state and the timestamp go together.
+        let t_ns = monotonic_ns();
+        let q = (self.joints)();
+        let caps = forward(&self.arm, &q).capsules(&self.arm.radii_m);
+        let cam = self.renderer.camera(self.cam);
+        let n = cam.width as usize * cam.height as usize;
+        let (mut data, mut mask) = (vec![0; n], vec![0; n]);
+        self.renderer.render_view_into(
+            self.cam,
+            Some(&caps),
+            self.seq,
+            &mut data,
+            &mut mask,
+            &mut self.scratch,
+        );
+        let frame = Frame {
+            seq: self.seq,
+            t_ns,
+            format: PixelFormat::Gray8,
+            width: cam.width,
+            height: cam.height,
+            data,
+        };
+        self.seq += 1;
+        Ok(Some(frame))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Mutex;
+
+    use super::*;
+    use crate::config::Config;
+
+    #[test]
+    fn renders_the_state_reported_now_at_the_frame_rate() {
+        let cfg = Config::embedded().unwrap();
+        let renderer = Arc::new(Renderer::new(&cfg));
+        let state = Arc::new(Mutex::new(cfg.arm.full_joints(&[10.0, 20.0, -30.0])));
+        let s = state.clone();
+        let joints: JointsNow = Arc::new(move || s.lock().unwrap().clone());
+        let mut cam = SimCamera::new(1, renderer.clone(), &cfg.arm, 100.0, joints, Instant::now());
+        let a = cam.next_frame().unwrap().unwrap();
+        let expected = renderer.render(&cfg.arm.full_joints(&[10.0, 20.0, -30.0]), 0);
+        assert_eq!(a.data, expected.frames[1].pixels());
+        *state.lock().unwrap() = cfg.arm.full_joints(&[-40.0, 0.0, 10.0]);
+        let b = cam.next_frame().unwrap().unwrap();
+        let expected = renderer.render(&cfg.arm.full_joints(&[-40.0, 0.0, 10.0]), 1);
+        assert_eq!(b.data, expected.frames[1].pixels());
+        assert_eq!((a.seq, b.seq), (0, 1));
+        assert!(b.t_ns - a.t_ns >= 9_000_000, "paced at 100 fps");
+    }
+}
