@@ -12,7 +12,7 @@ use anyhow::Context as _;
 use clap::Args;
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use visroad_camera::{CaptureThread, FrameSource};
+use visroad_camera::CaptureThread;
 use visroad_crs::serialport::SerialPort as _;
 use visroad_crs::sim::SimController;
 use visroad_crs::{Arm, CrsArm, SerialTransport, State};
@@ -131,7 +131,7 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
         overwrite: args.force,
         max_label_gap_ns: 1_000_000_000,
     };
-    let (mut cams, source, fps): ([CaptureThread; 2], &str, f64) = match &sim {
+    let (cams, source, fps): ([CaptureThread; 2], &str, f64) = match &sim {
         Some(controller) => {
             let renderer = Arc::new(Renderer::new(&cfg));
             let handle = controller.handle();
@@ -153,7 +153,6 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
         None => (open_cameras(&cfg)?, "v4l2", cfg.capture.fps),
     };
     let bar = progress::bar(args.configs as u64, "collecting", ctx.quiet);
-    let [c0, c1] = &mut cams;
     let report = collect(
         &cfg,
         &ctx.config_text,
@@ -161,7 +160,7 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
         fps,
         &args.out,
         &mut arm,
-        [c0 as &mut dyn FrameSource, c1 as &mut dyn FrameSource],
+        cams,
         &opts,
         &|done| bar.set_position(done as u64),
     )
@@ -226,18 +225,16 @@ mod tests {
         let renderer = Arc::new(Renderer::new(&cfg));
         let truth: Vec<Arc<Mutex<Vec<Vec<f64>>>>> = (0..2).map(|_| Arc::default()).collect();
         let start = Instant::now();
-        let mut cams: Vec<CaptureThread> = (0..2)
-            .map(|c| {
-                let (handle, log) = (controller.handle(), truth[c].clone());
-                let joints: JointsNow = Arc::new(move || {
-                    let q = handle.joints_deg();
-                    log.lock().unwrap().push(q.clone());
-                    q
-                });
-                let cam = SimCamera::new(c, renderer.clone(), &cfg.arm, cfg.sim.fps, joints, start);
-                CaptureThread::spawn("cam", 30, move || Ok(cam)).unwrap()
-            })
-            .collect();
+        let cams = [0, 1].map(|c| {
+            let (handle, log) = (controller.handle(), truth[c].clone());
+            let joints: JointsNow = Arc::new(move || {
+                let q = handle.joints_deg();
+                log.lock().unwrap().push(q.clone());
+                q
+            });
+            let cam = SimCamera::new(c, renderer.clone(), &cfg.arm, cfg.sim.fps, joints, start);
+            CaptureThread::spawn("cam", 30, move || Ok(cam)).unwrap()
+        });
         let opts = CollectOptions {
             targets: targets(&cfg, 3, 7, &info.position.joints_deg),
             hold: Duration::from_millis(400),
@@ -245,7 +242,6 @@ mod tests {
             overwrite: false,
             max_label_gap_ns: 1_000_000_000,
         };
-        let (a, b) = cams.split_at_mut(1);
         let report = collect(
             &cfg,
             &text,
@@ -253,12 +249,11 @@ mod tests {
             cfg.sim.fps,
             dir,
             &mut arm,
-            [&mut a[0] as &mut dyn FrameSource, &mut b[0]],
+            cams,
             &opts,
             &|_| {},
         )
         .unwrap();
-        drop(cams);
         let truth = truth.iter().map(|t| t.lock().unwrap().clone()).collect();
         (cfg, truth, report.export)
     }

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use visroad_camera::clock::monotonic_ns;
 use visroad_camera::pairing::Interleave;
-use visroad_camera::{FrameError, FrameSource};
+use visroad_camera::{CaptureThread, FrameError, FrameSource};
 use visroad_crs::{Arm, ArmError, Progress, Waypoint};
 
 use super::export::{ExportOptions, ExportReport, LabelMode, export};
@@ -105,7 +105,8 @@ fn calibrate<A: Arm>(
     })
 }
 
-/// Drives the arm through the targets, sending every reading with its sampling time.
+/// Drives the arm through the targets, sending every reading with its
+/// sampling time; returns the measured timing (once known) and the outcome.
 fn drive<A: Arm>(
     arm: &mut A,
     opts: &CollectOptions,
@@ -113,11 +114,30 @@ fn drive<A: Arm>(
     names: &[String],
     out: &mpsc::Sender<JointSample>,
     stop: &AtomicBool,
-    timing_out: &mut Option<W2Timing>,
+    progress: &(dyn Fn(usize) + Sync),
+) -> (Option<W2Timing>, Result<(), ArmError>) {
+    let timing = match calibrate(arm, baud, out, names) {
+        Ok(t) => t,
+        Err(e) => return (None, Err(e)),
+    };
+    (
+        Some(timing),
+        visit(arm, opts, baud, names, out, stop, timing, progress),
+    )
+}
+
+/// Every target in turn: the move, watched, then the hold, polled.
+#[allow(clippy::too_many_arguments)]
+fn visit<A: Arm>(
+    arm: &mut A,
+    opts: &CollectOptions,
+    baud: u32,
+    names: &[String],
+    out: &mpsc::Sender<JointSample>,
+    stop: &AtomicBool,
+    timing: W2Timing,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<(), ArmError> {
-    let timing = calibrate(arm, baud, out, names)?;
-    *timing_out = Some(timing);
     let mut last = 0u64;
     let mut send = |t_ns: u64, deg: Vec<f64>| {
         if t_ns > last {
@@ -162,12 +182,12 @@ pub fn collect<A: Arm + Send>(
     fps: f64,
     dir: &Path,
     arm: &mut A,
-    cams: [&mut dyn FrameSource; 2],
+    cams: [CaptureThread; 2],
     opts: &CollectOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<CollectReport, CollectError> {
     let recording = dir.join(RECORDING);
-    let [cam0, cam1] = cams;
+    let [mut cam0, mut cam1] = cams;
     let info = RecordingInfo::new(
         config_text,
         source,
@@ -180,23 +200,13 @@ pub fn collect<A: Arm + Send>(
     let stop = AtomicBool::new(false);
     let done = AtomicBool::new(false);
     let (tx, rx) = mpsc::channel();
-    let mut timing = None;
-    let outcome = std::thread::scope(|s| -> Result<(), CollectError> {
+    let outcome = std::thread::scope(|s| -> Result<W2Timing, CollectError> {
         let driver = s.spawn(|| {
-            let r = drive(
-                arm,
-                opts,
-                cfg.serial.baud,
-                &names,
-                &tx,
-                &stop,
-                &mut timing,
-                progress,
-            );
+            let r = drive(arm, opts, cfg.serial.baud, &names, &tx, &stop, progress);
             done.store(true, Ordering::SeqCst);
             r
         });
-        let mut input = Interleave::new(cam0, cam1);
+        let mut input = Interleave::new(&mut cam0, &mut cam1);
         let recorded = (|| -> Result<(), CollectError> {
             while !done.load(Ordering::SeqCst) {
                 while let Ok(j) = rx.try_recv() {
@@ -219,17 +229,18 @@ pub fn collect<A: Arm + Send>(
             stop.store(true, Ordering::SeqCst);
             halt.raise();
         }
-        let driven = driver.join().expect("arm thread panicked");
+        let (timing, driven) = driver.join().expect("arm thread panicked");
         recorded?;
         driven?;
-        Ok(())
+        Ok(timing.expect("measured before any move"))
     });
+    // The cameras stop before the export, so they drop no frames meanwhile.
+    drop((cam0, cam1));
     for j in rx.try_iter() {
         writer.write_joints(j.t_ns, &j.names, &j.deg)?;
     }
     let counts = writer.finish()?;
-    outcome?;
-    let timing = timing.expect("set before any move");
+    let timing = outcome?;
     let label = match opts.label {
         CollectLabel::Stationary => LabelMode::Stationary {
             still_deg: cfg.crs.stable_deg,
