@@ -155,3 +155,68 @@ impl VisionConfig {
         positive("vision.gaussian.init_sigma", g.init_sigma)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::config::{Config, ConfigSource, DEFAULT_TOML};
+
+    fn with(replace: &str, by: &str) -> String {
+        assert!(
+            DEFAULT_TOML.contains(replace),
+            "{replace:?} not in the default"
+        );
+        let text = DEFAULT_TOML.replacen(replace, by, 1);
+        match Config::from_toml(&text, ConfigSource::File("v.toml".into())) {
+            Ok(_) => panic!("{by:?} was accepted"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn defaults_are_the_papers() {
+        let v = Config::embedded().unwrap().vision;
+        let p = v.vibe;
+        assert_eq!(
+            (p.samples, p.radius, p.min_matches, p.subsampling),
+            (20, 20, 2, 16)
+        );
+        assert_eq!((v.downscale, v.projection_dims), ([220, 165], [7175, 7175]));
+        assert_eq!(v.density(36_300), 1.0 / 36_300f64.sqrt());
+    }
+
+    #[test]
+    fn bad_values_name_their_key_and_line() {
+        let msg = with("radius = 20 ", "radius = 0 ");
+        assert!(
+            msg.contains("vision.vibe.radius") && msg.contains("v.toml:"),
+            "{msg}"
+        );
+        let msg = with("min_matches = 2 ", "min_matches = 21 ");
+        assert!(msg.contains("vision.vibe.min_matches"), "{msg}");
+        let msg = with("downscale = [220, 165]", "downscale = [700, 165]");
+        assert!(
+            msg.contains("vision.downscale") && msg.contains("640x480"),
+            "{msg}"
+        );
+        let msg = with(
+            "projection_dims = [7175, 7175]",
+            "projection_dims = [70000, 7175]",
+        );
+        assert!(msg.contains("vision.projection_dims"), "{msg}");
+        let msg = with("learning_rate = 0.02", "learning_rate = 0.0");
+        assert!(msg.contains("vision.gaussian.learning_rate"), "{msg}");
+        let msg = with("# projection_density = 0.005", "projection_density = 1.5");
+        assert!(msg.contains("vision.projection_density"), "{msg}");
+    }
+
+    #[test]
+    fn unknown_names_are_refused() {
+        let msg = with("subtractor = \"vibe\"", "subtractor = \"mog2\"");
+        assert!(msg.contains("mog2"), "{msg}");
+        let msg = with(
+            "post_filter = [\"close3\", \"fill_holes\"]",
+            "post_filter = [\"blur\"]",
+        );
+        assert!(msg.contains("blur"), "{msg}");
+    }
+}

@@ -8,8 +8,9 @@
 //! [j·L/g, (j+1)·L/g). Since M ≤ L a pixel overlaps at most two cells, with
 //! integer weights. A cell's weights sum to (L/g) per axis, so the fill
 //! fraction is an integer sum over (Lx/g)·(Ly/g); for 640→220 that is
-//! k/1024, exact in f32. Each row is taken as runs of set pixels, so the
-//! cost follows the silhouette's outline, not its area or the frame's.
+//! k/1024, exact in f32. Each row is taken as runs of set pixels, so past
+//! a quick scan for them the cost follows the silhouette's outline, not
+//! its area.
 
 use visroad_camera::GrayImage;
 
@@ -17,8 +18,9 @@ use super::VisionError;
 use super::scan::{next_nonzero, next_zero};
 use super::subtractor::check_size;
 
-/// Where one input row's units go: `w0` to cell row `cell`, `w1` to cell
-/// row `cell + 1` (0 when the row lies inside one cell row).
+/// Where one input pixel's units go along an axis: `w0` to cell `cell`,
+/// `w1` to cell `cell + 1` (0 when the pixel lies inside one cell). The
+/// downscaler keeps these for rows; columns are handled run by run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Split {
     cell: u32,

@@ -52,7 +52,9 @@ pub struct Frontend {
 impl Frontend {
     /// Both subtractor models (per config; initialised from the background
     /// frames when given, else from the first frame pair) and both
-    /// projection stages (regenerated from config seeds).
+    /// projection stages (regenerated from config seeds). `cfg` is a
+    /// validated configuration, as `Config::load` and `Config::from_toml`
+    /// return it.
     pub fn new(cfg: &Config, backgrounds: Option<[&GrayImage; 2]>) -> Result<Self, VisionError> {
         let (width, height) = (cfg.cameras[0].width, cfg.cameras[0].height);
         let v = &cfg.vision;
