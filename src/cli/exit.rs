@@ -28,6 +28,9 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         if e.is::<ConfigError>() {
             return true;
         }
+        if let Some(a) = e.downcast_ref::<visroad_crs::ArmError>() {
+            return a.is_bad_input();
+        }
         // Frames of the wrong size or format, corrupt MJPEG: the input's fault.
         if e.is::<VisionError>() {
             return true;
