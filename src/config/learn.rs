@@ -36,8 +36,8 @@ pub struct LearnConfig {
     pub hyper_restarts: usize,
     /// L-BFGS iteration cap per start.
     pub hyper_max_iters: usize,
-    /// Inducing points of the predictive σ.
-    pub inducing: usize,
+    /// Nearest training points the predictive σ conditions on.
+    pub variance_neighbors: usize,
     /// Train/test sizes of the seeded split when the dataset holds at least
     /// their sum (smaller datasets split 84/16).
     pub train: usize,
@@ -71,7 +71,7 @@ impl LearnConfig {
             ("learn.knn_neighbors", self.knn_neighbors),
             ("learn.hyper_subset", self.hyper_subset),
             ("learn.hyper_restarts", self.hyper_restarts),
-            ("learn.inducing", self.inducing),
+            ("learn.variance_neighbors", self.variance_neighbors),
             ("learn.train", self.train),
             ("learn.test", self.test),
         ] {

@@ -1,21 +1,22 @@
 //! GP regression from reduced features to joint angles: inputs standardised,
 //! outputs normalised, hyperparameters fitted (shared by all joints or one
-//! kernel per joint), the exact posterior mean solved on all training points,
-//! and a predictive σ from M inducing points (DTC:
-//! `σ² = k** − k*uᵀ (Kuu⁻¹ − Σ) k*u + σn²`, `Σ = (Kuu + σn⁻² Kuf Kfu)⁻¹`),
-//! which costs O(M²) per sample instead of the exact O(N²), and equals the
-//! exact variance when every training point is an inducing point.
+//! kernel per joint), and the exact posterior mean solved on all training
+//! points. The predictive σ conditions on the M training points with the
+//! largest kernel value to the query (a per-query inducing set):
+//! `σ² = k** − k_mᵀ (K_mm + σn² I)⁻¹ k_m + σn²`. Conditioning on a subset can
+//! only raise the variance, so this never claims more certainty than the
+//! exact posterior, equals it when M = N, and costs O(M³/6 + N) per sample
+//! instead of the exact O(N²) (13 M multiply-adds at N = 3645).
 
 use faer::Mat;
 use faer::linalg::solvers::Solve;
 use rand::SeedableRng;
-use rand::seq::index::sample;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::error::{LearnError, check_dim};
 use super::hyper::{HyperSettings, fit_kernel};
 use super::kernel::SeKernel;
-use super::linalg::{cholesky, spd_inverse};
+use super::linalg::cholesky;
 use super::points::{Points, sq_dist};
 use super::standardise::Standardiser;
 
@@ -25,8 +26,8 @@ pub struct GpSettings {
     pub hyper: HyperSettings,
     /// One kernel for all outputs (true) or one per output.
     pub shared: bool,
-    /// Inducing points of the predictive variance.
-    pub inducing: usize,
+    /// Nearest training points the predictive variance conditions on.
+    pub variance_neighbors: usize,
     pub seed: u64,
 }
 
@@ -46,10 +47,6 @@ pub struct GpGroup {
     pub x: Points,
     /// `K⁻¹ y` per output of the group (N × |outputs|).
     pub alpha: Points,
-    /// Inducing inputs, scaled like `x`.
-    pub u: Points,
-    /// `Kuu⁻¹ − Σ`, M×M row-major.
-    pub p: Vec<f64>,
 }
 
 /// A fitted GP regression.
@@ -58,6 +55,8 @@ pub struct Gp {
     pub input: Standardiser,
     pub output: Standardiser,
     pub groups: Vec<GpGroup>,
+    /// M of the predictive variance.
+    pub variance_neighbors: usize,
 }
 
 /// What a fit did, for logs and reports.
@@ -106,14 +105,12 @@ impl Gp {
             &ys,
             &sets,
             kernels,
-            settings.inducing,
-            &mut rng,
+            settings.variance_neighbors,
         )?;
         Ok((gp, report))
     }
 
     /// Solves with fixed kernels on standardised data (`sets[g]` are the outputs of `kernels[g]`).
-    #[allow(clippy::too_many_arguments)]
     pub fn with_kernels(
         input: Standardiser,
         output: Standardiser,
@@ -121,13 +118,8 @@ impl Gp {
         ys: &Points,
         sets: &[Vec<usize>],
         kernels: Vec<SeKernel>,
-        inducing: usize,
-        rng: &mut Xoshiro256PlusPlus,
+        variance_neighbors: usize,
     ) -> Result<Self, LearnError> {
-        let n = xs.len();
-        let m = inducing.clamp(1, n);
-        let mut u_idx = sample(rng, n, m).into_vec();
-        u_idx.sort_unstable();
         let mut groups = Vec::new();
         for (outputs, kernel) in sets.iter().zip(kernels) {
             let yg = select_columns(ys, outputs);
@@ -135,13 +127,10 @@ impl Gp {
             let (l, _) = cholesky(k.as_ref(), "GP kernel matrix (all training points)")?;
             drop(k);
             let alpha: Mat<f64> = l.solve(yg.to_mat());
-            let p = dtc_matrix(&kernel, xs, &u_idx)?;
             groups.push(GpGroup {
                 outputs: outputs.clone(),
                 x: kernel.scale(xs),
                 alpha: Points::from_mat(alpha.as_ref()),
-                u: kernel.scale(&xs.select(&u_idx)),
-                p,
                 kernel,
             });
         }
@@ -149,6 +138,7 @@ impl Gp {
             input,
             output,
             groups,
+            variance_neighbors: variance_neighbors.max(1),
         })
     }
 
@@ -179,17 +169,7 @@ impl Gp {
                     *s += k * a;
                 }
             }
-            let ku: Vec<f64> =
-                g.u.rows()
-                    .map(|r| sf2 * (-0.5 * sq_dist(r, &xt)).exp())
-                    .collect();
-            let mu = ku.len();
-            let mut quad = 0.0;
-            for (i, ki) in ku.iter().enumerate() {
-                let row = &g.p[i * mu..(i + 1) * mu];
-                quad += ki * row.iter().zip(&ku).map(|(p, k)| p * k).sum::<f64>();
-            }
-            let var = (sf2 - quad).max(0.0) + g.kernel.sn2();
+            let var = local_variance(g, &kx, self.variance_neighbors)?;
             for (&c, a) in g.outputs.iter().zip(acc) {
                 mean[c] = a * self.output.scale[c] + self.output.mean[c];
                 sigma[c] = var.sqrt() * self.output.scale[c];
@@ -199,35 +179,27 @@ impl Gp {
     }
 }
 
-/// `Kuu⁻¹ − σn² (σn² Kuu + Kuf Kfu)⁻¹` for inducing points `u_idx` of `xs`.
-fn dtc_matrix(kernel: &SeKernel, xs: &Points, u_idx: &[usize]) -> Result<Vec<f64>, LearnError> {
-    let u = xs.select(u_idx);
-    let mut kuu = kernel.cross(&u, &u);
-    // Nearby inducing points make the noise-free Kuu nearly singular; a fixed
-    // relative jitter keeps it factorisable without a warning every fit.
-    for i in 0..u.len() {
-        kuu[(i, i)] += 1e-8 * kernel.sf2();
+/// `σf² − k_mᵀ (K_mm + σn² I)⁻¹ k_m + σn²` over the `m` training points of
+/// group `g` with the largest kernel values `kx` to the query.
+fn local_variance(g: &GpGroup, kx: &[f64], m: usize) -> Result<f64, LearnError> {
+    let mut idx: Vec<usize> = (0..kx.len()).collect();
+    let m = m.min(idx.len());
+    if m < idx.len() {
+        idx.select_nth_unstable_by(m, |&a, &b| kx[b].total_cmp(&kx[a]));
+        idx.truncate(m);
     }
-    let kuf = kernel.cross(&u, xs);
-    let sn2 = kernel.sn2();
-    let mut a = &kuf * kuf.transpose();
-    for j in 0..u.len() {
-        for i in 0..u.len() {
-            a[(i, j)] += sn2 * kuu[(i, j)];
-        }
-    }
-    let (lu, _) = cholesky(kuu.as_ref(), "GP inducing-point kernel matrix")?;
-    let (la, _) = cholesky(a.as_ref(), "GP inducing-point posterior matrix")?;
-    let kuu_inv = spd_inverse(&lu);
-    let a_inv = spd_inverse(&la);
-    let m = u.len();
-    let mut p = Vec::with_capacity(m * m);
+    let sn2 = g.kernel.sn2();
+    let mut k = Mat::from_fn(m, m, |i, j| {
+        g.kernel.se_scaled(g.x.row(idx[i]), g.x.row(idx[j]))
+    });
     for i in 0..m {
-        for j in 0..m {
-            p.push(kuu_inv[(i, j)] - sn2 * a_inv[(i, j)]);
-        }
+        k[(i, i)] += sn2;
     }
-    Ok(p)
+    let (l, _) = cholesky(k.as_ref(), "GP variance neighbourhood")?;
+    let mut v = Mat::from_fn(m, 1, |i, _| kx[idx[i]]);
+    l.L().solve_lower_triangular_in_place(v.as_mut());
+    let quad: f64 = (0..m).map(|i| v[(i, 0)] * v[(i, 0)]).sum();
+    Ok((g.kernel.sf2() - quad).max(0.0) + sn2)
 }
 
 fn select_columns(y: &Points, cols: &[usize]) -> Points {

@@ -76,9 +76,10 @@ mod tests {
         // Errors 1, 3, 0, 1.
         assert!((r.mean_deg - 1.25).abs() < 1e-12);
         assert_eq!((r.min_deg, r.max_deg), (0.0, 3.0));
-        assert!((r.std_deg - (0.6875f64).sqrt()).abs() < 1e-12);
+        assert!((r.std_deg - (1.1875f64).sqrt()).abs() < 1e-12);
         assert_eq!(r.per_joint_mean_deg, vec![0.5, 2.0]);
-        // Within 1σ: 1 ≤ 2, 0 ≤ 0.5 → 2 of 4; within 2σ: also 3 ≤ 4 → 3 of 4.
-        assert_eq!((r.coverage_1sigma, r.coverage_2sigma), (0.5, 0.75));
+        // Within 1σ: 1 ≤ 2 and 0 ≤ 0.5, not 3 > 2 nor 1 > 0.5 → 2 of 4;
+        // within 2σ: also 3 ≤ 4 and 1 ≤ 1 → 4 of 4.
+        assert_eq!((r.coverage_1sigma, r.coverage_2sigma), (0.5, 1.0));
     }
 }

@@ -67,7 +67,7 @@ pub fn gp_settings(cfg: &Config) -> GpSettings {
             },
         },
         shared: l.shared_hyperparameters,
-        inducing: l.inducing,
+        variance_neighbors: l.variance_neighbors,
         seed: cfg.seeds.learn_gp,
     }
 }

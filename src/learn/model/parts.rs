@@ -70,9 +70,8 @@ fn put_gp(w: &mut Writer, gp: &Gp) {
         put_kernel(w, &g.kernel);
         put_points(w, &g.x);
         put_points(w, &g.alpha);
-        put_points(w, &g.u);
-        w.f64s(&g.p);
     }
+    w.usize(gp.variance_neighbors);
 }
 
 fn get_gp(r: &mut Reader<'_>) -> ReadResult<Gp> {
@@ -88,16 +87,12 @@ fn get_gp(r: &mut Reader<'_>) -> ReadResult<Gp> {
         let kernel = get_kernel(r)?;
         let x = get_points(r, "GP training inputs")?;
         let alpha = get_points(r, "GP weights")?;
-        let u = get_points(r, "GP inducing inputs")?;
-        let p = r.f64s("GP variance matrix")?;
         let q = input.mean.len();
         check(
             outputs.iter().all(|&o| o < output.mean.len())
                 && x.dim() == q
-                && u.dim() == q
                 && alpha.len() == x.len()
                 && alpha.dim() == outputs.len()
-                && p.len() == u.len() * u.len()
                 && (kernel.log_ell.len() == 1 || kernel.log_ell.len() == q),
             "GP group",
         )?;
@@ -106,14 +101,15 @@ fn get_gp(r: &mut Reader<'_>) -> ReadResult<Gp> {
             kernel,
             x,
             alpha,
-            u,
-            p,
         });
     }
+    let variance_neighbors = r.usize("GP variance neighbours")?;
+    check(variance_neighbors >= 1, "GP variance neighbours")?;
     Ok(Gp {
         input,
         output,
         groups,
+        variance_neighbors,
     })
 }
 
@@ -129,7 +125,7 @@ fn put_settings(w: &mut Writer, s: &GpSettings) {
     w.f64(s.hyper.lbfgs.grad_tol);
     w.f64(s.hyper.lbfgs.f_tol);
     w.u8(u8::from(s.shared));
-    w.usize(s.inducing);
+    w.usize(s.variance_neighbors);
     w.u64(s.seed);
 }
 
@@ -153,7 +149,7 @@ fn get_settings(r: &mut Reader<'_>) -> ReadResult<GpSettings> {
             },
         },
         shared: r.u8(what)? != 0,
-        inducing: r.usize(what)?,
+        variance_neighbors: r.usize(what)?,
         seed: r.u64(what)?,
     })
 }

@@ -1,8 +1,6 @@
 //! Kernels, likelihood, GP prediction and the jittered Cholesky.
 
 use faer::Mat;
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::{fd_gradient, max_rel_err, random_points};
 use crate::learn::linalg::cholesky;
@@ -89,7 +87,6 @@ fn prediction_equals_the_closed_form_on_two_points() {
     let kernel = SeKernel::new(LengthScales::Iso, 1, ell, sf2, sn2);
     let x = Points::new(2, 1, vec![0.0, 1.0]);
     let y = Points::new(2, 1, vec![1.0, -0.5]);
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
     let gp = Gp::with_kernels(
         identity_standardiser(1),
         identity_standardiser(1),
@@ -98,7 +95,6 @@ fn prediction_equals_the_closed_form_on_two_points() {
         &[vec![0]],
         vec![kernel],
         2,
-        &mut rng,
     )
     .unwrap();
     let k = |a: f64, b: f64| sf2 * (-0.5 * (a - b).powi(2) / (ell * ell)).exp();
@@ -127,7 +123,7 @@ fn prediction_equals_the_closed_form_on_two_points() {
 }
 
 #[test]
-fn inducing_point_variance_is_exact_with_all_points_and_close_with_fewer() {
+fn neighbourhood_variance_is_exact_with_all_points_and_an_upper_bound_with_fewer() {
     let x = random_points(120, 2, 5);
     let y = Points::new(
         120,
@@ -135,10 +131,9 @@ fn inducing_point_variance_is_exact_with_all_points_and_close_with_fewer() {
         x.rows().map(|r| (3.0 * r[0]).sin() + r[1] * r[1]).collect(),
     );
     let kernel = SeKernel::new(LengthScales::Ard, 2, 0.5, 1.0, 1e-3);
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
     let exact_k = kernel.matrix(&x);
     let (l, _) = cholesky(exact_k.as_ref(), "test").unwrap();
-    let build = |m: usize, rng: &mut Xoshiro256PlusPlus| {
+    let build = |m: usize| {
         Gp::with_kernels(
             identity_standardiser(2),
             identity_standardiser(1),
@@ -147,11 +142,10 @@ fn inducing_point_variance_is_exact_with_all_points_and_close_with_fewer() {
             &[vec![0]],
             vec![kernel.clone()],
             m,
-            rng,
         )
         .unwrap()
     };
-    let (full, part) = (build(120, &mut rng), build(60, &mut rng));
+    let (full, part) = (build(120), build(30));
     for q in [[0.1, -0.3], [0.9, 0.9], [-0.5, 0.2]] {
         let ks: Mat<f64> = Mat::from_fn(120, 1, |i, _| {
             kernel.se_scaled(&kernel.scale_one(x.row(i)), &kernel.scale_one(&q))
@@ -165,10 +159,10 @@ fn inducing_point_variance_is_exact_with_all_points_and_close_with_fewer() {
             "{got} vs {exact}"
         );
         let approx = part.predict(&q).unwrap().sigma[0];
-        // Half the points as inducing points: DTC stays within a few percent
-        // of the exact σ and is never much more confident.
+        // Conditioning on the 30 nearest of 120 points: never more confident
+        // than the exact posterior, and close to it.
         assert!(
-            approx >= 0.97 * exact && approx <= 1.5 * exact,
+            approx >= exact * (1.0 - 1e-9) && approx <= 1.2 * exact,
             "{approx} vs exact {exact}"
         );
     }
@@ -188,7 +182,7 @@ fn a_fitted_gp_recovers_a_smooth_function() {
                 lbfgs: LbfgsSettings::default(),
             },
             shared,
-            inducing: 100,
+            variance_neighbors: 100,
             seed: 7,
         };
         let (gp, report) = Gp::fit(&x, &y, &settings).unwrap();
@@ -223,7 +217,6 @@ fn cholesky_adds_jitter_to_a_singular_matrix_and_refuses_an_indefinite_one() {
 fn wrong_input_dimension_is_an_error() {
     let x = random_points(10, 2, 9);
     let y = Points::new(10, 1, x.rows().map(|r| r[0]).collect());
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0);
     let gp = Gp::with_kernels(
         Standardiser::fit(&x),
         Standardiser::fit(&y),
@@ -232,7 +225,6 @@ fn wrong_input_dimension_is_an_error() {
         &[vec![0]],
         vec![SeKernel::new(LengthScales::Iso, 2, 1.0, 1.0, 0.1)],
         5,
-        &mut rng,
     )
     .unwrap();
     assert!(matches!(

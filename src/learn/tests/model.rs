@@ -23,7 +23,7 @@ fn settings() -> GpSettings {
             },
         },
         shared: true,
-        inducing: 10,
+        variance_neighbors: 10,
         seed: 3,
     }
 }

@@ -1,0 +1,203 @@
+//! `visroad train`, `eval`, `estimate` and `bench model` through the binary
+//! on a small synthesized dataset: the whole learning path end to end, and a
+//! clear exit-2 error for a corrupt model and for a dataset whose number of
+//! learned joints differs from the model's.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn visroad(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args(args)
+        .output()
+        .expect("run visroad")
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn synth(dir: &Path, n: &str, config: Option<&Path>) {
+    let mut args = vec!["-q"];
+    if let Some(c) = config {
+        args.extend(["--config", c.to_str().unwrap()]);
+    }
+    args.extend(["dataset", "synth", "--out", dir.to_str().unwrap(), "--n", n]);
+    ok(&visroad(&args));
+}
+
+fn json(text: &str) -> serde_json::Value {
+    serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
+}
+
+#[test]
+fn train_eval_estimate_and_bench_a_model() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = tmp.path().join("ds");
+    synth(&ds, "90", None);
+    let d = ds.to_str().unwrap();
+    let model = tmp.path().join("m.vrm");
+    let m = model.to_str().unwrap();
+    let out = ok(&visroad(&[
+        "-q",
+        "train",
+        "--dataset",
+        d,
+        "--reducer",
+        "pca",
+        "--dims",
+        "6",
+        "--out",
+        m,
+    ]));
+    assert!(
+        out.contains("stages:") && out.contains("front end"),
+        "{out}"
+    );
+    assert!(
+        ds.join(".visroad-cache").is_dir(),
+        "features were not cached"
+    );
+
+    let e = json(&ok(&visroad(&[
+        "-q",
+        "eval",
+        "--dataset",
+        d,
+        "--model",
+        m,
+        "--json",
+    ])));
+    assert_eq!(e["n_train"], 76);
+    assert_eq!(e["n_test"], 14);
+    assert!(e["protocol"].as_str().unwrap().starts_with("(a)"));
+    let r = &e["methods"][0];
+    assert_eq!(r["name"], "pca");
+    assert_eq!(r["per_joint_mean_deg"].as_array().unwrap().len(), 3);
+    assert!(r["mean_deg"].as_f64().unwrap().is_finite());
+    assert!(r["fit_s"].is_null());
+
+    let est = json(&ok(&visroad(&[
+        "-q",
+        "estimate",
+        "--model",
+        m,
+        "--images",
+        ds.join("cam0/000005.png").to_str().unwrap(),
+        ds.join("cam1/000005.png").to_str().unwrap(),
+        "--json",
+    ])));
+    assert_eq!(est["angles_deg"].as_array().unwrap().len(), 3);
+    assert!(
+        est["sigma_deg"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|s| s.as_f64().unwrap() > 0.0)
+    );
+
+    let b = json(&ok(&visroad(&[
+        "-q",
+        "bench",
+        "model",
+        "--model",
+        m,
+        "--json",
+        "--loads",
+        "2",
+        "--samples",
+        "5",
+    ])));
+    assert!(b["load_ms"].as_f64().unwrap() > 0.0);
+
+    let cmp = json(&ok(&visroad(&[
+        "-q",
+        "eval",
+        "--dataset",
+        d,
+        "--compare",
+        "knn,pca,lle",
+        "--masks",
+        "--json",
+        "--plots",
+        tmp.path().join("plots").to_str().unwrap(),
+    ])));
+    let names: Vec<&str> = cmp["methods"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["knn", "pca", "lle"]);
+    assert!(cmp["methods"][1]["fit_s"].as_f64().unwrap() > 0.0);
+    for f in [
+        "pred_vs_truth_knn.png",
+        "pred_vs_truth_lle.png",
+        "errors.png",
+    ] {
+        let bytes = std::fs::read(tmp.path().join("plots").join(f)).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "{f} is not a PNG");
+    }
+
+    // A corrupt model: exit 2, naming the file.
+    let mut bytes = std::fs::read(&model).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0xff;
+    let bad = tmp.path().join("bad.vrm");
+    std::fs::write(&bad, &bytes).unwrap();
+    let o = visroad(&[
+        "-q",
+        "eval",
+        "--dataset",
+        d,
+        "--model",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bad.vrm") && err.contains("corrupt"), "{err}");
+
+    // A dataset of two learned joints against a three-joint model: exit 2.
+    let cfg2 = tmp.path().join("two.toml");
+    let text = visroad::config::DEFAULT_TOML.replace("learned = [0, 1, 2]", "learned = [0, 1]");
+    std::fs::write(&cfg2, text).unwrap();
+    let ds2 = tmp.path().join("ds2");
+    synth(&ds2, "20", Some(&cfg2));
+    let o = visroad(&[
+        "-q",
+        "eval",
+        "--dataset",
+        ds2.to_str().unwrap(),
+        "--model",
+        m,
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("m.vrm") && err.contains("3 learned joints") && err.contains("header"),
+        "{err}"
+    );
+}
+
+#[test]
+fn train_refuses_bad_arguments_clearly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = visroad(&[
+        "-q",
+        "train",
+        "--dataset",
+        tmp.path().join("none").to_str().unwrap(),
+        "--out",
+        "x.vrm",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("none"));
+    let o = visroad(&["-q", "eval", "--dataset", "x", "--compare", "knn,magic"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("magic"));
+}
