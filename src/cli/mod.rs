@@ -2,10 +2,13 @@
 //! the mapping of failures to exit codes (0 success, 2 bad usage or bad
 //! input, 1 runtime failure).
 
+mod arm_cmd;
+mod arm_setup;
 mod bench_cmd;
 mod bench_model;
 mod bench_sim;
 mod bench_vision;
+pub mod cpu_clock;
 mod dataset_cmd;
 mod estimate_cmd;
 mod eval_cmd;
@@ -15,6 +18,8 @@ mod progress;
 mod silhouettes_cmd;
 mod sim_cmd;
 mod train_cmd;
+mod sim_controller;
+mod waypoints_csv;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -61,6 +66,8 @@ enum Command {
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
+    /// Bring-up of the CRS arm controller over its serial port.
+    Arm(arm_cmd::ArmArgs),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -104,6 +111,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Eval(args) => eval_cmd::run(&ctx, args),
         Command::Estimate(args) => estimate_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
+        Command::Arm(args) => arm_cmd::run(&ctx, args),
     }
 }
 
@@ -121,6 +129,21 @@ fn init_logging(verbose: u8, quiet: bool) {
         .with_writer(std::io::stderr)
         .with_target(false)
         .init();
+}
+
+/// Checks that `angles` holds one value per learned joint; the error names
+/// `what` (the argument or file row) and the learned joints.
+pub fn check_learned_count(cfg: &Config, angles: &[f64], what: &str) -> Result<(), exit::BadInput> {
+    let names: Vec<&str> = cfg.arm.learned_joints().map(|j| j.name.as_str()).collect();
+    if angles.len() == names.len() {
+        return Ok(());
+    }
+    Err(exit::BadInput(format!(
+        "{what} has {} angles; expected {} ({})",
+        angles.len(),
+        names.len(),
+        names.join(",")
+    )))
 }
 
 /// Comma-separated degrees such as `10,20,-30`, as given on the command line.

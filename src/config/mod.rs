@@ -5,6 +5,7 @@
 
 mod arm;
 mod camera;
+mod crs;
 mod dataset;
 mod learn;
 mod locate;
@@ -20,10 +21,14 @@ use serde::Deserialize;
 
 pub use arm::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
+pub use crs::{
+    AciConfig, AciReplyConfig, CompletionConfig, CouplingConfig, CrsConfig, CrsSimConfig,
+    EstopOutputConfig, PromptConfig,
+};
 pub use dataset::DatasetConfig;
 pub use learn::LearnConfig;
 pub use seeds::Seeds;
-pub use serial::SerialConfig;
+pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, SimConfig};
 pub use vision::{GaussianConfig, PostFilterStep, SubtractorKind, VibeConfig, VisionConfig};
 
@@ -39,6 +44,7 @@ pub struct Config {
     pub arm: ArmConfig,
     pub cameras: Vec<CameraConfig>,
     pub serial: SerialConfig,
+    pub crs: CrsConfig,
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
     pub vision: VisionConfig,
