@@ -10,6 +10,7 @@
 //! - [`kinematics`]: the arm model (forward kinematics, collisions);
 //! - [`sim`]: the simulator (rendered camera views, motion profiles);
 //! - [`dataset`]: the image-folder dataset format and synthesis;
+//! - [`plan`]: roadmaps, obstacles and waypoints;
 //! - [`imageio`]: PNG in and out;
 //! - [`cli`]: the `visroad` command line.
 
@@ -18,4 +19,5 @@ pub mod config;
 pub mod dataset;
 pub mod imageio;
 pub mod kinematics;
+pub mod plan;
 pub mod sim;

@@ -7,6 +7,7 @@ mod arm;
 mod camera;
 mod dataset;
 mod locate;
+mod plan;
 mod seeds;
 mod serial;
 mod sim;
@@ -19,6 +20,7 @@ use serde::Deserialize;
 pub use arm::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
 pub use dataset::DatasetConfig;
+pub use plan::{GraphKind, KeepOutBox, PlanConfig};
 pub use seeds::Seeds;
 pub use serial::SerialConfig;
 pub use sim::{BoxObstacle, SimConfig};
@@ -37,6 +39,7 @@ pub struct Config {
     pub serial: SerialConfig,
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
+    pub plan: PlanConfig,
     pub seeds: Seeds,
 }
 

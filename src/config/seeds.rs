@@ -10,4 +10,6 @@ pub struct Seeds {
     pub dataset: u64,
     /// Simulator sensor noise.
     pub sim_noise: u64,
+    /// k-means++ seeding of the report roadmap's clusters.
+    pub kmeans: u64,
 }

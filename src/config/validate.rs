@@ -10,14 +10,14 @@ pub struct Violation {
     pub message: String,
 }
 
-fn fail<T>(key: impl Into<String>, message: impl Into<String>) -> Result<T, Violation> {
+pub(super) fn fail<T>(key: impl Into<String>, message: impl Into<String>) -> Result<T, Violation> {
     Err(Violation {
         key: key.into(),
         message: message.into(),
     })
 }
 
-fn positive(key: &str, v: f64) -> Result<(), Violation> {
+pub(super) fn positive(key: &str, v: f64) -> Result<(), Violation> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -41,6 +41,7 @@ impl Config {
         self.validate_cameras()?;
         self.validate_sim()?;
         self.validate_dataset()?;
+        self.plan.validate(self.n_learned())?;
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
         }

@@ -1,10 +1,12 @@
-//! Collisions of the arm model with the floor and with itself: the checks
-//! that keep synthesized datasets (and later planned paths) physical.
+//! Collisions of the arm model with the floor, with itself and with boxes
+//! in the scene: the checks that keep synthesized datasets and planned
+//! paths physical, and the ground truth the visual obstacle test is
+//! measured against.
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 
 use super::{Capsule, forward};
-use crate::config::ArmConfig;
+use crate::config::{ArmConfig, BoxObstacle};
 
 /// Clearance kept above the floor and between links, in metres.
 pub const CLEARANCE_M: f64 = 0.01;
@@ -49,8 +51,41 @@ pub fn segment_distance(p1: Point3<f64>, q1: Point3<f64>, p2: Point3<f64>, q2: P
     ((p1 + d1 * s) - (p2 + d2 * t)).norm()
 }
 
-fn capsules_touch(x: &Capsule, y: &Capsule) -> bool {
-    segment_distance(x.a, x.b, y.a, y.b) < x.radius + y.radius + CLEARANCE_M
+/// How far a configuration is from touching the floor and from touching
+/// itself, clearance included: negative means in contact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Margins {
+    /// Smallest height of a moving link's surface above the floor, less the clearance.
+    pub floor_m: f64,
+    /// Smallest gap between non-adjacent link surfaces, less the clearance.
+    pub self_m: f64,
+}
+
+/// [`Margins`] of all joints `q_deg`.
+pub fn margins(arm: &ArmConfig, q_deg: &[f64]) -> Margins {
+    let caps = forward(arm, q_deg).capsules(&arm.radii_m);
+    // The base column stands on the floor; every other link must clear it.
+    let floor_m = caps[1..]
+        .iter()
+        .map(|c| c.a.z.min(c.b.z) - c.radius - CLEARANCE_M)
+        .fold(f64::INFINITY, f64::min);
+    // Adjacent links share a joint; only non-adjacent pairs can collide.
+    let gap = |x: &Capsule, y: &Capsule| {
+        segment_distance(x.a, x.b, y.a, y.b) - x.radius - y.radius - CLEARANCE_M
+    };
+    let self_m = [(0, 2), (0, 3), (1, 3)]
+        .iter()
+        .map(|&(i, j)| gap(&caps[i], &caps[j]))
+        .fold(f64::INFINITY, f64::min);
+    Margins { floor_m, self_m }
+}
+
+/// Upper bound on how far any point of a link axis moves per radian of any
+/// joint: the longest reach from a joint axis (shoulder to tool tip; the
+/// base column lies on the waist axis and never moves).
+pub fn reach_m(arm: &ArmConfig) -> f64 {
+    let l = &arm.links;
+    l.upper_arm_m + l.forearm_m + l.tool_m
 }
 
 /// Why a configuration is not physical, if it is not.
@@ -64,23 +99,52 @@ pub enum Collision {
 
 /// Checks all joints `q_deg` against the floor and self-contact.
 pub fn check(arm: &ArmConfig, q_deg: &[f64]) -> Option<Collision> {
-    let caps = forward(arm, q_deg).capsules(&arm.radii_m);
-    // The base column stands on the floor; every other link must clear it.
-    if caps[1..]
-        .iter()
-        .any(|c| c.a.z.min(c.b.z) < c.radius + CLEARANCE_M)
-    {
-        return Some(Collision::Floor);
+    margins(arm, q_deg).collision()
+}
+
+impl Margins {
+    /// The contact these margins show, floor first.
+    pub fn collision(&self) -> Option<Collision> {
+        if self.floor_m < 0.0 {
+            Some(Collision::Floor)
+        } else if self.self_m < 0.0 {
+            Some(Collision::SelfContact)
+        } else {
+            None
+        }
     }
-    // Adjacent links share a joint; only non-adjacent pairs can collide.
-    let non_adjacent = [(0, 2), (0, 3), (1, 3)];
-    if non_adjacent
-        .iter()
-        .any(|&(i, j)| capsules_touch(&caps[i], &caps[j]))
-    {
-        return Some(Collision::SelfContact);
+}
+
+/// Distance from a point to an axis-aligned box (0 inside).
+fn point_box_distance(p: &Point3<f64>, b: &BoxObstacle) -> f64 {
+    let d = Vector3::from_fn(|k, _| (b.min_m[k] - p[k]).max(p[k] - b.max_m[k]).max(0.0));
+    d.norm()
+}
+
+/// Shortest distance between segment `a`-`b` and an axis-aligned box (0
+/// when they meet). The distance along the segment is convex, so a ternary
+/// search finds its minimum.
+pub fn segment_box_distance(a: Point3<f64>, b: Point3<f64>, bx: &BoxObstacle) -> f64 {
+    let at = |t: f64| point_box_distance(&(a + (b - a) * t), bx);
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..100 {
+        let m1 = lo + (hi - lo) / 3.0;
+        let m2 = hi - (hi - lo) / 3.0;
+        if at(m1) <= at(m2) {
+            hi = m2;
+        } else {
+            lo = m1;
+        }
     }
-    None
+    at(0.5 * (lo + hi)).min(at(0.0)).min(at(1.0))
+}
+
+/// Whether any link capsule of the arm at all joints `q_deg` penetrates the box.
+pub fn touches_box(arm: &ArmConfig, q_deg: &[f64], bx: &BoxObstacle) -> bool {
+    forward(arm, q_deg)
+        .capsules(&arm.radii_m)
+        .iter()
+        .any(|c| segment_box_distance(c.a, c.b, bx) < c.radius)
 }
 
 #[cfg(test)]
@@ -128,5 +192,72 @@ mod tests {
             check(&cfg.arm, &[0.0, 20.0, -160.0, 0.0, 0.0, 0.0]),
             Some(Collision::SelfContact)
         );
+    }
+
+    #[test]
+    fn margins_measure_the_distance_to_contact() {
+        let cfg = Config::embedded().unwrap();
+        let l = cfg.arm.links;
+        // Upright: the upper arm's lower end is the shoulder, at base height.
+        let m = margins(&cfg.arm, &[0.0; 6]);
+        assert!((m.floor_m - (l.base_m - cfg.arm.radii_m[1] - CLEARANCE_M)).abs() < 1e-12);
+        assert!(m.self_m > 0.0);
+        // Lowering the arm shrinks the floor margin until it goes negative.
+        let lower = |e: f64| margins(&cfg.arm, &[0.0, 90.0, e, 0.0, 30.0, 0.0]).floor_m;
+        assert!(lower(0.0) > lower(40.0) && lower(40.0) > lower(100.0));
+        assert!(lower(100.0) < 0.0);
+    }
+
+    #[test]
+    fn segment_box_distance_known_cases() {
+        let p = |x, y, z| Point3::new(x, y, z);
+        let b = BoxObstacle {
+            min_m: [0.0, 0.0, 0.0],
+            max_m: [1.0, 1.0, 1.0],
+            albedo: 0.0,
+        };
+        // Passing over the top face, 0.5 above.
+        let d = segment_box_distance(p(-1.0, 0.5, 1.5), p(2.0, 0.5, 1.5), &b);
+        assert!((d - 0.5).abs() < 1e-9, "{d}");
+        // Piercing it.
+        assert_eq!(
+            segment_box_distance(p(-1.0, 0.5, 0.5), p(2.0, 0.5, 0.5), &b),
+            0.0
+        );
+        // Nearest to an edge: the segment x = 2, z = 2, y from -5 to 5 is sqrt(2) from edge (1, *, 1).
+        let d = segment_box_distance(p(2.0, -5.0, 2.0), p(2.0, 5.0, 2.0), &b);
+        assert!((d - 2f64.sqrt()).abs() < 1e-9, "{d}");
+        // Nearest at an endpoint, to a corner.
+        let d = segment_box_distance(p(2.0, 2.0, 2.0), p(5.0, 5.0, 5.0), &b);
+        assert!((d - 3f64.sqrt()).abs() < 1e-9, "{d}");
+    }
+
+    #[test]
+    fn arm_touches_a_box_it_reaches_into() {
+        let cfg = Config::embedded().unwrap();
+        let l = cfg.arm.links;
+        let top = l.base_m + l.upper_arm_m + l.forearm_m + l.tool_m;
+        let above = BoxObstacle {
+            min_m: [-0.1, -0.1, top - 0.05],
+            max_m: [0.1, 0.1, top + 0.2],
+            albedo: 0.0,
+        };
+        assert!(touches_box(&cfg.arm, &[0.0; 6], &above));
+        // Turning the waist to 90 with the shoulder forward swings the arm away from +x.
+        let front = BoxObstacle {
+            min_m: [0.4, -0.1, 0.0],
+            max_m: [0.6, 0.1, 0.6],
+            albedo: 0.0,
+        };
+        assert!(touches_box(
+            &cfg.arm,
+            &[0.0, 60.0, 0.0, 0.0, 0.0, 0.0],
+            &front
+        ));
+        assert!(!touches_box(
+            &cfg.arm,
+            &[90.0, 60.0, 0.0, 0.0, 0.0, 0.0],
+            &front
+        ));
     }
 }

@@ -1,0 +1,43 @@
+//! Roadmap planning: from a start and a goal configuration to waypoints the
+//! arm can execute.
+//!
+//! - [`Roadmap`]: the training configurations as nodes, with two graphs —
+//!   the report's complete directed graph weighted by k-means cluster ranks
+//!   ([`report`], Dijkstra), and the default PRM-style kNN graph with
+//!   collision-free edges ([`graph`], A*). Built once and serialised into the
+//!   model file; it needs nothing from the model file itself.
+//! - [`Planner`]: a roadmap with one query's obstacles applied — keep-out
+//!   boxes in joint space and obstacles seen by the cameras ([`visual`]) —
+//!   answering [`Planner::plan`] with shortcut, timed [`Waypoint`]s.
+//! - [`PackedMask`]: the bit-packed downscaled silhouettes the visual test
+//!   works on (the model file stores one pair per node).
+
+mod codec;
+pub mod downscale;
+pub mod graph;
+pub mod kdtree;
+pub mod kmeans;
+mod mask;
+mod par;
+mod query;
+pub mod report;
+mod roadmap;
+pub mod shortcut;
+pub mod simulated;
+pub mod timing;
+pub mod validity;
+pub mod visual;
+
+pub use mask::{MaskError, PackedMask};
+pub use query::{Endpoint, Obstacles, Plan, PlanError, Planner, VisualInput};
+pub use roadmap::{BuildStats, Roadmap, RoadmapError};
+pub use timing::{ExecutionModel, Waypoint};
+pub use validity::{Blocker, Sampling};
+pub use visual::VisualObstacle;
+
+/// Cell grid of the stored silhouettes (the report's 220x165).
+pub const MASK_WIDTH: u32 = 220;
+pub const MASK_HEIGHT: u32 = 165;
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,489 @@
+//! The roadmap: the training configurations as nodes, the kNN graph over
+//! them with collision-free edges and its connected components, and the
+//! report's k-means clusters. Built once (by `visroad train`) and stored in
+//! the model file via [`Roadmap::to_bytes`]; obstacles are applied per
+//! query, never baked in.
+//!
+//! Nodes keep the index of the training configuration they came from. A
+//! node outside the joint limits or touching the floor or itself stays in
+//! the list (its index and silhouette still count as "nearest stored
+//! silhouette") but is never visited.
+
+use std::time::Instant;
+
+use super::codec::{Reader, Writer};
+use super::graph::Csr;
+use super::kdtree::KdTree;
+use super::par::par_map;
+use super::report::ReportGraph;
+use super::validity::{Sampling, StaticCheck};
+use crate::config::{ArmConfig, PlanConfig};
+
+const MAGIC: &[u8; 4] = b"VRRM";
+const VERSION: u32 = 1;
+
+/// Configurations a roadmap cannot be built from, or bytes that are not one.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RoadmapError {
+    #[error("no training configurations to build a roadmap from")]
+    Empty,
+    #[error("configuration {index} has {got} angles, expected {expected} (one per learned joint)")]
+    Dimension {
+        index: usize,
+        expected: usize,
+        got: usize,
+    },
+    #[error("configuration {index} has an angle that is not a finite number")]
+    NotFinite { index: usize },
+    #[error(
+        "none of the {n} configurations is inside the joint limits and free of floor and self contact"
+    )]
+    NoValidNode { n: usize },
+    #[error("roadmap data is corrupt: {0}")]
+    Corrupt(String),
+}
+
+/// How long each part of a build took, and what came out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildStats {
+    /// Node checks, weighting and the kd-tree (both graphs need them).
+    pub common_ms: f64,
+    pub knn_ms: f64,
+    pub report_ms: f64,
+    pub valid_nodes: usize,
+    pub knn_edges: usize,
+    pub components: usize,
+    pub clusters: usize,
+    pub kmeans_iterations: usize,
+    pub kmeans_converged: bool,
+}
+
+/// Nodes, both graphs and the derived search structures.
+#[derive(Debug, Clone)]
+pub struct Roadmap {
+    dim: usize,
+    /// Node angles in degrees, `dim` per node.
+    nodes: Vec<f64>,
+    weights: Vec<f64>,
+    /// The resolution the kNN edges were checked at.
+    sampling: Sampling,
+    /// [`arm_fingerprint`] of the geometry and limits nodes and edges were checked against.
+    arm: u64,
+    valid: Vec<bool>,
+    knn: Csr,
+    report: ReportGraph,
+    /// Weighted coordinates (`w_j * q_j`), the space every distance is taken in.
+    scaled: Vec<f64>,
+    tree: KdTree,
+    component: Vec<u32>,
+    components: usize,
+}
+
+fn ms_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+impl Roadmap {
+    /// Builds both graphs over `configs` (learned joints, degrees) with the
+    /// arm's geometry and the `[plan]` settings; `kmeans_seed` seeds the
+    /// report graph's clustering.
+    pub fn build(
+        arm: &ArmConfig,
+        plan: &PlanConfig,
+        kmeans_seed: u64,
+        configs: &[Vec<f64>],
+    ) -> Result<(Self, BuildStats), RoadmapError> {
+        let t0 = Instant::now();
+        let dim = arm.learned.len();
+        if configs.is_empty() {
+            return Err(RoadmapError::Empty);
+        }
+        for (index, q) in configs.iter().enumerate() {
+            if q.len() != dim {
+                return Err(RoadmapError::Dimension {
+                    index,
+                    expected: dim,
+                    got: q.len(),
+                });
+            }
+            if q.iter().any(|v| !v.is_finite()) {
+                return Err(RoadmapError::NotFinite { index });
+            }
+        }
+        let check = StaticCheck::new(arm);
+        let valid = par_map(configs.len(), |i| check.point(&configs[i]).is_none());
+        let n_valid = valid.iter().filter(|&&v| v).count();
+        if n_valid == 0 {
+            return Err(RoadmapError::NoValidNode { n: configs.len() });
+        }
+        let nodes: Vec<f64> = configs.iter().flatten().copied().collect();
+        let weights = plan.joint_weights.clone();
+        let scaled = scale_all(&nodes, &weights);
+        let tree = KdTree::new(&scaled, dim);
+        let common_ms = ms_since(t0);
+
+        let t1 = Instant::now();
+        let sampling = Sampling::from_config(plan);
+        let knn = knn_graph(&nodes, &scaled, dim, &tree, &valid, plan, &check);
+        let (component, components) = knn.components();
+        let knn_ms = ms_since(t1);
+
+        let t2 = Instant::now();
+        let (report, km) = ReportGraph::build(
+            &scaled,
+            dim,
+            plan.clusters,
+            plan.kmeans_max_iterations,
+            kmeans_seed,
+        );
+        let report_ms = ms_since(t2);
+        let stats = BuildStats {
+            common_ms,
+            knn_ms,
+            report_ms,
+            valid_nodes: n_valid,
+            knn_edges: knn.edge_count(),
+            components: count_valid_components(&component, &valid),
+            clusters: report.clusters(),
+            kmeans_iterations: km.iterations,
+            kmeans_converged: km.converged,
+        };
+        let roadmap = Self {
+            dim,
+            nodes,
+            weights,
+            sampling,
+            arm: arm_fingerprint(arm),
+            valid,
+            knn,
+            report,
+            scaled,
+            tree,
+            component,
+            components,
+        };
+        Ok((roadmap, stats))
+    }
+
+    /// Number of nodes (training configurations).
+    pub fn len(&self) -> usize {
+        self.valid.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.valid.is_empty()
+    }
+
+    /// Number of learned joints per node.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Node `i`'s angles in degrees.
+    pub fn node(&self, i: u32) -> &[f64] {
+        &self.nodes[i as usize * self.dim..(i as usize + 1) * self.dim]
+    }
+
+    /// Whether node `i` is inside the limits and free of floor and self contact.
+    pub fn is_valid(&self, i: u32) -> bool {
+        self.valid[i as usize]
+    }
+
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    /// The resolution the kNN graph's edges were checked at.
+    pub fn sampling(&self) -> Sampling {
+        self.sampling
+    }
+
+    /// Whether nodes and edges were checked against exactly this arm's
+    /// geometry, limits and fixed joints (else a query re-checks them).
+    pub fn checked_for(&self, arm: &ArmConfig) -> bool {
+        self.arm == arm_fingerprint(arm)
+    }
+
+    pub fn knn(&self) -> &Csr {
+        &self.knn
+    }
+
+    pub fn report(&self) -> &ReportGraph {
+        &self.report
+    }
+
+    /// kNN-graph component of node `i`.
+    pub fn component(&self, i: u32) -> u32 {
+        self.component[i as usize]
+    }
+
+    /// Nodes in each kNN-graph component label.
+    pub fn component_sizes(&self) -> Vec<usize> {
+        let mut sizes = vec![0; self.components];
+        for &c in &self.component {
+            sizes[c as usize] += 1;
+        }
+        sizes
+    }
+
+    /// Components that hold at least one valid node.
+    pub fn valid_components(&self) -> usize {
+        count_valid_components(&self.component, &self.valid)
+    }
+
+    pub(super) fn scaled(&self, i: u32) -> &[f64] {
+        &self.scaled[i as usize * self.dim..(i as usize + 1) * self.dim]
+    }
+
+    pub(super) fn scaled_all(&self) -> &[f64] {
+        &self.scaled
+    }
+
+    pub(super) fn tree(&self) -> &KdTree {
+        &self.tree
+    }
+
+    /// Weighted coordinates of `q` into `out`.
+    pub(super) fn scale_into(&self, q: &[f64], out: &mut [f64]) {
+        for ((o, v), w) in out.iter_mut().zip(q).zip(&self.weights) {
+            *o = v * w;
+        }
+    }
+
+    /// Weighted joint-space distance.
+    pub fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .zip(&self.weights)
+            .map(|((x, y), w)| (w * (x - y)).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// The roadmap as bytes for the model file (its checksum covers them).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut w = Writer::default();
+        w.bytes.extend_from_slice(MAGIC);
+        w.u32(VERSION);
+        w.u32(self.dim as u32);
+        w.u32(self.len() as u32);
+        w.f64s(&self.weights);
+        w.f64(self.sampling.check_step_deg);
+        w.f64(self.sampling.max_step_deg);
+        w.bytes.extend_from_slice(&self.arm.to_le_bytes());
+        w.f64s(&self.nodes);
+        w.bytes.extend(self.valid.iter().map(|&v| v as u8));
+        let edges: Vec<(u32, u32, f64)> = (0..self.len() as u32)
+            .flat_map(|u| {
+                self.knn
+                    .neighbours(u)
+                    .filter(move |&(v, _)| v > u)
+                    .map(move |(v, wt)| (u, v, wt))
+            })
+            .collect();
+        w.u32(edges.len() as u32);
+        for (u, v, wt) in edges {
+            w.u32(u);
+            w.u32(v);
+            w.f64(wt);
+        }
+        w.u32(self.report.clusters() as u32);
+        w.f64s(self.report.centroids());
+        for &a in self.report.assignment() {
+            w.u32(a);
+        }
+        w.bytes
+    }
+
+    /// Reads [`Roadmap::to_bytes`] output, checking every count, index and
+    /// number, and rebuilds the derived structures.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, RoadmapError> {
+        decode(bytes).map_err(RoadmapError::Corrupt)
+    }
+}
+
+/// FNV-1a over everything of the arm a node or edge check depends on:
+/// stable across builds and platforms, unlike `std`'s hasher.
+fn arm_fingerprint(arm: &ArmConfig) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    let l = &arm.links;
+    for v in [l.base_m, l.upper_arm_m, l.forearm_m, l.tool_m]
+        .iter()
+        .chain(&arm.radii_m)
+    {
+        eat(&v.to_le_bytes());
+    }
+    for &i in &arm.learned {
+        eat(&(i as u64).to_le_bytes());
+    }
+    for j in &arm.joints {
+        for v in [j.limits_deg[0], j.limits_deg[1], j.fixed_deg] {
+            eat(&v.to_le_bytes());
+        }
+    }
+    eat(&crate::kinematics::collision::CLEARANCE_M.to_le_bytes());
+    h
+}
+
+fn scale_all(nodes: &[f64], weights: &[f64]) -> Vec<f64> {
+    nodes
+        .chunks_exact(weights.len())
+        .flat_map(|q| q.iter().zip(weights).map(|(v, w)| v * w))
+        .collect()
+}
+
+fn count_valid_components(component: &[u32], valid: &[bool]) -> usize {
+    let mut labels: Vec<u32> = component
+        .iter()
+        .zip(valid)
+        .filter(|(_, v)| **v)
+        .map(|(c, _)| *c)
+        .collect();
+    labels.sort_unstable();
+    labels.dedup();
+    labels.len()
+}
+
+/// The kNN graph: each valid node linked to its `plan.neighbours` nearest
+/// valid nodes at least `min_separation_deg` away (weighted), edges kept
+/// when the straight move is free of floor and self contact.
+fn knn_graph(
+    nodes: &[f64],
+    scaled: &[f64],
+    dim: usize,
+    tree: &KdTree,
+    valid: &[bool],
+    plan: &PlanConfig,
+    check: &StaticCheck,
+) -> Csr {
+    let n = valid.len();
+    let sampling = &Sampling::from_config(plan);
+    let min2 = plan.min_separation_deg * plan.min_separation_deg;
+    let mut candidates: Vec<(u32, u32, f64)> = par_map(n, |i| {
+        let mut out = Vec::with_capacity(plan.neighbours);
+        if valid[i] {
+            let p = &scaled[i * dim..(i + 1) * dim];
+            tree.knn_into(
+                p,
+                plan.neighbours,
+                |id, d2| id as usize != i && valid[id as usize] && d2 >= min2,
+                &mut out,
+            );
+        }
+        out.into_iter()
+            .map(|(d2, j)| ((i as u32).min(j), (i as u32).max(j), d2.sqrt()))
+            .collect::<Vec<_>>()
+    })
+    .into_iter()
+    .flatten()
+    .collect();
+    candidates.sort_by_key(|a| (a.0, a.1));
+    candidates.dedup_by(|a, b| (a.0, a.1) == (b.0, b.1));
+    let node = |i: u32| &nodes[i as usize * dim..(i as usize + 1) * dim];
+    let free = par_map(candidates.len(), |e| {
+        let (u, v, _) = candidates[e];
+        check.segment(node(u), node(v), sampling).is_none()
+    });
+    let edges: Vec<(u32, u32, f64)> = candidates
+        .into_iter()
+        .zip(free)
+        .filter_map(|(e, ok)| ok.then_some(e))
+        .collect();
+    Csr::from_edges(n, &edges)
+}
+
+fn decode(bytes: &[u8]) -> Result<Roadmap, String> {
+    let mut r = Reader::new(bytes);
+    if r.take(4, "magic")? != MAGIC {
+        return Err("not a roadmap (bad magic)".into());
+    }
+    let version = r.u32("version")?;
+    if version != VERSION {
+        return Err(format!(
+            "roadmap format version {version}, this program reads {VERSION}"
+        ));
+    }
+    let dim = r.u32("joint count")? as usize;
+    let n = r.u32("node count")? as usize;
+    if dim == 0 || dim > visroad_ipc::MAX_JOINTS || n == 0 {
+        return Err(format!("{n} nodes of {dim} joints"));
+    }
+    let weights = r.f64s(dim, "joint weights")?;
+    if weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+        return Err(format!("joint weights {weights:?} must be positive"));
+    }
+    let sampling = Sampling {
+        check_step_deg: r.f64("check step")?,
+        max_step_deg: r.f64("max step")?,
+    };
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    if !(positive(sampling.check_step_deg) && positive(sampling.max_step_deg)) {
+        return Err(format!("sampling {sampling:?} must be positive"));
+    }
+    let arm = u64::from_le_bytes(r.take(8, "arm fingerprint")?.try_into().expect("8 bytes"));
+    let nodes = r.f64s(n * dim, "node angles")?;
+    if nodes.iter().any(|v| !v.is_finite()) {
+        return Err("a node angle is not finite".into());
+    }
+    let valid = r
+        .take(n, "node flags")?
+        .iter()
+        .map(|&b| match b {
+            0 => Ok(false),
+            1 => Ok(true),
+            other => Err(format!("node flag {other} is neither 0 nor 1")),
+        })
+        .collect::<Result<Vec<bool>, String>>()?;
+    let n_edges = r.u32("edge count")? as usize;
+    let raw = r.take(
+        n_edges.checked_mul(16).ok_or("edge count overflows")?,
+        "edges",
+    )?;
+    let mut edges = Vec::with_capacity(n_edges);
+    for e in raw.chunks_exact(16) {
+        let u = u32::from_le_bytes(e[0..4].try_into().expect("4 bytes"));
+        let v = u32::from_le_bytes(e[4..8].try_into().expect("4 bytes"));
+        let w = f64::from_le_bytes(e[8..16].try_into().expect("8 bytes"));
+        if u as usize >= n || v as usize >= n || u == v {
+            return Err(format!("edge {u}-{v} does not join two of the {n} nodes"));
+        }
+        if !valid[u as usize] || !valid[v as usize] {
+            return Err(format!("edge {u}-{v} touches an invalid node"));
+        }
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(format!("edge {u}-{v} has weight {w}"));
+        }
+        edges.push((u, v, w));
+    }
+    let k = r.u32("cluster count")? as usize;
+    if k == 0 || k > n {
+        return Err(format!("{k} clusters for {n} nodes"));
+    }
+    let centroids = r.f64s(k * dim, "centroids")?;
+    let assignment = r.u32s(n, "cluster assignment")?;
+    r.finish()?;
+    let report = ReportGraph::from_parts(dim, centroids, assignment)?;
+    let knn = Csr::from_edges(n, &edges);
+    let (component, components) = knn.components();
+    let scaled = scale_all(&nodes, &weights);
+    let tree = KdTree::new(&scaled, dim);
+    Ok(Roadmap {
+        dim,
+        nodes,
+        weights,
+        sampling,
+        arm,
+        valid,
+        knn,
+        report,
+        scaled,
+        tree,
+        component,
+        components,
+    })
+}

@@ -1,0 +1,83 @@
+//! Silhouettes from the simulator, for roadmaps built straight from
+//! configurations (tests, benchmarks): each node's arm masks rendered and
+//! downscaled, and an obstacle's masks taken from renders of the arm-free
+//! scene with and without it.
+
+use visroad_camera::GrayImage;
+
+use super::downscale::silhouette_cells;
+use super::{MASK_HEIGHT, MASK_WIDTH, PackedMask};
+use crate::config::{BoxObstacle, Config};
+use crate::sim::{Renderer, Scratch};
+
+/// A low box beside the arm at a waist angle of about 33°, in reach of the
+/// tool when the shoulder leans forward: the example obstacle of tests and
+/// benchmarks.
+pub const EXAMPLE_BOX: BoxObstacle = BoxObstacle {
+    min_m: [0.35, 0.2, 0.0],
+    max_m: [0.6, 0.42, 0.55],
+    albedo: 90.0,
+};
+
+/// A box in front of the arm at mid height, inside the learned workspace:
+/// it blocks a sizeable share of a roadmap trained on the learned ranges,
+/// the benchmarks' obstacle.
+pub const WORKSPACE_BOX: BoxObstacle = BoxObstacle {
+    min_m: [0.3, -0.1, 0.5],
+    max_m: [0.5, 0.1, 0.8],
+    albedo: 90.0,
+};
+
+/// Each configuration's arm silhouettes (cells more than half covered), as
+/// training sees them: rendered in `cfg`'s scene.
+pub fn node_silhouettes(cfg: &Config, nodes: &[Vec<f64>]) -> Vec<[PackedMask; 2]> {
+    let renderer = Renderer::new(cfg);
+    let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
+    let chunk = nodes.len().div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        let parts: Vec<_> = nodes
+            .chunks(chunk)
+            .map(|part| {
+                let renderer = &renderer;
+                s.spawn(move || {
+                    let mut scratch = Scratch::default();
+                    part.iter()
+                        .map(|q| {
+                            let pair =
+                                renderer.render_with(&cfg.arm.full_joints(q), 0, &mut scratch);
+                            pair.masks.map(|m| {
+                                silhouette_cells(&m, MASK_WIDTH, MASK_HEIGHT, 0.5)
+                                    .expect("camera frames are at least 16x16")
+                            })
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        parts
+            .into_iter()
+            .flat_map(|p| p.join().expect("render worker panicked"))
+            .collect()
+    })
+}
+
+/// The silhouettes of `boxes` in each view: every cell touched by a pixel
+/// where the arm-free scene with the boxes differs from `cfg`'s scene
+/// without them (same frame number, so the same sensor noise).
+pub fn obstacle_silhouettes(cfg: &Config, boxes: &[BoxObstacle]) -> [PackedMask; 2] {
+    let mut with = cfg.clone();
+    with.sim.obstacles.extend_from_slice(boxes);
+    let (plain, boxed) = (Renderer::new(cfg), Renderer::new(&with));
+    [0, 1].map(|c| {
+        let (a, b) = (plain.background(c, 0), boxed.background(c, 0));
+        let diff: Vec<u8> = a
+            .pixels()
+            .iter()
+            .zip(b.pixels())
+            .map(|(x, y)| if x != y { 255 } else { 0 })
+            .collect();
+        let mask = GrayImage::from_vec(a.width(), a.height(), diff).expect("same size");
+        silhouette_cells(&mask, MASK_WIDTH, MASK_HEIGHT, 0.0)
+            .expect("camera frames are at least 16x16")
+    })
+}

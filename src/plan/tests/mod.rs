@@ -1,0 +1,7 @@
+//! Tests of whole queries: roadmaps built from simulated configurations,
+//! obstacles in joint space and obstacles rendered by the simulator.
+
+mod fixtures;
+mod queries;
+mod serial;
+mod sim_obstacle;
