@@ -25,8 +25,7 @@ pub fn p50_p95(samples: &mut [f64]) -> (f64, f64) {
         return (f64::NAN, f64::NAN);
     }
     samples.sort_by(f64::total_cmp);
-    let rank =
-        |p: f64| samples[((p * samples.len() as f64).ceil() as usize).clamp(1, samples.len()) - 1];
+    let rank = |p: f64| samples[((p * samples.len() as f64).ceil() as usize).clamp(1, samples.len()) - 1];
     (rank(0.5), rank(0.95))
 }
 

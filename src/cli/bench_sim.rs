@@ -28,9 +28,7 @@ pub fn run(ctx: &Context, args: SimBenchArgs) -> anyhow::Result<()> {
     let renderer = Renderer::new(cfg);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seeds.dataset);
     let pairs = args.pairs.max(1);
-    let configs: Vec<Vec<f64>> = (0..pairs)
-        .map(|_| cfg.arm.full_joints(&sample_free(cfg, &mut rng)))
-        .collect();
+    let configs: Vec<Vec<f64>> = (0..pairs).map(|_| cfg.arm.full_joints(&sample_free(cfg, &mut rng))).collect();
     let mut scratch = Scratch::default();
     let mut ms = Vec::with_capacity(pairs);
     for (k, q) in configs.iter().enumerate() {
@@ -48,10 +46,7 @@ pub fn run(ctx: &Context, args: SimBenchArgs) -> anyhow::Result<()> {
         );
     } else {
         println!("simulator: {pairs} frame pairs of {w}x{h}, noise on, one thread");
-        println!(
-            "  render  p50 {p50:.2} ms  p95 {p95:.2} ms  ({:.0} pairs/s at the median)",
-            1e3 / p50
-        );
+        println!("  render  p50 {p50:.2} ms  p95 {p95:.2} ms  ({:.0} pairs/s at the median)", 1e3 / p50);
     }
     Ok(())
 }
