@@ -12,6 +12,7 @@
 //! - [`dataset`]: the image-folder dataset format and synthesis;
 //! - [`plan`]: roadmaps, obstacles and waypoints;
 //! - [`imageio`]: PNG in and out;
+//! - [`vision`]: frames to silhouettes to the feature vector `y`;
 //! - [`cli`]: the `visroad` command line.
 
 pub mod cli;
@@ -21,3 +22,4 @@ pub mod imageio;
 pub mod kinematics;
 pub mod plan;
 pub mod sim;
+pub mod vision;
