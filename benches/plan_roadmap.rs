@@ -11,7 +11,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use visroad::config::{Config, GraphKind};
 use visroad::dataset::synth::{Mode, SynthSpec, plan_angles, sample_free};
 use visroad::plan::simulated::{WORKSPACE_BOX, node_silhouettes, obstacle_silhouettes};
-use visroad::plan::{Obstacles, Planner, Roadmap, VisualInput, VisualObstacle};
+use visroad::plan::{NodeSilhouettes, Obstacles, Planner, Roadmap, VisualInput, VisualObstacle};
 
 fn report_nodes(cfg: &Config) -> Vec<Vec<f64>> {
     let spec = SynthSpec {
@@ -48,7 +48,9 @@ fn plan(c: &mut Criterion) {
         });
     }
 
-    let silhouettes = node_silhouettes(&cfg, &nodes);
+    let words = node_silhouettes(&cfg, &nodes, 0.5);
+    let [w, h] = cfg.vision.downscale;
+    let silhouettes = NodeSilhouettes::new(w, h, &words).unwrap();
     let obstacle = VisualObstacle::new(
         obstacle_silhouettes(&cfg, &[WORKSPACE_BOX]),
         cfg.plan.obstacle_margin_cells,
@@ -57,7 +59,7 @@ fn plan(c: &mut Criterion) {
         keep_out: &[],
         visual: Some(VisualInput {
             obstacle: &obstacle,
-            silhouettes: &silhouettes,
+            silhouettes,
         }),
     };
     let blocked = Planner::new(&rm, &cfg.arm, &cfg.plan, visual).unwrap();

@@ -1,8 +1,12 @@
 //! Bit-packed binary silhouettes: one bit per cell of a downscaled view
-//! (220x165 by default), row-major, least significant bit first, rows
-//! packed back to back. 36300 cells take 568 words (4.5 KB), so a roadmap
-//! can keep every node's silhouette in both views in memory and the visual
-//! obstacle test is a word-wise AND.
+//! (220x165 by default), row-major, cell i in bit `i % 64` of word `i / 64`,
+//! rows packed back to back. 36300 cells take 568 words (4.5 KB), so a
+//! roadmap can keep every node's silhouette in both views in memory and the
+//! visual obstacle test is a word-wise AND.
+//!
+//! [`PackedMask`] is one image (an obstacle's, which is dilated);
+//! [`NodeSilhouettes`] borrows all nodes' images in the model file's
+//! layout, without copying them.
 
 /// A mask whose size or words do not fit together.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -18,6 +22,12 @@ pub enum MaskError {
     Padding { width: u32, height: u32 },
     #[error("mask size {width}x{height} must be at least 1x1")]
     Empty { width: u32, height: u32 },
+    #[error("{words} words are not a whole number of {width}x{height} silhouette pairs")]
+    Pairs {
+        width: u32,
+        height: u32,
+        words: usize,
+    },
 }
 
 /// A binary image of `width x height` cells packed 64 to a word.
@@ -63,24 +73,27 @@ impl PackedMask {
         Ok(m)
     }
 
-    /// Cells whose value (row-major, one per cell) is at least `threshold`.
-    pub fn from_threshold(
+    /// Cells whose fill fraction (row-major, one per cell, as the vision
+    /// front end's downscaler gives them) is at least `min_fill` and above 0:
+    /// `min_fill = 0` keeps every cell anything touches.
+    pub fn from_fill(
         width: u32,
         height: u32,
-        values: &[u8],
-        threshold: u8,
+        fill: &[f32],
+        min_fill: f32,
     ) -> Result<Self, MaskError> {
         let expected = width as usize * height as usize;
-        if values.len() != expected {
+        if fill.len() != expected {
             return Err(MaskError::Length {
                 width,
                 height,
                 expected,
-                got: values.len(),
+                got: fill.len(),
             });
         }
         Self::from_fn(width, height, |x, y| {
-            values[y as usize * width as usize + x as usize] >= threshold
+            let f = fill[y as usize * width as usize + x as usize];
+            f >= min_fill && f > 0.0
         })
     }
 
@@ -133,12 +146,6 @@ impl PackedMask {
         self.words.iter().map(|w| w.count_ones() as usize).sum()
     }
 
-    /// Whether any cell is set in both masks (same size expected).
-    pub fn overlaps(&self, other: &PackedMask) -> bool {
-        debug_assert_eq!((self.width, self.height), (other.width, other.height));
-        self.words.iter().zip(&other.words).any(|(a, b)| a & b != 0)
-    }
-
     /// Indices `[first, last]` of the words that have any bit set.
     pub fn occupied_words(&self) -> Option<(usize, usize)> {
         let first = self.words.iter().position(|&w| w != 0)?;
@@ -170,6 +177,55 @@ impl PackedMask {
             out[y as usize * w + x as usize]
         })
         .expect("size taken from a valid mask")
+    }
+}
+
+/// Every roadmap node's silhouette in both views: `2 * len()` images of
+/// [`PackedMask::words`] layout back to back, node by node, camera 0 first.
+#[derive(Debug, Clone, Copy)]
+pub struct NodeSilhouettes<'a> {
+    width: u32,
+    height: u32,
+    words: &'a [u64],
+}
+
+impl<'a> NodeSilhouettes<'a> {
+    pub fn new(width: u32, height: u32, words: &'a [u64]) -> Result<Self, MaskError> {
+        if width == 0 || height == 0 {
+            return Err(MaskError::Empty { width, height });
+        }
+        if !words.len().is_multiple_of(2 * word_count(width, height)) {
+            return Err(MaskError::Pairs {
+                width,
+                height,
+                words: words.len(),
+            });
+        }
+        Ok(Self {
+            width,
+            height,
+            words,
+        })
+    }
+
+    /// Cell grid `(width, height)` of every image.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.words.len() / (2 * word_count(self.width, self.height))
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.words.is_empty()
+    }
+
+    /// The words of node `k`'s image from camera `cam`.
+    pub fn image(&self, k: usize, cam: usize) -> &'a [u64] {
+        let n = word_count(self.width, self.height);
+        &self.words[(2 * k + cam) * n..(2 * k + cam + 1) * n]
     }
 }
 
@@ -214,17 +270,34 @@ mod tests {
     }
 
     #[test]
-    fn threshold_and_overlap() {
-        let vals: Vec<u8> = (0..12).map(|i| (i * 20) as u8).collect();
-        let m = PackedMask::from_threshold(4, 3, &vals, 100).unwrap();
+    fn fill_threshold_and_overlap() {
+        let fill: Vec<f32> = (0..12).map(|i| i as f32 / 12.0).collect();
+        let m = PackedMask::from_fill(4, 3, &fill, 5.0 / 12.0).unwrap();
         assert_eq!(m.count(), 7);
         assert!(!m.get(0, 1) && m.get(1, 1));
-        let other = PackedMask::from_fn(4, 3, |x, y| x == 0 && y == 0).unwrap();
-        assert!(!m.overlaps(&other));
-        assert!(m.overlaps(&PackedMask::from_fn(4, 3, |x, _| x == 3).unwrap()));
-        assert!(PackedMask::from_threshold(4, 3, &vals[..11], 1).is_err());
+        assert!(PackedMask::from_fill(4, 3, &fill[..11], 0.5).is_err());
+        // Zero keeps every touched cell, never an empty one.
+        assert_eq!(PackedMask::from_fill(4, 3, &fill, 0.0).unwrap().count(), 11);
         assert_eq!(m.occupied_words(), Some((0, 0)));
         assert_eq!(PackedMask::empty(4, 3).unwrap().occupied_words(), None);
+    }
+
+    #[test]
+    fn node_silhouettes_borrow_pairs_in_order() {
+        let a = PackedMask::from_fn(70, 3, |x, _| x == 1).unwrap();
+        let b = PackedMask::from_fn(70, 3, |x, y| x == 69 && y == 2).unwrap();
+        let words: Vec<u64> = [&a, &b, &b, &a]
+            .iter()
+            .flat_map(|m| m.words().iter().copied())
+            .collect();
+        let sil = NodeSilhouettes::new(70, 3, &words).unwrap();
+        assert_eq!((sil.len(), sil.size()), (2, (70, 3)));
+        assert_eq!(sil.image(0, 1), b.words());
+        assert_eq!(sil.image(1, 1), a.words());
+        assert!(matches!(
+            NodeSilhouettes::new(70, 3, &words[1..]),
+            Err(MaskError::Pairs { .. })
+        ));
     }
 
     #[test]

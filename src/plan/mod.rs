@@ -13,7 +13,6 @@
 //!   works on (the model file stores one pair per node).
 
 mod codec;
-pub mod downscale;
 pub mod graph;
 pub mod kdtree;
 pub mod kmeans;
@@ -28,16 +27,12 @@ pub mod timing;
 pub mod validity;
 pub mod visual;
 
-pub use mask::{MaskError, PackedMask};
+pub use mask::{MaskError, NodeSilhouettes, PackedMask};
 pub use query::{Endpoint, Obstacles, Plan, PlanError, Planner, VisualInput};
 pub use roadmap::{BuildStats, Roadmap, RoadmapError};
 pub use timing::{ExecutionModel, Waypoint};
 pub use validity::{Blocker, Sampling};
 pub use visual::VisualObstacle;
-
-/// Cell grid of the stored silhouettes (the report's 220x165).
-pub const MASK_WIDTH: u32 = 220;
-pub const MASK_HEIGHT: u32 = 165;
 
 #[cfg(test)]
 mod tests;

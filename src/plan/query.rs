@@ -13,7 +13,7 @@
 //!    ([`super::timing`]).
 
 use super::graph::astar;
-use super::mask::PackedMask;
+use super::mask::NodeSilhouettes;
 use super::report::Forbidden;
 use super::roadmap::Roadmap;
 use super::shortcut::{length, shortcut};
@@ -109,7 +109,7 @@ pub enum PlanError {
 pub struct VisualInput<'a> {
     pub obstacle: &'a VisualObstacle,
     /// One pair (camera 0, camera 1) per roadmap node, in node order.
-    pub silhouettes: &'a [[PackedMask; 2]],
+    pub silhouettes: NodeSilhouettes<'a>,
 }
 
 /// What a query must avoid besides the floor and the arm itself.
@@ -523,17 +523,14 @@ fn visual_block(roadmap: &Roadmap, v: VisualInput) -> Result<VisualBlock, PlanEr
             got: v.silhouettes.len(),
         });
     }
-    let sizes = v.obstacle.size();
-    for pair in v.silhouettes {
-        for (camera, (m, &got)) in pair.iter().zip(&sizes).enumerate() {
-            let expected = (m.width(), m.height());
-            if expected != got {
-                return Err(PlanError::MaskSize {
-                    camera,
-                    expected,
-                    got,
-                });
-            }
+    let expected = v.silhouettes.size();
+    for (camera, got) in v.obstacle.size().into_iter().enumerate() {
+        if got != expected {
+            return Err(PlanError::MaskSize {
+                camera,
+                expected,
+                got,
+            });
         }
     }
     Ok(VisualBlock::new(

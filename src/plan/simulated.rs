@@ -1,18 +1,18 @@
 //! Silhouettes from the simulator, for roadmaps built straight from
-//! configurations (tests, benchmarks): each node's arm masks rendered and
-//! downscaled, and an obstacle's masks taken from renders of the arm-free
-//! scene with and without it.
+//! configurations (tests, benchmarks): each node's arm masks rendered,
+//! area-downscaled by the vision front end's downscaler and packed, and an
+//! obstacle's masks taken from renders of the arm-free scene with and
+//! without it.
 
 use visroad_camera::GrayImage;
 
-use super::downscale::silhouette_cells;
-use super::{MASK_HEIGHT, MASK_WIDTH, PackedMask};
+use super::PackedMask;
 use crate::config::{BoxObstacle, Config};
 use crate::sim::{Renderer, Scratch};
+use crate::vision::Downscaler;
 
 /// A low box beside the arm at a waist angle of about 33°, in reach of the
-/// tool when the shoulder leans forward: the example obstacle of tests and
-/// benchmarks.
+/// tool when the shoulder leans forward: the example obstacle of tests.
 pub const EXAMPLE_BOX: BoxObstacle = BoxObstacle {
     min_m: [0.35, 0.2, 0.0],
     max_m: [0.6, 0.42, 0.55],
@@ -28,9 +28,26 @@ pub const WORKSPACE_BOX: BoxObstacle = BoxObstacle {
     albedo: 90.0,
 };
 
-/// Each configuration's arm silhouettes (cells more than half covered), as
-/// training sees them: rendered in `cfg`'s scene.
-pub fn node_silhouettes(cfg: &Config, nodes: &[Vec<f64>]) -> Vec<[PackedMask; 2]> {
+fn downscaler(cfg: &Config) -> Downscaler {
+    let cam = &cfg.cameras[0];
+    let [w, h] = cfg.vision.downscale;
+    Downscaler::new((cam.width, cam.height), (w, h))
+}
+
+/// A full-size 0/255 mask as cells of `[vision] downscale`, set where at
+/// least `min_fill` of a cell is covered (`0`: wherever anything is).
+fn cells(down: &mut Downscaler, cfg: &Config, mask: &GrayImage, min_fill: f32) -> PackedMask {
+    let [w, h] = cfg.vision.downscale;
+    let mut fill = vec![0.0; down.len()];
+    down.apply(mask, &mut fill)
+        .expect("renders have the configured camera size");
+    PackedMask::from_fill(w, h, &fill, min_fill).expect("the configured size")
+}
+
+/// Each configuration's arm silhouettes in both views, rendered in `cfg`'s
+/// scene (as training saw it), in the [`super::NodeSilhouettes`] layout:
+/// cells at least `min_fill` covered.
+pub fn node_silhouettes(cfg: &Config, nodes: &[Vec<f64>], min_fill: f32) -> Vec<u64> {
     let renderer = Renderer::new(cfg);
     let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
     let chunk = nodes.len().div_ceil(threads).max(1);
@@ -41,16 +58,15 @@ pub fn node_silhouettes(cfg: &Config, nodes: &[Vec<f64>]) -> Vec<[PackedMask; 2]
                 let renderer = &renderer;
                 s.spawn(move || {
                     let mut scratch = Scratch::default();
-                    part.iter()
-                        .map(|q| {
-                            let pair =
-                                renderer.render_with(&cfg.arm.full_joints(q), 0, &mut scratch);
-                            pair.masks.map(|m| {
-                                silhouette_cells(&m, MASK_WIDTH, MASK_HEIGHT, 0.5)
-                                    .expect("camera frames are at least 16x16")
-                            })
-                        })
-                        .collect::<Vec<_>>()
+                    let mut down = downscaler(cfg);
+                    let mut words = Vec::new();
+                    for q in part {
+                        let pair = renderer.render_with(&cfg.arm.full_joints(q), 0, &mut scratch);
+                        for m in &pair.masks {
+                            words.extend_from_slice(cells(&mut down, cfg, m, min_fill).words());
+                        }
+                    }
+                    words
                 })
             })
             .collect();
@@ -68,6 +84,7 @@ pub fn obstacle_silhouettes(cfg: &Config, boxes: &[BoxObstacle]) -> [PackedMask;
     let mut with = cfg.clone();
     with.sim.obstacles.extend_from_slice(boxes);
     let (plain, boxed) = (Renderer::new(cfg), Renderer::new(&with));
+    let mut down = downscaler(cfg);
     [0, 1].map(|c| {
         let (a, b) = (plain.background(c, 0), boxed.background(c, 0));
         let diff: Vec<u8> = a
@@ -77,7 +94,6 @@ pub fn obstacle_silhouettes(cfg: &Config, boxes: &[BoxObstacle]) -> [PackedMask;
             .map(|(x, y)| if x != y { 255 } else { 0 })
             .collect();
         let mask = GrayImage::from_vec(a.width(), a.height(), diff).expect("same size");
-        silhouette_cells(&mask, MASK_WIDTH, MASK_HEIGHT, 0.0)
-            .expect("camera frames are at least 16x16")
+        cells(&mut down, cfg, &mask, 0.0)
     })
 }

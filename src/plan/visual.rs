@@ -23,7 +23,7 @@
 use std::cell::Cell;
 
 use super::kdtree::KdTree;
-use super::mask::PackedMask;
+use super::mask::{NodeSilhouettes, PackedMask};
 
 /// One view's dilated obstacle and the words it occupies.
 #[derive(Debug, Clone)]
@@ -65,13 +65,14 @@ impl VisualObstacle {
         self.views.iter().any(|v| v.words.is_none())
     }
 
-    /// Whether an arm with silhouettes `sil` (one per view) is blocked.
-    pub fn blocks(&self, sil: &[PackedMask; 2]) -> bool {
+    /// Whether an arm with silhouettes `sil` (the words of one image per
+    /// view, on the obstacle's cell grid) is blocked.
+    pub fn blocks(&self, sil: [&[u64]; 2]) -> bool {
         self.views.iter().zip(sil).all(|(v, s)| match v.words {
             None => false,
             Some((first, last)) => v.mask.words()[first..=last]
                 .iter()
-                .zip(&s.words()[first..=last])
+                .zip(&s[first..=last])
                 .any(|(a, b)| a & b != 0),
         })
     }
@@ -92,14 +93,16 @@ impl VisualBlock {
     /// the nodes' weighted coordinates, `dim` per node.
     pub fn new(
         obstacle: &VisualObstacle,
-        silhouettes: &[[PackedMask; 2]],
+        silhouettes: NodeSilhouettes,
         scaled: &[f64],
         dim: usize,
     ) -> Self {
         let blocked: Vec<bool> = if obstacle.is_empty() {
             vec![false; silhouettes.len()]
         } else {
-            silhouettes.iter().map(|s| obstacle.blocks(s)).collect()
+            (0..silhouettes.len())
+                .map(|k| obstacle.blocks([silhouettes.image(k, 0), silhouettes.image(k, 1)]))
+                .collect()
         };
         let ids: Vec<u32> = (0..blocked.len() as u32)
             .filter(|&i| blocked[i as usize])
@@ -148,30 +151,41 @@ mod tests {
         .unwrap()
     }
 
+    fn pair(a: PackedMask, b: PackedMask) -> Vec<u64> {
+        [a, b].iter().flat_map(|m| m.words().to_vec()).collect()
+    }
+
+    fn blocks(obstacle: &VisualObstacle, a: PackedMask, b: PackedMask) -> bool {
+        let words = pair(a, b);
+        let sil = NodeSilhouettes::new(220, 165, &words).unwrap();
+        obstacle.blocks([sil.image(0, 0), sil.image(0, 1)])
+    }
+
     #[test]
     fn blocked_only_when_both_views_overlap_after_dilation() {
         let obstacle = VisualObstacle::new([square(100, 100, 10), square(50, 20, 10)], 2);
         // Overlap in view 0 only.
-        assert!(!obstacle.blocks(&[square(105, 105, 3), square(150, 150, 3)]));
+        assert!(!blocks(&obstacle, square(105, 105, 3), square(150, 150, 3)));
         // Overlap in both.
-        assert!(obstacle.blocks(&[square(105, 105, 3), square(55, 25, 3)]));
+        assert!(blocks(&obstacle, square(105, 105, 3), square(55, 25, 3)));
         // Two cells beside the obstacle in both views: inside the margin.
-        assert!(obstacle.blocks(&[square(111, 100, 2), square(61, 20, 2)]));
+        assert!(blocks(&obstacle, square(111, 100, 2), square(61, 20, 2)));
         // Three cells beside: outside it.
-        assert!(!obstacle.blocks(&[square(113, 100, 2), square(63, 20, 2)]));
+        assert!(!blocks(&obstacle, square(113, 100, 2), square(63, 20, 2)));
         let empty = VisualObstacle::new([square(0, 0, 0), square(50, 20, 10)], 2);
         assert!(empty.is_empty());
-        assert!(!empty.blocks(&[square(0, 0, 220), square(0, 0, 220)]));
+        assert!(!blocks(&empty, square(0, 0, 220), square(0, 0, 220)));
     }
 
     #[test]
     fn clearance_is_the_distance_to_the_nearest_blocked_node() {
         let obstacle = VisualObstacle::new([square(0, 0, 5), square(0, 0, 5)], 0);
-        let hit = [square(0, 0, 2), square(0, 0, 2)];
-        let miss = [square(100, 100, 2), square(100, 100, 2)];
-        let sils = [miss.clone(), hit.clone(), miss, hit];
+        let hit = pair(square(0, 0, 2), square(0, 0, 2));
+        let miss = pair(square(100, 100, 2), square(100, 100, 2));
+        let words = [miss.clone(), hit.clone(), miss, hit].concat();
+        let sils = NodeSilhouettes::new(220, 165, &words).unwrap();
         let scaled = [0.0, 0.0, 3.0, 4.0, 10.0, 0.0, 10.0, 1.0];
-        let vb = VisualBlock::new(&obstacle, &sils, &scaled, 2);
+        let vb = VisualBlock::new(&obstacle, sils, &scaled, 2);
         assert_eq!(vb.blocked, vec![false, true, false, true]);
         assert!(vb.any());
         assert_eq!(vb.node_clearance(0, &scaled[0..2]), 5.0);
