@@ -2,6 +2,16 @@
 //! nearest and k-nearest neighbours with a filter, so callers can skip
 //! invalid, blocked or redundant points without a second structure.
 
+/// Squared Euclidean distance.
+pub fn dist2(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
+/// Euclidean distance.
+pub fn dist(a: &[f64], b: &[f64]) -> f64 {
+    dist2(a, b).sqrt()
+}
+
 /// Points in a leaf before it is split.
 const LEAF: usize = 8;
 
@@ -98,7 +108,7 @@ impl KdTree {
         if n.axis == u32::MAX {
             for row in n.start as usize..n.end as usize {
                 let p = &self.pts[row * self.dim..(row + 1) * self.dim];
-                let d: f64 = p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum();
+                let d = dist2(p, q);
                 let worst = if out.len() == k {
                     out[k - 1].0
                 } else {
@@ -185,10 +195,7 @@ mod tests {
     ) -> Vec<(f64, u32)> {
         let mut all: Vec<(f64, u32)> = (0..pts.len() / dim)
             .filter(|&i| !skip(i as u32))
-            .map(|i| {
-                let d = (0..dim).map(|a| (pts[i * dim + a] - q[a]).powi(2)).sum();
-                (d, i as u32)
-            })
+            .map(|i| (dist2(&pts[i * dim..(i + 1) * dim], q), i as u32))
             .collect();
         all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         all.truncate(k);

@@ -6,7 +6,7 @@
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::kdtree::KdTree;
+use super::kdtree::{KdTree, dist2};
 use super::par::par_map;
 
 /// The result of k-means over `n` points.
@@ -20,10 +20,6 @@ pub struct KMeans {
     pub iterations: usize,
     /// Whether the last iteration changed no assignment.
     pub converged: bool,
-}
-
-fn dist2(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
 /// Clusters `points` (`dim` coordinates each) into at most `k` clusters:

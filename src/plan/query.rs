@@ -13,6 +13,7 @@
 //!    ([`super::timing`]).
 
 use super::graph::astar;
+use super::kdtree::dist;
 use super::mask::NodeSilhouettes;
 use super::report::Forbidden;
 use super::roadmap::Roadmap;
@@ -539,12 +540,4 @@ fn visual_block(roadmap: &Roadmap, v: VisualInput) -> Result<VisualBlock, PlanEr
         roadmap.scaled_all(),
         roadmap.dim(),
     ))
-}
-
-fn dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum::<f64>()
-        .sqrt()
 }

@@ -11,6 +11,7 @@
 //! O(k²): 0.5 M relaxations for k = 729), and the caller picks, for each
 //! cluster on the way, which of its equally cheap nodes to visit.
 
+use super::kdtree::dist2;
 use super::kmeans::{KMeans, kmeans};
 use super::par::par_map;
 
@@ -101,7 +102,7 @@ impl ReportGraph {
         let rows = par_map(k, |a| {
             let mut order: Vec<(u64, u32)> = (0..k)
                 .map(|b| {
-                    let d: f64 = c(a).iter().zip(c(b)).map(|(x, y)| (x - y) * (x - y)).sum();
+                    let d = dist2(c(a), c(b));
                     let key = if b == a { 0 } else { d.to_bits() + 1 };
                     (key, b as u32)
                 })

@@ -46,7 +46,8 @@ pub enum RoadmapError {
 /// How long each part of a build took, and what came out.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BuildStats {
-    /// Node checks, weighting and the kd-tree (both graphs need them).
+    /// Node checks, weighting, the kd-tree and the kNN graph's components
+    /// (both graphs need them).
     pub common_ms: f64,
     pub knn_ms: f64,
     pub report_ms: f64,
@@ -125,7 +126,6 @@ impl Roadmap {
         let t1 = Instant::now();
         let sampling = Sampling::from_config(plan);
         let knn = knn_graph(&nodes, &scaled, dim, &tree, &valid, plan, &check);
-        let (component, components) = knn.components();
         let knn_ms = ms_since(t1);
 
         let t2 = Instant::now();
@@ -137,23 +137,53 @@ impl Roadmap {
             kmeans_seed,
         );
         let report_ms = ms_since(t2);
+
+        // Components are found here, with the search structures.
+        let t3 = Instant::now();
+        let knn_edges = knn.edge_count();
+        let roadmap = Self::assemble(
+            nodes,
+            weights,
+            sampling,
+            arm_fingerprint(arm),
+            valid,
+            knn,
+            report,
+        );
         let stats = BuildStats {
-            common_ms,
+            common_ms: common_ms + ms_since(t3),
             knn_ms,
             report_ms,
             valid_nodes: n_valid,
-            knn_edges: knn.edge_count(),
-            components: count_valid_components(&component, &valid),
-            clusters: report.clusters(),
+            knn_edges,
+            components: roadmap.valid_components(),
+            clusters: roadmap.report.clusters(),
             kmeans_iterations: km.iterations,
             kmeans_converged: km.converged,
         };
-        let roadmap = Self {
+        Ok((roadmap, stats))
+    }
+
+    /// The roadmap from its stored parts, with the structures derived from them.
+    fn assemble(
+        nodes: Vec<f64>,
+        weights: Vec<f64>,
+        sampling: Sampling,
+        arm: u64,
+        valid: Vec<bool>,
+        knn: Csr,
+        report: ReportGraph,
+    ) -> Self {
+        let dim = weights.len();
+        let scaled = scale_all(&nodes, &weights);
+        let tree = KdTree::new(&scaled, dim);
+        let (component, components) = knn.components();
+        Self {
             dim,
             nodes,
             weights,
             sampling,
-            arm: arm_fingerprint(arm),
+            arm,
             valid,
             knn,
             report,
@@ -161,8 +191,7 @@ impl Roadmap {
             tree,
             component,
             components,
-        };
-        Ok((roadmap, stats))
+        }
     }
 
     /// Number of nodes (training configurations).
@@ -469,21 +498,7 @@ fn decode(bytes: &[u8]) -> Result<Roadmap, String> {
     r.finish()?;
     let report = ReportGraph::from_parts(dim, centroids, assignment)?;
     let knn = Csr::from_edges(n, &edges);
-    let (component, components) = knn.components();
-    let scaled = scale_all(&nodes, &weights);
-    let tree = KdTree::new(&scaled, dim);
-    Ok(Roadmap {
-        dim,
-        nodes,
-        weights,
-        sampling,
-        arm,
-        valid,
-        knn,
-        report,
-        scaled,
-        tree,
-        component,
-        components,
-    })
+    Ok(Roadmap::assemble(
+        nodes, weights, sampling, arm, valid, knn, report,
+    ))
 }

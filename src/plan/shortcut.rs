@@ -35,13 +35,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_xoshiro::Xoshiro256PlusPlus;
 
-    fn euclid(a: &[f64], b: &[f64]) -> f64 {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y) * (x - y))
-            .sum::<f64>()
-            .sqrt()
-    }
+    use crate::plan::kdtree::dist as euclid;
 
     #[test]
     fn never_lengthens_and_keeps_the_ends() {
