@@ -122,21 +122,50 @@ fn point_box_distance(p: &Point3<f64>, b: &BoxObstacle) -> f64 {
 }
 
 /// Shortest distance between segment `a`-`b` and an axis-aligned box (0
-/// when they meet). The distance along the segment is convex, so a ternary
-/// search finds its minimum.
+/// when they meet). The squared distance along the segment is a sum of
+/// per-axis quadratics that switch where the segment crosses a face plane;
+/// between those crossings it is one quadratic, minimised in closed form.
 pub fn segment_box_distance(a: Point3<f64>, b: Point3<f64>, bx: &BoxObstacle) -> f64 {
-    let at = |t: f64| point_box_distance(&(a + (b - a) * t), bx);
-    let (mut lo, mut hi) = (0.0f64, 1.0f64);
-    for _ in 0..100 {
-        let m1 = lo + (hi - lo) / 3.0;
-        let m2 = hi - (hi - lo) / 3.0;
-        if at(m1) <= at(m2) {
-            hi = m2;
-        } else {
-            lo = m1;
+    let d = b - a;
+    let at = |t: f64| a + d * t;
+    let mut cuts = vec![0.0, 1.0];
+    for k in 0..3 {
+        if d[k] != 0.0 {
+            for plane in [bx.min_m[k], bx.max_m[k]] {
+                let t = (plane - a[k]) / d[k];
+                if t > 0.0 && t < 1.0 {
+                    cuts.push(t);
+                }
+            }
         }
     }
-    at(0.5 * (lo + hi)).min(at(0.0)).min(at(1.0))
+    cuts.sort_by(f64::total_cmp);
+    let mut best = f64::INFINITY;
+    for w in cuts.windows(2) {
+        let (t0, t1) = (w[0], w[1]);
+        let mid = at(0.5 * (t0 + t1));
+        // On this piece each axis is below, inside or above the box throughout:
+        // sum of (u_k - d_k t)^2 over the axes outside, = A t^2 + B t + C.
+        let (mut qa, mut qb) = (0.0, 0.0);
+        for k in 0..3 {
+            let u = if mid[k] < bx.min_m[k] {
+                bx.min_m[k] - a[k]
+            } else if mid[k] > bx.max_m[k] {
+                bx.max_m[k] - a[k]
+            } else {
+                continue;
+            };
+            qa += d[k] * d[k];
+            qb -= 2.0 * u * d[k];
+        }
+        let t = if qa > 0.0 {
+            (-qb / (2.0 * qa)).clamp(t0, t1)
+        } else {
+            0.5 * (t0 + t1)
+        };
+        best = best.min(point_box_distance(&at(t), bx));
+    }
+    best
 }
 
 /// Whether any link capsule of the arm at all joints `q_deg` penetrates the box.
@@ -227,6 +256,24 @@ mod tests {
         // Nearest to an edge: the segment x = 2, z = 2, y from -5 to 5 is sqrt(2) from edge (1, *, 1).
         let d = segment_box_distance(p(2.0, -5.0, 2.0), p(2.0, 5.0, 2.0), &b);
         assert!((d - 2f64.sqrt()).abs() < 1e-9, "{d}");
+        // Against dense sampling of random segments: never above the
+        // sampled minimum, never below it by more than the sample spacing.
+        let mut h = 0x2545_F491_4F6C_DD1Du64;
+        let mut r = || {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            (h >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 1.5
+        };
+        for _ in 0..200 {
+            let (a, c) = (p(r(), r(), r()), p(r(), r(), r()));
+            let exact = segment_box_distance(a, c, &b);
+            let sampled = (0..=2000)
+                .map(|i| point_box_distance(&(a + (c - a) * (i as f64 / 2000.0)), &b))
+                .fold(f64::INFINITY, f64::min);
+            assert!(exact <= sampled + 1e-12, "{exact} > {sampled}");
+            assert!(exact >= sampled - (c - a).norm() / 2000.0 - 1e-12);
+        }
         // Nearest at an endpoint, to a corner.
         let d = segment_box_distance(p(2.0, 2.0, 2.0), p(5.0, 5.0, 5.0), &b);
         assert!((d - 3f64.sqrt()).abs() < 1e-9, "{d}");
