@@ -1,6 +1,9 @@
 //! Whole-configuration checks that serde cannot express: ranges, orderings,
 //! indices and sizes. Each failure names the key it is about.
 
+// `!(x > y)` is meant: it also refuses NaN, which `x <= y` would let through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::Config;
 
 /// One failed check: the dotted key and what was expected.
@@ -46,6 +49,17 @@ impl Config {
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
         }
+        if !matches!(self.serial.stop_bits, 1 | 2) {
+            return fail(
+                "serial.stop_bits",
+                format!("must be 1 or 2, got {}", self.serial.stop_bits),
+            );
+        }
+        if self.serial.write_timeout_ms == 0 {
+            return fail("serial.write_timeout_ms", "must be at least 1 ms");
+        }
+        let limits: Vec<[f64; 2]> = self.arm.joints.iter().map(|j| j.limits_deg).collect();
+        self.crs.validate(&limits)?;
         Ok(())
     }
 
