@@ -11,7 +11,10 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use visroad::config::{Config, GraphKind};
 use visroad::dataset::synth::{Mode, SynthSpec, plan_angles, sample_free};
 use visroad::plan::simulated::{WORKSPACE_BOX, node_silhouettes, obstacle_silhouettes};
-use visroad::plan::{NodeSilhouettes, Obstacles, Planner, Roadmap, VisualInput, VisualObstacle};
+use visroad::plan::{
+    ExecutionModel, NodeSilhouettes, Obstacles, Planner, Polling, Roadmap, VisualInput,
+    VisualObstacle,
+};
 
 fn report_nodes(cfg: &Config) -> Vec<Vec<f64>> {
     let spec = SynthSpec {
@@ -26,6 +29,17 @@ fn report_nodes(cfg: &Config) -> Vec<Vec<f64>> {
     angles
 }
 
+/// Waypoint timing at the driver's SPEED; its cost does not depend on the polling figures.
+fn model(cfg: &Config) -> ExecutionModel {
+    let polling = Polling {
+        command_s: 0.04,
+        poll_s: 0.156,
+        read_s: 0.104,
+        confirm_polls: 1,
+    };
+    ExecutionModel::new(&cfg.arm, cfg.crs.speed_percent as f64, polling)
+}
+
 fn plan(c: &mut Criterion) {
     let cfg = Config::embedded().unwrap();
     let nodes = report_nodes(&cfg);
@@ -37,7 +51,7 @@ fn plan(c: &mut Criterion) {
 
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);
     let ends: Vec<Vec<f64>> = (0..2000).map(|_| sample_free(&cfg, &mut rng)).collect();
-    let open = Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default()).unwrap();
+    let open = Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default(), model(&cfg)).unwrap();
     for graph in [GraphKind::Knn, GraphKind::Report] {
         let mut k = 0;
         c.bench_function(&format!("plan_query_{}_3645", graph.name()), |b| {
@@ -62,7 +76,7 @@ fn plan(c: &mut Criterion) {
             silhouettes,
         }),
     };
-    let blocked = Planner::new(&rm, &cfg.arm, &cfg.plan, visual).unwrap();
+    let blocked = Planner::new(&rm, &cfg.arm, &cfg.plan, visual, model(&cfg)).unwrap();
     eprintln!(
         "{} of {} nodes blocked by the box",
         blocked.blocked_nodes().len(),
@@ -77,7 +91,7 @@ fn plan(c: &mut Criterion) {
     c.bench_function("plan_query_knn_obstacle_3645", |b| {
         b.iter(|| {
             k = (k + 2) % (free.len() - 1);
-            let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, visual).unwrap();
+            let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, visual, model(&cfg)).unwrap();
             planner.plan(free[k], free[k + 1], GraphKind::Knn)
         })
     });

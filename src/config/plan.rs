@@ -1,6 +1,6 @@
 //! How the roadmap is built and queried: which graph, its neighbours and
-//! metric, the collision-check resolution, waypoint spacing, the CRS
-//! driver's execution model the duration estimate follows, and obstacles.
+//! metric, the collision-check resolution, waypoint spacing and obstacles.
+//! (The speed waypoints are executed at is the CRS driver's, `[crs]`.)
 
 use serde::Deserialize;
 
@@ -47,12 +47,6 @@ pub struct PlanConfig {
     pub check_step_deg: f64,
     /// Largest step of any joint between consecutive waypoints.
     pub max_step_deg: f64,
-    /// The CRS `SPEED` setting the arm executes waypoints at (percent of each
-    /// joint's maximum speed).
-    pub speed_percent: f64,
-    /// Fixed cost of one stop-and-go waypoint on top of its motion: command
-    /// round trip and completion polling.
-    pub waypoint_overhead_s: f64,
     /// Dilation of obstacle silhouettes, in 220x165 cells.
     pub obstacle_margin_cells: u32,
     /// Nearest roadmap nodes tried when connecting a start or goal.
@@ -136,18 +130,6 @@ impl PlanConfig {
         }
         positive("plan.check_step_deg", self.check_step_deg)?;
         positive("plan.max_step_deg", self.max_step_deg)?;
-        if !(self.speed_percent > 0.0 && self.speed_percent <= 100.0) {
-            return fail(
-                "plan.speed_percent",
-                format!("must be within (0, 100], got {}", self.speed_percent),
-            );
-        }
-        if !(self.waypoint_overhead_s >= 0.0 && self.waypoint_overhead_s.is_finite()) {
-            return fail(
-                "plan.waypoint_overhead_s",
-                format!("must be zero or positive, got {}", self.waypoint_overhead_s),
-            );
-        }
         if self.obstacle_margin_cells > 64 {
             return fail(
                 "plan.obstacle_margin_cells",

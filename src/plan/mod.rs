@@ -30,7 +30,7 @@ pub mod visual;
 pub use mask::{MaskError, NodeSilhouettes, PackedMask};
 pub use query::{Endpoint, Obstacles, Plan, PlanError, Planner, VisualInput};
 pub use roadmap::{BuildStats, Roadmap, RoadmapError};
-pub use timing::{ExecutionModel, Waypoint};
+pub use timing::{ExecutionModel, Polling, Waypoint};
 pub use validity::{Blocker, Sampling};
 pub use visual::VisualObstacle;
 

@@ -155,12 +155,14 @@ pub struct Planner<'a> {
 }
 
 impl<'a> Planner<'a> {
-    /// Applies `obstacles` to `roadmap` for the arm and `[plan]` settings given.
+    /// Applies `obstacles` to `roadmap` for the arm and `[plan]` settings
+    /// given; waypoints are timed by `model`.
     pub fn new(
         roadmap: &'a Roadmap,
         arm: &'a ArmConfig,
         plan: &'a PlanConfig,
         obstacles: Obstacles<'a>,
+        model: ExecutionModel,
     ) -> Result<Self, PlanError> {
         if arm.learned.len() != roadmap.dim() {
             return Err(PlanError::JointCount {
@@ -211,7 +213,7 @@ impl<'a> Planner<'a> {
             visual,
             free,
             blocked,
-            model: ExecutionModel::new(arm, plan),
+            model,
             candidates: plan.connect_candidates,
         })
     }

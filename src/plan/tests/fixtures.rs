@@ -5,7 +5,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::config::Config;
 use crate::dataset::synth::sample_free;
-use crate::plan::Roadmap;
+use crate::plan::{ExecutionModel, Polling, Roadmap};
 
 /// The embedded configuration with the report's node-to-cluster ratio (5)
 /// for small roadmaps.
@@ -24,4 +24,15 @@ pub fn roadmap(cfg: &Config, configs: &[Vec<f64>]) -> Roadmap {
     Roadmap::build(&cfg.arm, &cfg.plan, cfg.seeds.kmeans, configs)
         .unwrap()
         .0
+}
+
+/// Waypoints at the driver's configured SPEED, seen done at once.
+pub fn model(cfg: &Config) -> ExecutionModel {
+    let polling = Polling {
+        command_s: 0.0,
+        poll_s: 0.0,
+        read_s: 0.0,
+        confirm_polls: 0,
+    };
+    ExecutionModel::new(&cfg.arm, cfg.crs.speed_percent as f64, polling)
 }

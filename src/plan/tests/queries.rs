@@ -1,7 +1,7 @@
 //! Queries on roadmaps of random free configurations: waypoint invariants,
 //! keep-out detours, and every refusal with its reason.
 
-use super::fixtures::{config, random_configs, roadmap};
+use super::fixtures::{config, model, random_configs, roadmap};
 use crate::config::{Config, GraphKind, KeepOutBox};
 use crate::plan::shortcut::length;
 use crate::plan::{Blocker, Endpoint, Obstacles, Plan, PlanError, Planner, Roadmap};
@@ -63,7 +63,8 @@ fn assert_sound(
 fn every_waypoint_is_inside_limits_with_bounded_steps_on_both_graphs() {
     let cfg = config(600);
     let rm = roadmap(&cfg, &random_configs(&cfg, 600, 1));
-    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default()).unwrap();
+    let planner =
+        Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default(), model(&cfg)).unwrap();
     let ends = random_configs(&cfg, 120, 2);
     for graph in GRAPHS {
         for q in ends.chunks(2) {
@@ -88,7 +89,7 @@ fn a_keep_out_box_forces_a_detour_on_both_graphs() {
     let rm = roadmap(&cfg, &random_configs(&cfg, 800, 3));
     let (start, goal) = ([-40.0, 0.0, -30.0], [40.0, 0.0, -30.0]);
     // Without the box the shortcut path is the straight move.
-    let open = Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default()).unwrap();
+    let open = Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default(), model(&cfg)).unwrap();
     let direct = open.plan(&start, &goal, GraphKind::Knn).unwrap();
     assert_eq!(direct.path, vec![start.to_vec(), goal.to_vec()]);
     assert!((direct.length_deg - 80.0).abs() < 1e-9);
@@ -99,7 +100,7 @@ fn a_keep_out_box_forces_a_detour_on_both_graphs() {
         keep_out: &cfg.plan.keep_out,
         visual: None,
     };
-    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, obstacles).unwrap();
+    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, obstacles, model(&cfg)).unwrap();
     assert!(!planner.blocked_nodes().is_empty());
     assert!(
         planner
@@ -134,7 +135,7 @@ fn refusals_name_their_reason() {
         keep_out: &cfg.plan.keep_out,
         visual: None,
     };
-    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, obstacles).unwrap();
+    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, obstacles, model(&cfg)).unwrap();
     let free = [-40.0, 0.0, -30.0];
     let err = planner
         .plan(&free, &[0.0, 10.0, -30.0], GraphKind::Knn)
@@ -214,7 +215,7 @@ fn refusals_name_their_reason() {
         keep_out: &cfg.plan.keep_out,
         visual: None,
     };
-    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, obstacles).unwrap();
+    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, obstacles, model(&cfg)).unwrap();
     let err = planner
         .plan(&free, &[40.0, 0.0, -30.0], GraphKind::Knn)
         .unwrap_err();
@@ -239,7 +240,8 @@ fn a_query_between_knn_components_is_an_error_that_says_so() {
         .collect();
     let rm = roadmap(&cfg, &nodes);
     assert!(rm.valid_components() >= 2);
-    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default()).unwrap();
+    let planner =
+        Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default(), model(&cfg)).unwrap();
     let (a, b) = ([-55.0, 0.0, -20.0], [55.0, 0.0, -20.0]);
     let err = planner.plan(&a, &b, GraphKind::Knn).unwrap_err();
     assert!(matches!(err, PlanError::Components { .. }), "{err}");

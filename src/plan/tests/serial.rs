@@ -1,7 +1,7 @@
 //! The roadmap's bytes: a round trip plans identically, and damaged bytes
 //! are refused with a reason, never a panic.
 
-use super::fixtures::{config, random_configs, roadmap};
+use super::fixtures::{config, model, random_configs, roadmap};
 use crate::config::GraphKind;
 use crate::plan::{Obstacles, Planner, Roadmap, RoadmapError};
 
@@ -14,8 +14,15 @@ fn round_trip_plans_identically() {
     assert_eq!(back.to_bytes(), bytes);
     assert_eq!(back.len(), 300);
     assert!(back.checked_for(&cfg.arm));
-    let p1 = Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default()).unwrap();
-    let p2 = Planner::new(&back, &cfg.arm, &cfg.plan, Obstacles::default()).unwrap();
+    let p1 = Planner::new(&rm, &cfg.arm, &cfg.plan, Obstacles::default(), model(&cfg)).unwrap();
+    let p2 = Planner::new(
+        &back,
+        &cfg.arm,
+        &cfg.plan,
+        Obstacles::default(),
+        model(&cfg),
+    )
+    .unwrap();
     for (i, q) in random_configs(&cfg, 20, 7).chunks(2).enumerate() {
         let graph = if i % 2 == 0 {
             GraphKind::Knn

@@ -3,6 +3,7 @@
 //! silhouettes from the simulator's exact arm masks. The ground truth is
 //! the capsules-against-box test of the arm model.
 
+use super::fixtures::model;
 use crate::config::{Config, GraphKind};
 use crate::kinematics::collision::touches_box;
 use crate::plan::simulated::{EXAMPLE_BOX as BOX, node_silhouettes, obstacle_silhouettes};
@@ -57,7 +58,7 @@ fn a_rendered_box_blocks_every_colliding_node_and_forces_a_detour() {
         keep_out: &[],
         visual: Some(visual),
     };
-    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, obstacles).unwrap();
+    let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, obstacles, model(&cfg)).unwrap();
     let collides = |q: &[f64]| touches_box(&cfg.arm, &cfg.arm.full_joints(q), &BOX);
 
     // Every node whose geometry meets the box is blocked.
