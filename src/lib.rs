@@ -12,14 +12,18 @@
 //! - [`dataset`]: the image-folder dataset format and synthesis;
 //! - [`plan`]: roadmaps, obstacles and waypoints;
 //! - [`imageio`]: PNG in and out;
+//! - [`learn`]: reducers, GP regression, the model file;
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
+//! - [`daemon`]: the online daemon (threads, IPC, supervision);
 //! - [`cli`]: the `visroad` command line.
 
 pub mod cli;
 pub mod config;
+pub mod daemon;
 pub mod dataset;
 pub mod imageio;
 pub mod kinematics;
+pub mod learn;
 pub mod plan;
 pub mod sim;
 pub mod vision;

@@ -6,7 +6,9 @@
 mod arm;
 mod camera;
 mod crs;
+mod daemon;
 mod dataset;
+mod learn;
 mod locate;
 mod plan;
 mod seeds;
@@ -25,7 +27,9 @@ pub use crs::{
     AciConfig, AciReplyConfig, CompletionConfig, CouplingConfig, CrsConfig, CrsSimConfig,
     EstopOutputConfig, PromptConfig,
 };
+pub use daemon::DaemonConfig;
 pub use dataset::DatasetConfig;
+pub use learn::LearnConfig;
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
@@ -48,8 +52,10 @@ pub struct Config {
     pub sim: SimConfig,
     pub dataset: DatasetConfig,
     pub vision: VisionConfig,
+    pub learn: LearnConfig,
     pub plan: PlanConfig,
     pub seeds: Seeds,
+    pub daemon: DaemonConfig,
 }
 
 /// Where a configuration came from, for messages.

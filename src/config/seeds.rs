@@ -16,6 +16,12 @@ pub struct Seeds {
     pub vibe: u64,
     /// Sparse random projection matrices, one stream per camera and stage.
     pub projection: u64,
+    /// Train/test (and validation) split of `visroad train` and `eval`.
+    pub learn_split: u64,
+    /// Randomized PCA sketch of the training features.
+    pub learn_basis: u64,
+    /// GP hyperparameter subset, restarts and inducing points.
+    pub learn_gp: u64,
     /// k-means++ seeding of the report roadmap's clusters.
     pub kmeans: u64,
 }
