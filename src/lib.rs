@@ -10,6 +10,7 @@
 //! - [`kinematics`]: the arm model (forward kinematics, collisions);
 //! - [`sim`]: the simulator (rendered camera views, motion profiles);
 //! - [`dataset`]: the image-folder dataset format and synthesis;
+//! - [`plan`]: roadmaps, obstacles and waypoints;
 //! - [`imageio`]: PNG in and out;
 //! - [`learn`]: reducers, GP regression, the model file;
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
@@ -23,5 +24,6 @@ pub mod dataset;
 pub mod imageio;
 pub mod kinematics;
 pub mod learn;
+pub mod plan;
 pub mod sim;
 pub mod vision;

@@ -10,6 +10,7 @@ mod daemon;
 mod dataset;
 mod learn;
 mod locate;
+mod plan;
 mod seeds;
 mod serial;
 mod sim;
@@ -29,6 +30,7 @@ pub use crs::{
 pub use daemon::DaemonConfig;
 pub use dataset::DatasetConfig;
 pub use learn::LearnConfig;
+pub use plan::{GraphKind, KeepOutBox, PlanConfig};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, SimConfig};
@@ -51,6 +53,7 @@ pub struct Config {
     pub dataset: DatasetConfig,
     pub vision: VisionConfig,
     pub learn: LearnConfig,
+    pub plan: PlanConfig,
     pub seeds: Seeds,
     pub daemon: DaemonConfig,
 }

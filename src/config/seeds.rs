@@ -22,4 +22,6 @@ pub struct Seeds {
     pub learn_basis: u64,
     /// GP hyperparameter subset, restarts and inducing points.
     pub learn_gp: u64,
+    /// k-means++ seeding of the report roadmap's clusters.
+    pub kmeans: u64,
 }

@@ -47,6 +47,7 @@ impl Config {
         self.vision.validate(&self.cameras[0])?;
         self.learn.validate()?;
         self.validate_daemon()?;
+        self.plan.validate(self.n_learned())?;
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
         }
