@@ -12,9 +12,12 @@ pub mod cpu_clock;
 mod dataset_cmd;
 mod estimate_cmd;
 mod eval_cmd;
+mod cameras_cmd;
+mod devices;
 mod exit;
 mod learn_data;
 mod progress;
+mod record_cmd;
 mod silhouettes_cmd;
 mod sim_cmd;
 mod sim_controller;
@@ -68,6 +71,11 @@ enum Command {
     Bench(bench_cmd::BenchCommand),
     /// Bring-up of the CRS arm controller over its serial port.
     Arm(arm_cmd::ArmArgs),
+    /// The V4L2 cameras of this machine.
+    #[command(subcommand)]
+    Cameras(cameras_cmd::CamerasCommand),
+    /// Record both cameras to an MCAP file (Foxglove opens it).
+    Record(record_cmd::RecordArgs),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -112,6 +120,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Estimate(args) => estimate_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
         Command::Arm(args) => arm_cmd::run(&ctx, args),
+        Command::Cameras(cmd) => cameras_cmd::run(&ctx, cmd),
+        Command::Record(args) => record_cmd::run(&ctx, args),
     }
 }
 

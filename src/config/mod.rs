@@ -7,10 +7,12 @@ mod arm;
 mod camera;
 mod crs;
 mod daemon;
+mod capture;
 mod dataset;
 mod learn;
 mod locate;
 mod plan;
+mod record;
 mod seeds;
 mod serial;
 mod sim;
@@ -31,6 +33,8 @@ pub use daemon::DaemonConfig;
 pub use dataset::DatasetConfig;
 pub use learn::LearnConfig;
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};
+pub use capture::{CaptureConfig, CaptureFormat};
+pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, SimConfig};
@@ -56,6 +60,8 @@ pub struct Config {
     pub plan: PlanConfig,
     pub seeds: Seeds,
     pub daemon: DaemonConfig,
+    pub capture: CaptureConfig,
+    pub record: RecordConfig,
 }
 
 /// Where a configuration came from, for messages.
