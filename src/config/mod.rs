@@ -5,9 +5,9 @@
 
 mod arm;
 mod camera;
+mod capture;
 mod crs;
 mod daemon;
-mod capture;
 mod dataset;
 mod learn;
 mod locate;
@@ -25,6 +25,7 @@ use serde::Deserialize;
 
 pub use arm::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
+pub use capture::{CaptureConfig, CaptureFormat};
 pub use crs::{
     AciConfig, AciReplyConfig, CompletionConfig, CouplingConfig, CrsConfig, CrsSimConfig,
     EstopOutputConfig, PromptConfig,
@@ -33,7 +34,6 @@ pub use daemon::DaemonConfig;
 pub use dataset::DatasetConfig;
 pub use learn::LearnConfig;
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};
-pub use capture::{CaptureConfig, CaptureFormat};
 pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
