@@ -17,8 +17,8 @@ mod learn_data;
 mod progress;
 mod silhouettes_cmd;
 mod sim_cmd;
-mod train_cmd;
 mod sim_controller;
+mod train_cmd;
 mod waypoints_csv;
 
 use std::path::PathBuf;

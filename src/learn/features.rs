@@ -185,7 +185,7 @@ fn decode(bytes: &[u8], key: u64) -> Result<FeatureSet, String> {
         silhouettes,
     };
     if dim == 0
-        || set.features.len() % dim != 0
+        || !set.features.len().is_multiple_of(dim)
         || set.silhouettes.len() != set.len()
         || !r.is_done()
     {

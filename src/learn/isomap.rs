@@ -155,7 +155,7 @@ impl Reducer for Isomap {
         for c in 0..self.dims {
             let col = n - 1 - c;
             let lambda = values[col];
-            if !(lambda > 0.0) {
+            if lambda.is_nan() || lambda <= 0.0 {
                 return Err(LearnError::Invalid(format!(
                     "Isomap: only {c} positive eigenvalues of the geodesic kernel; ask for at most {c} dims"
                 )));

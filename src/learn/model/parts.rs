@@ -327,7 +327,9 @@ pub fn get_silhouettes(r: &mut Reader<'_>) -> ReadResult<Silhouettes> {
         words,
     };
     check(
-        s.words.len() % (2 * s.words_per_image()).max(1) == 0,
+        s.words
+            .len()
+            .is_multiple_of((2 * s.words_per_image()).max(1)),
         "silhouettes",
     )?;
     Ok(s)

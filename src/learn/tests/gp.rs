@@ -192,9 +192,9 @@ fn a_fitted_gp_recovers_a_smooth_function() {
         for r in test.rows() {
             let p = gp.predict(r).unwrap();
             let truth = f(r);
-            for c in 0..2 {
-                worst = worst.max((p.mean[c] - truth[c]).abs());
-                assert!(p.sigma[c].is_finite() && p.sigma[c] > 0.0);
+            for ((m, s), t) in p.mean.iter().zip(&p.sigma).zip(truth) {
+                worst = worst.max((m - t).abs());
+                assert!(s.is_finite() && *s > 0.0);
             }
         }
         assert!(worst < 0.5, "shared={shared}: worst error {worst}");
