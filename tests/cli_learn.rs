@@ -115,8 +115,18 @@ fn train_eval_estimate_and_bench_a_model() {
     ])));
     assert!(b["load_ms"].as_f64().unwrap() > 0.0);
 
+    // 76 training pairs: a reduced dimension below the default 80.
+    let small = tmp.path().join("small.toml");
+    std::fs::write(
+        &small,
+        visroad::config::DEFAULT_TOML.replace("\ndims = 80 ", "\ndims = 6 "),
+    )
+    .unwrap();
+    let plots = tmp.path().join("plots");
     let cmp = json(&ok(&visroad(&[
         "-q",
+        "--config",
+        small.to_str().unwrap(),
         "eval",
         "--dataset",
         d,
@@ -125,7 +135,7 @@ fn train_eval_estimate_and_bench_a_model() {
         "--masks",
         "--json",
         "--plots",
-        tmp.path().join("plots").to_str().unwrap(),
+        plots.to_str().unwrap(),
     ])));
     let names: Vec<&str> = cmp["methods"]
         .as_array()
@@ -179,7 +189,9 @@ fn train_eval_estimate_and_bench_a_model() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("m.vrm") && err.contains("3 learned joints") && err.contains("header"),
+        err.contains("m.vrm")
+            && err.contains("3 learned joints")
+            && err.contains("2 learned joints"),
         "{err}"
     );
 }

@@ -122,20 +122,18 @@ pub fn error_comparison(
         .y_label_area_size(50)
         .build_cartesian_2d(0f64..slots.max(1) as f64, 0f64..top)
         .map_err(|e| err(path, e))?;
-    let names: Vec<&str> = reports.iter().map(|r| r.name.as_str()).collect();
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(reports.len().max(1) * 2 + 1)
-        .x_label_formatter(&|x| {
-            let slot = (*x / (groups + 1) as f64).floor() as usize;
-            if (x - (slot * (groups + 1)) as f64 - groups as f64 / 2.0).abs() < 1.0 {
-                names.get(slot).map_or(String::new(), |s| s.to_string())
-            } else {
-                String::new()
-            }
-        })
+        .x_label_formatter(&|_| String::new())
         .draw()
+        .map_err(|e| err(path, e))?;
+    // Method names above their groups (the x axis carries no numbers).
+    chart
+        .draw_series(reports.iter().enumerate().map(|(m, r)| {
+            let x = (m * (groups + 1)) as f64 + 0.5;
+            Text::new(r.name.clone(), (x, top * 0.97), ("sans-serif", 18))
+        }))
         .map_err(|e| err(path, e))?;
     let colour = |g: usize| Palette99::pick(g).to_rgba();
     for (m, r) in reports.iter().enumerate() {
