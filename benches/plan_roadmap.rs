@@ -12,8 +12,7 @@ use visroad::config::{Config, GraphKind};
 use visroad::dataset::synth::{Mode, SynthSpec, plan_angles, sample_free};
 use visroad::plan::simulated::{WORKSPACE_BOX, node_silhouettes, obstacle_silhouettes};
 use visroad::plan::{
-    ExecutionModel, NodeSilhouettes, Obstacles, Planner, Polling, Roadmap, VisualInput,
-    VisualObstacle,
+    ExecutionModel, Obstacles, Planner, Polling, Roadmap, VisualInput, VisualObstacle,
 };
 
 fn report_nodes(cfg: &Config) -> Vec<Vec<f64>> {
@@ -62,9 +61,7 @@ fn plan(c: &mut Criterion) {
         });
     }
 
-    let words = node_silhouettes(&cfg, &nodes, 0.5);
-    let [w, h] = cfg.vision.downscale;
-    let silhouettes = NodeSilhouettes::new(w, h, &words).unwrap();
+    let silhouettes = node_silhouettes(&cfg, &nodes, cfg.learn.silhouette_min_fill);
     let obstacle = VisualObstacle::new(
         obstacle_silhouettes(&cfg, &[WORKSPACE_BOX]),
         cfg.plan.obstacle_margin_cells,
@@ -73,7 +70,7 @@ fn plan(c: &mut Criterion) {
         keep_out: &[],
         visual: Some(VisualInput {
             obstacle: &obstacle,
-            silhouettes,
+            silhouettes: &silhouettes,
         }),
     };
     let blocked = Planner::new(&rm, &cfg.arm, &cfg.plan, visual, model(&cfg)).unwrap();

@@ -18,8 +18,8 @@ mod progress;
 mod silhouettes_cmd;
 mod sim_cmd;
 mod sim_controller;
-mod waypoints_csv;
 mod train_cmd;
+mod waypoints_csv;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -2,10 +2,7 @@
 //! nearest and k-nearest neighbours with a filter, so callers can skip
 //! invalid, blocked or redundant points without a second structure.
 
-/// Squared Euclidean distance.
-pub fn dist2(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
-}
+pub use crate::learn::sq_dist as dist2;
 
 /// Euclidean distance.
 pub fn dist(a: &[f64], b: &[f64]) -> f64 {

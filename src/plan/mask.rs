@@ -3,10 +3,8 @@
 //! rows packed back to back. 36300 cells take 568 words (4.5 KB), so a
 //! roadmap can keep every node's silhouette in both views in memory and the
 //! visual obstacle test is a word-wise AND.
-//!
-//! [`PackedMask`] is one image (an obstacle's, which is dilated);
-//! [`NodeSilhouettes`] borrows all nodes' images in the model file's
-//! layout, without copying them.
+//! The layout is the model file's (`learn::Silhouettes`, every node's
+//! pair); [`PackedMask`] is one image, an obstacle's, which is dilated.
 
 /// A mask whose size or words do not fit together.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -71,30 +69,6 @@ impl PackedMask {
             }
         }
         Ok(m)
-    }
-
-    /// Cells whose fill fraction (row-major, one per cell, as the vision
-    /// front end's downscaler gives them) is at least `min_fill` and above 0:
-    /// `min_fill = 0` keeps every cell anything touches.
-    pub fn from_fill(
-        width: u32,
-        height: u32,
-        fill: &[f32],
-        min_fill: f32,
-    ) -> Result<Self, MaskError> {
-        let expected = width as usize * height as usize;
-        if fill.len() != expected {
-            return Err(MaskError::Length {
-                width,
-                height,
-                expected,
-                got: fill.len(),
-            });
-        }
-        Self::from_fn(width, height, |x, y| {
-            let f = fill[y as usize * width as usize + x as usize];
-            f >= min_fill && f > 0.0
-        })
     }
 
     /// From stored words (as [`PackedMask::words`] gives them), checking
@@ -180,55 +154,6 @@ impl PackedMask {
     }
 }
 
-/// Every roadmap node's silhouette in both views: `2 * len()` images of
-/// [`PackedMask::words`] layout back to back, node by node, camera 0 first.
-#[derive(Debug, Clone, Copy)]
-pub struct NodeSilhouettes<'a> {
-    width: u32,
-    height: u32,
-    words: &'a [u64],
-}
-
-impl<'a> NodeSilhouettes<'a> {
-    pub fn new(width: u32, height: u32, words: &'a [u64]) -> Result<Self, MaskError> {
-        if width == 0 || height == 0 {
-            return Err(MaskError::Empty { width, height });
-        }
-        if !words.len().is_multiple_of(2 * word_count(width, height)) {
-            return Err(MaskError::Pairs {
-                width,
-                height,
-                words: words.len(),
-            });
-        }
-        Ok(Self {
-            width,
-            height,
-            words,
-        })
-    }
-
-    /// Cell grid `(width, height)` of every image.
-    pub fn size(&self) -> (u32, u32) {
-        (self.width, self.height)
-    }
-
-    /// Number of nodes.
-    pub fn len(&self) -> usize {
-        self.words.len() / (2 * word_count(self.width, self.height))
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.words.is_empty()
-    }
-
-    /// The words of node `k`'s image from camera `cam`.
-    pub fn image(&self, k: usize, cam: usize) -> &'a [u64] {
-        let n = word_count(self.width, self.height);
-        &self.words[(2 * k + cam) * n..(2 * k + cam + 1) * n]
-    }
-}
-
 /// 1-D dilation of `n` cells by `r` with a sliding window count.
 fn dilate_line(get: impl Fn(usize) -> bool, mut set: impl FnMut(usize, bool), n: usize, r: usize) {
     let mut count = (0..r.min(n)).filter(|&i| get(i)).count();
@@ -270,34 +195,12 @@ mod tests {
     }
 
     #[test]
-    fn fill_threshold_and_overlap() {
-        let fill: Vec<f32> = (0..12).map(|i| i as f32 / 12.0).collect();
-        let m = PackedMask::from_fill(4, 3, &fill, 5.0 / 12.0).unwrap();
-        assert_eq!(m.count(), 7);
-        assert!(!m.get(0, 1) && m.get(1, 1));
-        assert!(PackedMask::from_fill(4, 3, &fill[..11], 0.5).is_err());
-        // Zero keeps every touched cell, never an empty one.
-        assert_eq!(PackedMask::from_fill(4, 3, &fill, 0.0).unwrap().count(), 11);
-        assert_eq!(m.occupied_words(), Some((0, 0)));
+    fn occupied_words_span_the_set_cells() {
+        let m = PackedMask::from_fn(40, 10, |x, y| (x, y) == (5, 2) || (x, y) == (1, 7)).unwrap();
+        assert_eq!(m.count(), 2);
+        assert_eq!(m.occupied_words(), Some((1, 4)));
+        assert!(m.get(5, 2) && !m.get(6, 2));
         assert_eq!(PackedMask::empty(4, 3).unwrap().occupied_words(), None);
-    }
-
-    #[test]
-    fn node_silhouettes_borrow_pairs_in_order() {
-        let a = PackedMask::from_fn(70, 3, |x, _| x == 1).unwrap();
-        let b = PackedMask::from_fn(70, 3, |x, y| x == 69 && y == 2).unwrap();
-        let words: Vec<u64> = [&a, &b, &b, &a]
-            .iter()
-            .flat_map(|m| m.words().iter().copied())
-            .collect();
-        let sil = NodeSilhouettes::new(70, 3, &words).unwrap();
-        assert_eq!((sil.len(), sil.size()), (2, (70, 3)));
-        assert_eq!(sil.image(0, 1), b.words());
-        assert_eq!(sil.image(1, 1), a.words());
-        assert!(matches!(
-            NodeSilhouettes::new(70, 3, &words[1..]),
-            Err(MaskError::Pairs { .. })
-        ));
     }
 
     #[test]

@@ -9,8 +9,9 @@
 //! - [`Planner`]: a roadmap with one query's obstacles applied — keep-out
 //!   boxes in joint space and obstacles seen by the cameras ([`visual`]) —
 //!   answering [`Planner::plan`] with shortcut, timed [`Waypoint`]s.
-//! - [`PackedMask`]: the bit-packed downscaled silhouettes the visual test
-//!   works on (the model file stores one pair per node).
+//! - [`PackedMask`]: a bit-packed downscaled obstacle silhouette, in the
+//!   layout of the nodes' silhouettes the model file stores
+//!   (`learn::Silhouettes`).
 
 mod codec;
 pub mod graph;
@@ -27,7 +28,7 @@ pub mod timing;
 pub mod validity;
 pub mod visual;
 
-pub use mask::{MaskError, NodeSilhouettes, PackedMask};
+pub use mask::{MaskError, PackedMask};
 pub use query::{Endpoint, Obstacles, Plan, PlanError, Planner, VisualInput};
 pub use roadmap::{BuildStats, Roadmap, RoadmapError};
 pub use timing::{ExecutionModel, Polling, Waypoint};

@@ -14,7 +14,6 @@
 
 use super::graph::astar;
 use super::kdtree::dist;
-use super::mask::NodeSilhouettes;
 use super::report::Forbidden;
 use super::roadmap::Roadmap;
 use super::shortcut::{length, shortcut};
@@ -22,6 +21,7 @@ use super::timing::{ExecutionModel, Waypoint, waypoints};
 use super::validity::{Blocker, Sampling, StaticCheck, lerp_into};
 use super::visual::{VisualBlock, VisualObstacle};
 use crate::config::{ArmConfig, GraphKind, KeepOutBox, PlanConfig};
+use crate::learn::Silhouettes;
 
 const MAX_JOINTS: usize = visroad_ipc::MAX_JOINTS;
 
@@ -109,8 +109,9 @@ pub enum PlanError {
 #[derive(Clone, Copy)]
 pub struct VisualInput<'a> {
     pub obstacle: &'a VisualObstacle,
-    /// One pair (camera 0, camera 1) per roadmap node, in node order.
-    pub silhouettes: NodeSilhouettes<'a>,
+    /// One pair (camera 0, camera 1) per roadmap node, in node order: the
+    /// model file's.
+    pub silhouettes: &'a Silhouettes,
 }
 
 /// What a query must avoid besides the floor and the arm itself.
@@ -526,7 +527,7 @@ fn visual_block(roadmap: &Roadmap, v: VisualInput) -> Result<VisualBlock, PlanEr
             got: v.silhouettes.len(),
         });
     }
-    let expected = v.silhouettes.size();
+    let expected = (v.silhouettes.width, v.silhouettes.height);
     for (camera, got) in v.obstacle.size().into_iter().enumerate() {
         if got != expected {
             return Err(PlanError::MaskSize {

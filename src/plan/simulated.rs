@@ -8,6 +8,7 @@ use visroad_camera::GrayImage;
 
 use super::PackedMask;
 use crate::config::{BoxObstacle, Config};
+use crate::learn::Silhouettes;
 use crate::sim::{Renderer, Scratch};
 use crate::vision::Downscaler;
 
@@ -34,24 +35,28 @@ fn downscaler(cfg: &Config) -> Downscaler {
     Downscaler::new((cam.width, cam.height), (w, h))
 }
 
-/// A full-size 0/255 mask as cells of `[vision] downscale`, set where at
-/// least `min_fill` of a cell is covered (`0`: wherever anything is).
-fn cells(down: &mut Downscaler, cfg: &Config, mask: &GrayImage, min_fill: f32) -> PackedMask {
-    let [w, h] = cfg.vision.downscale;
-    let mut fill = vec![0.0; down.len()];
-    down.apply(mask, &mut fill)
-        .expect("renders have the configured camera size");
-    PackedMask::from_fill(w, h, &fill, min_fill).expect("the configured size")
+/// Appends a pair of full-size 0/255 masks to `out` as cells of `[vision]
+/// downscale`, set where at least `min_fill` of a cell is covered (`0`:
+/// wherever anything is).
+fn push_pair(down: &mut Downscaler, masks: [&GrayImage; 2], min_fill: f32, out: &mut Silhouettes) {
+    let fills = masks.map(|m| {
+        let mut fill = vec![0.0; down.len()];
+        down.apply(m, &mut fill)
+            .expect("renders have the configured camera size");
+        fill
+    });
+    out.push([&fills[0], &fills[1]], min_fill);
 }
 
 /// Each configuration's arm silhouettes in both views, rendered in `cfg`'s
-/// scene (as training saw it), in the [`super::NodeSilhouettes`] layout:
-/// cells at least `min_fill` covered.
-pub fn node_silhouettes(cfg: &Config, nodes: &[Vec<f64>], min_fill: f32) -> Vec<u64> {
+/// scene and packed as training packs them (cells at least `min_fill`
+/// covered).
+pub fn node_silhouettes(cfg: &Config, nodes: &[Vec<f64>], min_fill: f32) -> Silhouettes {
     let renderer = Renderer::new(cfg);
+    let [w, h] = cfg.vision.downscale;
     let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
     let chunk = nodes.len().div_ceil(threads).max(1);
-    std::thread::scope(|s| {
+    let words = std::thread::scope(|s| {
         let parts: Vec<_> = nodes
             .chunks(chunk)
             .map(|part| {
@@ -59,14 +64,17 @@ pub fn node_silhouettes(cfg: &Config, nodes: &[Vec<f64>], min_fill: f32) -> Vec<
                 s.spawn(move || {
                     let mut scratch = Scratch::default();
                     let mut down = downscaler(cfg);
-                    let mut words = Vec::new();
+                    let mut sil = Silhouettes::new(w, h);
                     for q in part {
                         let pair = renderer.render_with(&cfg.arm.full_joints(q), 0, &mut scratch);
-                        for m in &pair.masks {
-                            words.extend_from_slice(cells(&mut down, cfg, m, min_fill).words());
-                        }
+                        push_pair(
+                            &mut down,
+                            [&pair.masks[0], &pair.masks[1]],
+                            min_fill,
+                            &mut sil,
+                        );
                     }
-                    words
+                    sil.words
                 })
             })
             .collect();
@@ -74,7 +82,12 @@ pub fn node_silhouettes(cfg: &Config, nodes: &[Vec<f64>], min_fill: f32) -> Vec<
             .into_iter()
             .flat_map(|p| p.join().expect("render worker panicked"))
             .collect()
-    })
+    });
+    Silhouettes {
+        width: w,
+        height: h,
+        words,
+    }
 }
 
 /// The silhouettes of `boxes` in each view: every cell touched by a pixel
@@ -84,8 +97,7 @@ pub fn obstacle_silhouettes(cfg: &Config, boxes: &[BoxObstacle]) -> [PackedMask;
     let mut with = cfg.clone();
     with.sim.obstacles.extend_from_slice(boxes);
     let (plain, boxed) = (Renderer::new(cfg), Renderer::new(&with));
-    let mut down = downscaler(cfg);
-    [0, 1].map(|c| {
+    let masks = [0, 1].map(|c| {
         let (a, b) = (plain.background(c, 0), boxed.background(c, 0));
         let diff: Vec<u8> = a
             .pixels()
@@ -93,7 +105,10 @@ pub fn obstacle_silhouettes(cfg: &Config, boxes: &[BoxObstacle]) -> [PackedMask;
             .zip(b.pixels())
             .map(|(x, y)| if x != y { 255 } else { 0 })
             .collect();
-        let mask = GrayImage::from_vec(a.width(), a.height(), diff).expect("same size");
-        cells(&mut down, cfg, &mask, 0.0)
-    })
+        GrayImage::from_vec(a.width(), a.height(), diff).expect("same size")
+    });
+    let [w, h] = cfg.vision.downscale;
+    let mut sil = Silhouettes::new(w, h);
+    push_pair(&mut downscaler(cfg), [&masks[0], &masks[1]], 0.0, &mut sil);
+    [0, 1].map(|c| PackedMask::from_words(w, h, sil.image(0, c).to_vec()).expect("one pair"))
 }

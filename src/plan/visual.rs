@@ -23,7 +23,8 @@
 use std::cell::Cell;
 
 use super::kdtree::KdTree;
-use super::mask::{NodeSilhouettes, PackedMask};
+use super::mask::PackedMask;
+use crate::learn::Silhouettes;
 
 /// One view's dilated obstacle and the words it occupies.
 #[derive(Debug, Clone)]
@@ -93,7 +94,7 @@ impl VisualBlock {
     /// the nodes' weighted coordinates, `dim` per node.
     pub fn new(
         obstacle: &VisualObstacle,
-        silhouettes: NodeSilhouettes,
+        silhouettes: &Silhouettes,
         scaled: &[f64],
         dim: usize,
     ) -> Self {
@@ -155,9 +156,16 @@ mod tests {
         [a, b].iter().flat_map(|m| m.words().to_vec()).collect()
     }
 
+    fn silhouettes(words: Vec<u64>) -> Silhouettes {
+        Silhouettes {
+            width: 220,
+            height: 165,
+            words,
+        }
+    }
+
     fn blocks(obstacle: &VisualObstacle, a: PackedMask, b: PackedMask) -> bool {
-        let words = pair(a, b);
-        let sil = NodeSilhouettes::new(220, 165, &words).unwrap();
+        let sil = silhouettes(pair(a, b));
         obstacle.blocks([sil.image(0, 0), sil.image(0, 1)])
     }
 
@@ -182,10 +190,9 @@ mod tests {
         let obstacle = VisualObstacle::new([square(0, 0, 5), square(0, 0, 5)], 0);
         let hit = pair(square(0, 0, 2), square(0, 0, 2));
         let miss = pair(square(100, 100, 2), square(100, 100, 2));
-        let words = [miss.clone(), hit.clone(), miss, hit].concat();
-        let sils = NodeSilhouettes::new(220, 165, &words).unwrap();
+        let sils = silhouettes([miss.clone(), hit.clone(), miss, hit].concat());
         let scaled = [0.0, 0.0, 3.0, 4.0, 10.0, 0.0, 10.0, 1.0];
-        let vb = VisualBlock::new(&obstacle, sils, &scaled, 2);
+        let vb = VisualBlock::new(&obstacle, &sils, &scaled, 2);
         assert_eq!(vb.blocked, vec![false, true, false, true]);
         assert!(vb.any());
         assert_eq!(vb.node_clearance(0, &scaled[0..2]), 5.0);

@@ -8,8 +8,7 @@ use crate::config::{Config, GraphKind};
 use crate::kinematics::collision::touches_box;
 use crate::plan::simulated::{EXAMPLE_BOX as BOX, node_silhouettes, obstacle_silhouettes};
 use crate::plan::{
-    Blocker, Endpoint, NodeSilhouettes, Obstacles, PlanError, Planner, Roadmap, VisualInput,
-    VisualObstacle,
+    Blocker, Endpoint, Obstacles, PlanError, Planner, Roadmap, VisualInput, VisualObstacle,
 };
 
 /// Dilation for the grid below (10°, 7.5°, 7.5° apart). Between nodes the
@@ -41,9 +40,7 @@ fn a_rendered_box_blocks_every_colliding_node_and_forces_a_detour() {
     cfg.plan.clusters = nodes.len() / 5;
     cfg.plan.obstacle_margin_cells = MARGIN_CELLS;
     let (rm, _) = Roadmap::build(&cfg.arm, &cfg.plan, cfg.seeds.kmeans, &nodes).unwrap();
-    let words = node_silhouettes(&cfg, &nodes, 0.5);
-    let [w, h] = cfg.vision.downscale;
-    let silhouettes = NodeSilhouettes::new(w, h, &words).unwrap();
+    let silhouettes = node_silhouettes(&cfg, &nodes, cfg.learn.silhouette_min_fill);
     let box_masks = obstacle_silhouettes(&cfg, &[BOX]);
     assert!(
         box_masks.iter().all(|m| m.count() > 100),
@@ -52,7 +49,7 @@ fn a_rendered_box_blocks_every_colliding_node_and_forces_a_detour() {
     let obstacle = VisualObstacle::new(box_masks, cfg.plan.obstacle_margin_cells);
     let visual = VisualInput {
         obstacle: &obstacle,
-        silhouettes,
+        silhouettes: &silhouettes,
     };
     let obstacles = Obstacles {
         keep_out: &[],
