@@ -174,7 +174,12 @@ fn train_eval_estimate_and_bench_a_model() {
 
     // A dataset of two learned joints against a three-joint model: exit 2.
     let cfg2 = tmp.path().join("two.toml");
-    let text = visroad::config::DEFAULT_TOML.replace("learned = [0, 1, 2]", "learned = [0, 1]");
+    let text = visroad::config::DEFAULT_TOML
+        .replace("learned = [0, 1, 2]", "learned = [0, 1]")
+        .replace(
+            "joint_weights = [1.0, 1.0, 1.0]",
+            "joint_weights = [1.0, 1.0]",
+        );
     std::fs::write(&cfg2, text).unwrap();
     let ds2 = tmp.path().join("ds2");
     synth(&ds2, "20", Some(&cfg2));
