@@ -10,6 +10,7 @@
 //! - [`kinematics`]: the arm model (forward kinematics, collisions);
 //! - [`sim`]: the simulator (rendered camera views, motion profiles);
 //! - [`dataset`]: the image-folder dataset format and synthesis;
+//! - [`plan`]: roadmaps, obstacles and waypoints;
 //! - [`imageio`]: PNG in and out;
 //! - [`learn`]: reducers, GP regression, the model file;
 //! - [`record`]: MCAP recordings (write, read, play back, convert to datasets);
@@ -24,6 +25,7 @@ pub mod dataset;
 pub mod imageio;
 pub mod kinematics;
 pub mod learn;
+pub mod plan;
 pub mod record;
 pub mod sim;
 pub mod vision;

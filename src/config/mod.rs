@@ -11,6 +11,7 @@ mod daemon;
 mod dataset;
 mod learn;
 mod locate;
+mod plan;
 mod record;
 mod seeds;
 mod serial;
@@ -32,6 +33,7 @@ pub use crs::{
 pub use daemon::DaemonConfig;
 pub use dataset::DatasetConfig;
 pub use learn::LearnConfig;
+pub use plan::{GraphKind, KeepOutBox, PlanConfig};
 pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
@@ -55,6 +57,7 @@ pub struct Config {
     pub dataset: DatasetConfig,
     pub vision: VisionConfig,
     pub learn: LearnConfig,
+    pub plan: PlanConfig,
     pub seeds: Seeds,
     pub daemon: DaemonConfig,
     pub capture: CaptureConfig,

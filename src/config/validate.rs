@@ -47,6 +47,7 @@ impl Config {
         self.vision.validate(&self.cameras[0])?;
         self.learn.validate()?;
         self.validate_daemon()?;
+        self.plan.validate(self.n_learned())?;
         self.capture.validate()?;
         self.record.validate()?;
         if self.serial.baud == 0 {
