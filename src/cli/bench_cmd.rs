@@ -5,7 +5,7 @@
 use clap::Subcommand;
 
 use super::Context;
-use super::{bench_model, bench_sim, bench_vision};
+use super::{bench_model, bench_plan, bench_sim, bench_vision};
 
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
@@ -15,6 +15,8 @@ pub enum BenchCommand {
     Vision(bench_vision::VisionBenchArgs),
     /// Model file: load time (checksum included) and per-sample estimation cost.
     Model(bench_model::ModelBenchArgs),
+    /// Roadmap planning: graph build time, query p50/p95 without and with a visual obstacle.
+    Plan(bench_plan::PlanBenchArgs),
 }
 
 pub fn run(ctx: &Context, cmd: BenchCommand) -> anyhow::Result<()> {
@@ -22,6 +24,7 @@ pub fn run(ctx: &Context, cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Sim(args) => bench_sim::run(ctx, args),
         BenchCommand::Vision(args) => bench_vision::run(ctx, args),
         BenchCommand::Model(args) => bench_model::run(ctx, args),
+        BenchCommand::Plan(args) => bench_plan::run(ctx, args),
     }
 }
 

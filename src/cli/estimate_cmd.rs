@@ -2,7 +2,7 @@
 //! pair, through a trained model (front end initialised from the model's
 //! stored background frames, then basis, reducer and GP).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use clap::Args;
@@ -11,7 +11,7 @@ use super::Context;
 use super::exit::BadInput;
 use crate::config::{Config, ConfigSource};
 use crate::imageio;
-use crate::learn::{Method, Model};
+use crate::learn::{Method, Model, Prediction};
 use crate::vision::Frontend;
 
 #[derive(Debug, Args)]
@@ -27,30 +27,54 @@ pub struct EstimateArgs {
     json: bool,
 }
 
-pub fn run(_ctx: &Context, args: EstimateArgs) -> anyhow::Result<()> {
-    let model = Model::load(&args.model)?;
-    let cfg = Config::from_toml(&model.config_toml, ConfigSource::File(args.model.clone()))
-        .with_context(|| format!("the configuration stored in model {}", args.model.display()))?;
+/// The front end on one frame pair, initialised from the background frames
+/// stored in `model` (whose configuration is `cfg`): the feature vector, and
+/// the front end, whose last masks and downscaled silhouettes are the pair's.
+pub(super) fn front_end_pair(
+    model: &Model,
+    cfg: &Config,
+    model_path: &Path,
+    images: [&Path; 2],
+) -> anyhow::Result<(Vec<f32>, Frontend)> {
     let Some(bg) = &model.backgrounds else {
         return Err(BadInput(format!(
             "model {} has no background frames, so one pair cannot be segmented: train it on a dataset with background/",
-            args.model.display()
+            model_path.display()
         ))
         .into());
     };
     let pair = [
-        imageio::read_gray(&args.images[0])?,
-        imageio::read_gray(&args.images[1])?,
+        imageio::read_gray(images[0])?,
+        imageio::read_gray(images[1])?,
     ];
-    let mut fe = Frontend::new(&cfg, Some([&bg[0], &bg[1]]))?;
-    let y = fe.features([&pair[0], &pair[1]]).with_context(|| {
-        format!(
-            "images {} and {}",
-            args.images[0].display(),
-            args.images[1].display()
-        )
-    })?;
-    let p = model.pipeline.predict(&model.basis.project(&y)?)?;
+    let mut fe = Frontend::new(cfg, Some([&bg[0], &bg[1]]))?;
+    let y = fe
+        .features([&pair[0], &pair[1]])
+        .with_context(|| format!("images {} and {}", images[0].display(), images[1].display()))?;
+    Ok((y, fe))
+}
+
+/// One frame pair through `model`: front end, basis, reducer and GP.
+pub(super) fn estimate_pair(
+    model: &Model,
+    cfg: &Config,
+    model_path: &Path,
+    images: [&Path; 2],
+) -> anyhow::Result<Prediction> {
+    let (y, _) = front_end_pair(model, cfg, model_path, images)?;
+    Ok(model.pipeline.predict(&model.basis.project(&y)?)?)
+}
+
+pub fn run(_ctx: &Context, args: EstimateArgs) -> anyhow::Result<()> {
+    let model = Model::load(&args.model)?;
+    let cfg = Config::from_toml(&model.config_toml, ConfigSource::File(args.model.clone()))
+        .with_context(|| format!("the configuration stored in model {}", args.model.display()))?;
+    let p = estimate_pair(
+        &model,
+        &cfg,
+        &args.model,
+        [&args.images[0], &args.images[1]],
+    )?;
     let names: Vec<String> = cfg
         .arm
         .learned

@@ -6,6 +6,7 @@ use crate::dataset::DatasetError;
 use crate::imageio::ImageError;
 use crate::learn::ModelError;
 use crate::learn::features::FeatureError;
+use crate::plan::{PlanError, RoadmapError};
 use crate::vision::VisionError;
 
 /// An error in what the user asked for (arguments that parse but make no sense).
@@ -49,6 +50,14 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         }
         if let Some(i) = e.downcast_ref::<ImageError>() {
             return image_is_bad_input(i);
+        }
+        // What the query asked for, or the model file given: all but the
+        // report graph giving up its search.
+        if let Some(p) = e.downcast_ref::<PlanError>() {
+            return !matches!(p, PlanError::RepairLimit(_));
+        }
+        if e.is::<RoadmapError>() {
+            return true;
         }
         match e.downcast_ref::<DatasetError>() {
             Some(DatasetError::Io { .. }) | None => false,

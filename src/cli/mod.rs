@@ -6,6 +6,7 @@ mod arm_cmd;
 mod arm_setup;
 mod bench_cmd;
 mod bench_model;
+mod bench_plan;
 mod bench_sim;
 mod bench_vision;
 pub mod cpu_clock;
@@ -14,6 +15,8 @@ mod estimate_cmd;
 mod eval_cmd;
 mod exit;
 mod learn_data;
+mod plan_cmd;
+mod plan_setup;
 mod progress;
 mod silhouettes_cmd;
 mod sim_cmd;
@@ -63,6 +66,8 @@ enum Command {
     Eval(eval_cmd::EvalArgs),
     /// Joint angles ± σ from one image pair through a model.
     Estimate(estimate_cmd::EstimateArgs),
+    /// A collision-free path through a model's roadmap, as timed waypoints.
+    Plan(plan_cmd::PlanArgs),
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
     Bench(bench_cmd::BenchCommand),
@@ -110,6 +115,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Train(args) => train_cmd::run(&ctx, args),
         Command::Eval(args) => eval_cmd::run(&ctx, args),
         Command::Estimate(args) => estimate_cmd::run(&ctx, args),
+        Command::Plan(args) => plan_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
         Command::Arm(args) => arm_cmd::run(&ctx, args),
     }

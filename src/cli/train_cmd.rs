@@ -10,9 +10,11 @@ use clap::Args;
 use super::Context;
 use super::exit::BadInput;
 use super::learn_data::{Stages, angles, dataset_features, project};
+use super::plan_setup::{build_roadmap, describe};
 use crate::learn::features::Source;
 use crate::learn::setup::{basis_sketch, gp_settings, reducer, split, split_sizes};
 use crate::learn::{Basis, Gp, Model, Pipeline, Reducer, ReducerKind};
+use crate::plan::ROADMAP_TAG;
 
 #[derive(Debug, Args)]
 pub struct TrainArgs {
@@ -99,6 +101,10 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
     let (gp, report) = stages.run("GP", || {
         Gp::fit(&x, &target, &settings).context("fitting the GP")
     })?;
+    let (roadmap, built) = stages.run("roadmap", || {
+        build_roadmap(&cfg, &target)
+            .context("building the roadmap over the training configurations")
+    })?;
     let backgrounds = match (ds.background(0)?, ds.background(1)?) {
         (Some(a), Some(b)) => Some([a, b]),
         _ => None,
@@ -125,7 +131,7 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         },
         nodes: target,
         silhouettes: set.silhouettes.select(&train_idx),
-        extra: Default::default(),
+        extra: [(ROADMAP_TAG, roadmap.to_bytes())].into(),
     };
     stages.run("write", || model.save(&args.out).map_err(Into::into))?;
     let size = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
@@ -140,6 +146,7 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         report.subset,
         report.evaluations
     );
+    println!("roadmap: {}", describe(&built));
     println!("wrote {} ({:.1} MB)", args.out.display(), size as f64 / 1e6);
     println!("stages: {}", stages.summary());
     Ok(())

@@ -22,7 +22,8 @@ pub struct PlotError {
     pub message: String,
 }
 
-fn font() {
+/// Registers the embedded font once (every plot module calls it first).
+pub(crate) fn font() {
     FONT.call_once(|| {
         let bytes: &'static [u8] = include_bytes!("../../assets/fonts/DejaVuSansMono.ttf");
         if register_font("sans-serif", FontStyle::Normal, bytes).is_err() {
@@ -31,7 +32,7 @@ fn font() {
     });
 }
 
-fn err(path: &Path, e: impl std::fmt::Display) -> PlotError {
+pub(crate) fn err(path: &Path, e: impl std::fmt::Display) -> PlotError {
     PlotError {
         path: path.display().to_string(),
         message: e.to_string(),

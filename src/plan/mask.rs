@@ -127,6 +127,21 @@ impl PackedMask {
         Some((first, last))
     }
 
+    /// The cells set here and not in `other` (same size expected).
+    pub fn minus(&self, other: &PackedMask) -> PackedMask {
+        debug_assert_eq!((self.width, self.height), (other.width, other.height));
+        PackedMask {
+            width: self.width,
+            height: self.height,
+            words: self
+                .words
+                .iter()
+                .zip(&other.words)
+                .map(|(a, b)| a & !b)
+                .collect(),
+        }
+    }
+
     /// Dilation by a square of side `2 * radius + 1` cells (every cell within
     /// Chebyshev distance `radius` of a set cell becomes set).
     pub fn dilate(&self, radius: u32) -> PackedMask {
@@ -201,6 +216,8 @@ mod tests {
         assert_eq!(m.occupied_words(), Some((1, 4)));
         assert!(m.get(5, 2) && !m.get(6, 2));
         assert_eq!(PackedMask::empty(4, 3).unwrap().occupied_words(), None);
+        let only = m.minus(&PackedMask::from_fn(40, 10, |x, _| x == 5).unwrap());
+        assert!(only.get(1, 7) && !only.get(5, 2) && only.count() == 1);
     }
 
     #[test]

@@ -19,6 +19,7 @@ pub mod kdtree;
 pub mod kmeans;
 mod mask;
 mod par;
+pub mod plots;
 mod query;
 pub mod report;
 mod roadmap;
@@ -33,7 +34,10 @@ pub use query::{Endpoint, Obstacles, Plan, PlanError, Planner, VisualInput};
 pub use roadmap::{BuildStats, Roadmap, RoadmapError};
 pub use timing::{ExecutionModel, Polling, Waypoint};
 pub use validity::{Blocker, Sampling};
-pub use visual::VisualObstacle;
+pub use visual::{VisualObstacle, explaining_node};
+
+/// Model-file section tag of the roadmap ([`Roadmap::to_bytes`]).
+pub const ROADMAP_TAG: [u8; 4] = *b"ROAD";
 
 #[cfg(test)]
 mod tests;

@@ -271,10 +271,7 @@ impl<'a> Planner<'a> {
             return Some(Blocker::KeepOut { index });
         }
         let v = self.visual.as_ref()?;
-        let mut s = [0.0; MAX_JOINTS];
-        self.roadmap.scale_into(q, &mut s);
-        let (near, _) = self.roadmap.tree().nearest(&s[..q.len()], |_, _| true)?;
-        v.blocked[near as usize].then_some(Blocker::Obstacle)
+        v.blocked[self.roadmap.nearest_node(q) as usize].then_some(Blocker::Obstacle)
     }
 
     /// What blocks the straight move a → b (end points included), if anything.

@@ -279,6 +279,17 @@ impl Roadmap {
         }
     }
 
+    /// The node nearest to `q` (learned joints, degrees), valid or not: the
+    /// one whose stored silhouette stands for `q`.
+    pub fn nearest_node(&self, q: &[f64]) -> u32 {
+        let mut s = [0.0; visroad_ipc::MAX_JOINTS];
+        self.scale_into(q, &mut s);
+        self.tree
+            .nearest(&s[..self.dim], |_, _| true)
+            .expect("a roadmap has nodes")
+            .0
+    }
+
     /// Weighted joint-space distance.
     pub fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
         a.iter()

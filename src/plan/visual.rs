@@ -79,6 +79,27 @@ impl VisualObstacle {
     }
 }
 
+/// The node whose silhouettes best explain a foreground seen in both views
+/// (`foreground[cam]` on the silhouettes' grid): most silhouette cells
+/// inside the foreground, fewest outside (score `2 |S ∩ F| - |S|` summed
+/// over the views). An obstacle in the scene only adds foreground, so this
+/// finds the arm where a regression on the whole image may not.
+pub fn explaining_node(silhouettes: &Silhouettes, foreground: [&PackedMask; 2]) -> Option<usize> {
+    let score = |k: usize| -> i64 {
+        (0..2)
+            .map(|cam| {
+                silhouettes
+                    .image(k, cam)
+                    .iter()
+                    .zip(foreground[cam].words())
+                    .map(|(s, f)| 2 * (s & f).count_ones() as i64 - s.count_ones() as i64)
+                    .sum::<i64>()
+            })
+            .sum()
+    };
+    (0..silhouettes.len()).max_by_key(|&k| (score(k), std::cmp::Reverse(k)))
+}
+
 /// Which roadmap nodes an obstacle blocks, and how far (weighted joint
 /// space) each node is from the nearest blocked one, to skip sampling moves
 /// that cannot come near the obstacle.
@@ -183,6 +204,30 @@ mod tests {
         let empty = VisualObstacle::new([square(0, 0, 0), square(50, 20, 10)], 2);
         assert!(empty.is_empty());
         assert!(!blocks(&empty, square(0, 0, 220), square(0, 0, 220)));
+    }
+
+    #[test]
+    fn the_explaining_node_ignores_foreground_the_arm_cannot_cover() {
+        let sils = silhouettes(
+            [
+                pair(square(10, 10, 20), square(10, 10, 20)),
+                pair(square(60, 60, 10), square(60, 60, 10)),
+                pair(square(60, 60, 30), square(60, 60, 30)),
+            ]
+            .concat(),
+        );
+        // The arm of node 1 and a big obstacle beside it.
+        let fg = [0, 1].map(|_| {
+            PackedMask::from_fn(220, 165, |x, y| {
+                (60..70).contains(&x) && (60..70).contains(&y) || (120..200).contains(&x)
+            })
+            .unwrap()
+        });
+        assert_eq!(explaining_node(&sils, [&fg[0], &fg[1]]), Some(1));
+        assert_eq!(
+            explaining_node(&silhouettes(Vec::new()), [&fg[0], &fg[1]]),
+            None
+        );
     }
 
     #[test]
