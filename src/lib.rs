@@ -13,6 +13,7 @@
 //! - [`plan`]: roadmaps, obstacles and waypoints;
 //! - [`imageio`]: PNG in and out;
 //! - [`learn`]: reducers, GP regression, the model file;
+//! - [`record`]: MCAP recordings (write, read, play back, convert to datasets);
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
 //! - [`daemon`]: the online daemon (threads, IPC, supervision);
 //! - [`cli`]: the `visroad` command line.
@@ -25,5 +26,6 @@ pub mod imageio;
 pub mod kinematics;
 pub mod learn;
 pub mod plan;
+pub mod record;
 pub mod sim;
 pub mod vision;

@@ -9,8 +9,10 @@ mod bench_model;
 mod bench_plan;
 mod bench_sim;
 mod bench_vision;
+mod cameras_cmd;
 pub mod cpu_clock;
 mod dataset_cmd;
+mod devices;
 mod estimate_cmd;
 mod eval_cmd;
 mod exit;
@@ -18,6 +20,7 @@ mod learn_data;
 mod plan_cmd;
 mod plan_setup;
 mod progress;
+mod record_cmd;
 mod silhouettes_cmd;
 mod sim_cmd;
 mod sim_controller;
@@ -73,6 +76,11 @@ enum Command {
     Bench(bench_cmd::BenchCommand),
     /// Bring-up of the CRS arm controller over its serial port.
     Arm(arm_cmd::ArmArgs),
+    /// The V4L2 cameras of this machine.
+    #[command(subcommand)]
+    Cameras(cameras_cmd::CamerasCommand),
+    /// Record both cameras to an MCAP file (Foxglove opens it).
+    Record(record_cmd::RecordArgs),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -118,6 +126,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Plan(args) => plan_cmd::run(&ctx, args),
         Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
         Command::Arm(args) => arm_cmd::run(&ctx, args),
+        Command::Cameras(cmd) => cameras_cmd::run(&ctx, cmd),
+        Command::Record(args) => record_cmd::run(&ctx, args),
     }
 }
 

@@ -5,12 +5,14 @@
 
 mod arm;
 mod camera;
+mod capture;
 mod crs;
 mod daemon;
 mod dataset;
 mod learn;
 mod locate;
 mod plan;
+mod record;
 mod seeds;
 mod serial;
 mod sim;
@@ -23,6 +25,7 @@ use serde::Deserialize;
 
 pub use arm::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
+pub use capture::{CaptureConfig, CaptureFormat};
 pub use crs::{
     AciConfig, AciReplyConfig, CompletionConfig, CouplingConfig, CrsConfig, CrsSimConfig,
     EstopOutputConfig, PromptConfig,
@@ -31,6 +34,7 @@ pub use daemon::DaemonConfig;
 pub use dataset::DatasetConfig;
 pub use learn::LearnConfig;
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};
+pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, SimConfig};
@@ -56,6 +60,8 @@ pub struct Config {
     pub plan: PlanConfig,
     pub seeds: Seeds,
     pub daemon: DaemonConfig,
+    pub capture: CaptureConfig,
+    pub record: RecordConfig,
 }
 
 /// Where a configuration came from, for messages.

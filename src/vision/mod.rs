@@ -27,6 +27,7 @@ pub use error::VisionError;
 pub use frontend::{Frontend, StageTimes};
 pub use gaussian::RunningGaussian;
 pub use iou::iou;
+pub use mjpeg::with_huffman_tables;
 pub use postfilter::PostFilter;
 pub use projection::{Layout, SparseProjection};
 pub use subtractor::{Subtractor, build as build_subtractor};

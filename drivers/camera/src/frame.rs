@@ -42,6 +42,18 @@ pub struct Frame {
 }
 
 impl Frame {
+    /// A `Gray8` frame holding `img`'s pixels.
+    pub fn from_gray(seq: u64, t_ns: u64, img: &crate::GrayImage) -> Self {
+        Self {
+            seq,
+            t_ns,
+            format: PixelFormat::Gray8,
+            width: img.width(),
+            height: img.height(),
+            data: img.pixels().to_vec(),
+        }
+    }
+
     /// Checks that the byte length fits the format and size.
     pub fn validate(&self) -> Result<(), FrameError> {
         match self.format.frame_len(self.width, self.height) {
@@ -81,6 +93,18 @@ pub enum FrameError {
         source_name: String,
         message: String,
     },
+    #[error("{what}: {message}")]
+    Decode { what: &'static str, message: String },
+    #[error(
+        "{source_name}: frame timestamp {t_ns} ns is not after the previous one ({prev_ns} ns); frames must carry monotonic capture times"
+    )]
+    NonMonotonic {
+        source_name: String,
+        prev_ns: u64,
+        t_ns: u64,
+    },
+    #[error(transparent)]
+    Device(#[from] crate::v4l2::DeviceError),
 }
 
 /// Anything that yields frames one after another: a camera, a recording, a
@@ -114,5 +138,17 @@ mod tests {
         assert!(frame(PixelFormat::Rgb8, 23).validate().is_err());
         assert!(frame(PixelFormat::Mjpeg, 100).validate().is_ok());
         assert!(frame(PixelFormat::Mjpeg, 0).validate().is_err());
+    }
+
+    #[test]
+    fn from_gray_keeps_pixels_and_stamps() {
+        let img = crate::GrayImage::from_vec(4, 2, (0..8).collect()).unwrap();
+        let f = Frame::from_gray(3, 9, &img);
+        assert_eq!(
+            (f.seq, f.t_ns, f.format, f.width, f.height),
+            (3, 9, PixelFormat::Gray8, 4, 2)
+        );
+        assert_eq!(f.data, img.pixels());
+        assert!(f.validate().is_ok());
     }
 }
