@@ -8,6 +8,7 @@ use crate::dataset::DatasetError;
 use crate::imageio::ImageError;
 use crate::learn::ModelError;
 use crate::learn::features::FeatureError;
+use crate::plan::{PlanError, RoadmapError};
 use crate::record::{ConvertError, RecordError};
 use crate::vision::VisionError;
 
@@ -83,6 +84,14 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         }
         if let Some(r) = e.downcast_ref::<RecordError>() {
             return record_is_bad_input(r);
+        }
+        // What the query asked for, or the model file given: all but the
+        // report graph giving up its search.
+        if let Some(p) = e.downcast_ref::<PlanError>() {
+            return !matches!(p, PlanError::RepairLimit(_));
+        }
+        if e.is::<RoadmapError>() {
+            return true;
         }
         if let Some(f) = e.downcast_ref::<FrameError>() {
             return frame_is_bad_input(f);
