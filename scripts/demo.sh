@@ -1,42 +1,68 @@
 #!/usr/bin/env bash
-# The demo behind `make demo`: the main job on the embedded simulator, as far
-# as the program goes today: synthesize a labelled dataset, train a model,
-# estimate a goal pair rendered at known angles, and drive the simulated CRS
-# controller (on a pseudo-terminal, paced at the baud rate) to those angles.
+# The demo behind `make demo`: the whole loop on the embedded simulator.
+# Synthesize a labelled dataset, train a model, start the daemon in sim mode
+# (the simulated CRS controller on a pseudo-terminal, paced at the baud
+# rate, and the simulator's cameras rendering its true joint state), send
+# goal image pairs rendered at known configurations over iceoryx2, and print
+# per goal the estimated vs true goal angles, the path and the final error.
 # Usage: scripts/demo.sh VISROAD_BINARY OUT_DIR N_PAIRS
 set -euo pipefail
 bin=${1:?visroad binary}
 out=${2:?output folder}
 n=${3:-600}
 reducer=pca
-goal=20,-10,-30
+# Goals (waist,shoulder,elbow in degrees) inside the synthesized sequence's range.
+goals=("20,-10,-30" "-15,5,-45" "5,-20,-20" "-30,0,-35")
 started=$(date +%s)
 mkdir -p "$out"
+# A domain of its own, so the demo never talks to another daemon.
+cfg="$out/visroad.toml"
+root=$(cd "$(dirname "$0")/.." && pwd)
+prefix="visroad_demo_$$_"
+sed "s/^ipc_prefix = [^#]*/ipc_prefix = \"$prefix\" /" "$root/calibration/sim-a465.toml" > "$cfg"
 
-echo "== 1. synthesize a labelled dataset: $n frame pairs, sequence mode (embedded sim-a465 config)"
-"$bin" dataset synth --out "$out/dataset" --n "$n" --mode sequence --force
+echo "== 1. synthesize a labelled dataset: $n frame pairs, sequence mode"
+"$bin" --config "$cfg" dataset synth --out "$out/dataset" --n "$n" --mode sequence --force
 
-echo "== 2. train: front end over the dataset as video, reducer $reducer, GP regression"
-"$bin" train --dataset "$out/dataset" --reducer "$reducer" --out "$out/model.vrm"
+echo "== 2. train: front end over the dataset as video, reducer $reducer, GP regression, roadmap"
+"$bin" --config "$cfg" train --dataset "$out/dataset" --reducer "$reducer" --out "$out/model.vrm"
 
-echo "== 3. render a goal pair at joints $goal (waist, shoulder, elbow) and estimate it"
-"$bin" sim render --joints "$goal" --out "$out/goal"
-"$bin" estimate --model "$out/model.vrm" --images "$out/goal/cam0.png" "$out/goal/cam1.png"
+echo "== 3. start the daemon in sim mode (log: $out/daemon.log)"
+"$bin" --config "$cfg" daemon --sim --model "$out/model.vrm" > "$out/daemon.log" 2>&1 &
+daemon=$!
+trap 'kill "$daemon" 2>/dev/null || true' EXIT
+for _ in $(seq 100); do
+    grep -q "daemon running" "$out/daemon.log" && break
+    kill -0 "$daemon" 2>/dev/null || { cat "$out/daemon.log"; exit 1; }
+    sleep 0.1
+done
 
-echo "== 4. the simulated CRS controller on a pty (started homed): move to the goal, read the position back"
-"$bin" -q sim controller --homed > "$out/controller.out" 2>&1 &
-controller=$!
-trap 'kill "$controller" 2>/dev/null || true' EXIT
-for _ in $(seq 50); do [ -s "$out/controller.out" ] && break; sleep 0.1; done
-port=$(head -n 1 "$out/controller.out")
-"$bin" arm --port "$port" move --joints "$goal"
-"$bin" arm --port "$port" where
-kill "$controller" 2>/dev/null || true
+echo "== 4. send goal image pairs rendered at known configurations"
+field() { sed -n "s/.*\"$1\":\[\([^]]*\)\].*/\1/p" | tail -n 1; }
+printf '\n%-18s %-26s %-24s %5s %-24s %8s\n' "true goal (deg)" "estimated (deg)" "± σ (deg)" "wps" "arm at Done (deg)" "max err"
+for g in "${goals[@]}"; do
+    dir="$out/goal_${g//,/_}"
+    "$bin" -q --config "$cfg" sim render --joints "$g" --out "$dir" > /dev/null
+    if ! "$bin" -q --config "$cfg" goal --images "$dir/cam0.png" "$dir/cam1.png" --wait --json > "$dir/responses.jsonl"; then
+        printf '%-18s %s\n' "$g" "$(tail -n 1 "$dir/responses.jsonl")"
+        continue
+    fi
+    est=$(grep '"Accepted"' "$dir/responses.jsonl" | field goal_deg)
+    sig=$(grep '"Accepted"' "$dir/responses.jsonl" | field goal_sigma_deg)
+    wps=$(grep '"Accepted"' "$dir/responses.jsonl" | sed -n 's/.*"waypoints_total":\([0-9]*\).*/\1/p')
+    at=$(grep '"Done"' "$dir/responses.jsonl" | field position_deg)
+    err=$(awk -v a="$at" -v b="$g" 'BEGIN { n = split(a, x, ","); split(b, y, ","); m = 0;
+        for (i = 1; i <= n; i++) { d = x[i] - y[i]; if (d < 0) d = -d; if (d > m) m = d } printf "%.2f", m }')
+    fmt() { awk -v v="$1" 'BEGIN { n = split(v, x, ","); s = ""; for (i = 1; i <= n; i++) s = s sprintf("%s%.2f", (i > 1 ? "," : ""), x[i]); print s }'; }
+    printf '%-18s %-26s %-24s %5s %-24s %8s\n' "$g" "$(fmt "$est")" "$(fmt "$sig")" "$wps" "$(fmt "$at")" "$err"
+done
+echo
+echo "paths (roadmap nodes per plan, from the daemon's log):"
+grep "goal accepted" "$out/daemon.log" | sed 's/^.*goal accepted/  goal accepted/' || true
 
+kill -TERM "$daemon"
+wait "$daemon" || true
+trap - EXIT
 elapsed=$(( $(date +%s) - started ))
 echo
-echo "demo done in ${elapsed} s ($n pairs, reducer $reducer):"
-echo "  dataset  $out/dataset    (cam0/, cam1/, masks/, background/, joints.csv)"
-echo "  model    $out/model.vrm"
-echo "  goal     $out/goal       (cam0.png cam1.png mask0.png mask1.png)"
-echo "  the arm was driven over the simulated controller at $port"
+echo "demo done in ${elapsed} s ($n pairs, reducer $reducer): dataset $out/dataset, model $out/model.vrm, daemon log $out/daemon.log"

@@ -5,7 +5,7 @@
 use clap::Subcommand;
 
 use super::Context;
-use super::{bench_model, bench_plan, bench_sim, bench_vision};
+use super::{bench_daemon, bench_model, bench_plan, bench_sim, bench_vision};
 
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
@@ -17,6 +17,8 @@ pub enum BenchCommand {
     Model(bench_model::ModelBenchArgs),
     /// Roadmap planning: graph build time, query p50/p95 without and with a visual obstacle.
     Plan(bench_plan::PlanBenchArgs),
+    /// The daemon in sim mode: estimate latency, goal-to-first-command latency, peak RSS.
+    Daemon(bench_daemon::DaemonBenchArgs),
 }
 
 pub fn run(ctx: &Context, cmd: BenchCommand) -> anyhow::Result<()> {
@@ -25,6 +27,7 @@ pub fn run(ctx: &Context, cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Vision(args) => bench_vision::run(ctx, args),
         BenchCommand::Model(args) => bench_model::run(ctx, args),
         BenchCommand::Plan(args) => bench_plan::run(ctx, args),
+        BenchCommand::Daemon(args) => bench_daemon::run(ctx, args),
     }
 }
 

@@ -3,23 +3,27 @@
 //! input, 1 runtime failure).
 
 mod arm_cmd;
-mod arm_setup;
+pub mod arm_setup;
 mod bench_cmd;
+mod bench_daemon;
 mod bench_model;
 mod bench_plan;
 mod bench_sim;
 mod bench_vision;
 mod cameras_cmd;
 mod collect_cmd;
+mod daemon_cmd;
 pub mod cpu_clock;
 mod dataset_cmd;
 mod devices;
 mod estimate_cmd;
 mod eval_cmd;
-mod exit;
+pub mod exit;
+mod goal_cmd;
+mod halt_cmd;
 mod learn_data;
 mod plan_cmd;
-mod plan_setup;
+pub mod plan_setup;
 mod progress;
 mod record_cmd;
 mod silhouettes_cmd;
@@ -27,6 +31,7 @@ mod sim_cmd;
 mod sim_controller;
 mod train_cmd;
 mod waypoints_csv;
+mod watch_cmd;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -85,6 +90,14 @@ enum Command {
     /// Drive the arm through random configurations, record both cameras,
     /// and write a dataset labelled from the controller's W2 readings.
     Collect(collect_cmd::CollectArgs),
+    /// The online daemon: estimates from the cameras, goals over IPC, supervised motion.
+    Daemon(daemon_cmd::DaemonArgs),
+    /// Send a goal (image pair or joint angles) to the running daemon.
+    Goal(goal_cmd::GoalArgs),
+    /// Print the running daemon's joint-angle estimates.
+    Watch(watch_cmd::WatchArgs),
+    /// Stop the arm now and abort the daemon's current goal.
+    Halt(halt_cmd::HaltArgs),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -133,6 +146,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Cameras(cmd) => cameras_cmd::run(&ctx, cmd),
         Command::Record(args) => record_cmd::run(&ctx, args),
         Command::Collect(args) => collect_cmd::run(&ctx, args),
+        Command::Daemon(args) => daemon_cmd::run(&ctx, args),
+        Command::Goal(args) => goal_cmd::run(&ctx, args),
+        Command::Watch(args) => watch_cmd::run(&ctx, args),
+        Command::Halt(args) => halt_cmd::run(&ctx, args),
     }
 }
 
@@ -144,7 +161,12 @@ fn init_logging(verbose: u8, quiet: bool) {
         (false, _) => "trace",
     };
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(format!("visroad={level},warn")));
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(format!(
+            // iceoryx2 warns that it runs on its built-in defaults (no config file) in
+            // every process; its errors still show, the rest from -v on.
+            "visroad={level},iceoryx2_bb_loggers={},warn",
+            if verbose > 0 { level } else { "error" }
+        )));
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

@@ -25,7 +25,7 @@ use visroad_crs::{Completion, Pulses};
 
 /// A model, the configuration stored in it, and its roadmap.
 pub struct Planning {
-    pub model: Model,
+    pub model: std::sync::Arc<Model>,
     pub model_cfg: Config,
     pub roadmap: Roadmap,
 }
@@ -87,7 +87,7 @@ pub fn load(path: &Path) -> anyhow::Result<Planning> {
         .into());
     }
     Ok(Planning {
-        model,
+        model: std::sync::Arc::new(model),
         model_cfg,
         roadmap,
     })

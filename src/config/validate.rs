@@ -88,6 +88,7 @@ impl Config {
             ("daemon.estimate_stale_s", d.estimate_stale_s),
             ("daemon.position_fresh_s", d.position_fresh_s),
             ("daemon.heartbeat_max_age_s", d.heartbeat_max_age_s),
+            ("daemon.position_poll_s", d.position_poll_s),
         ] {
             positive(key, v)?;
         }

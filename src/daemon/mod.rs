@@ -1,9 +1,21 @@
 //! `visroad daemon`: where cameras, learning, planning and the arm meet.
 //!
-//! Threads: one per camera, one for estimation, one owning the serial port,
-//! one owning the iceoryx2 node ([`ipc_server`]); tokio runs the control
-//! plane between them over bounded channels. [`health`] gates the systemd
-//! watchdog on every thread's heartbeat.
+//! Threads: one per camera ([`rig`]), one for estimation ([`estimator`]),
+//! one owning the serial port ([`serial`]), one owning the iceoryx2 node
+//! ([`ipc_server`]); tokio runs the control plane between them
+//! ([`control`]) over bounded channels. [`health`] gates the systemd
+//! watchdog ([`notify`]) on every thread's heartbeat; [`run`] starts and
+//! stops it all; [`client`] is the other end, for `visroad goal`, `watch`
+//! and `halt`.
 
+pub mod client;
+pub mod control;
+pub mod dry_run;
+pub mod estimator;
+pub mod goal_input;
 pub mod health;
 pub mod ipc_server;
+pub mod notify;
+pub mod rig;
+pub mod run;
+pub mod serial;

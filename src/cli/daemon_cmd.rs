@@ -1,0 +1,79 @@
+//! `visroad daemon`: the online daemon. Live (the configured cameras and
+//! serial port), `--sim` (the simulated controller on a pty and the
+//! simulator's cameras rendering its true state: the whole closed loop on
+//! any machine) or `--dry-run` (recorded video, goals from a CSV, the
+//! simulated controller commanded but not followed by the video).
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use clap::Args;
+
+use super::Context;
+use super::devices::DeviceArgs;
+use crate::daemon::dry_run::{self, DryRunOptions};
+use crate::daemon::notify::Notifier;
+use crate::daemon::rig::Rig;
+use crate::daemon::run::{Daemon, Signals, load_model};
+
+#[derive(Debug, Args)]
+#[command(after_help = "Stops on SIGTERM or SIGINT: halts the arm, answers the goal in flight, \
+exits 0. Under systemd (Type=notify) it sends READY=1 once the model is loaded and both cameras \
+stream, and WATCHDOG=1 only while every thread's heartbeat is fresh.")]
+pub struct DaemonArgs {
+    /// Trained model file [default: daemon.model from the config].
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
+    /// The simulated controller (pty) and cameras instead of hardware.
+    #[arg(long, conflicts_with = "dry_run")]
+    sim: bool,
+    /// Run the pipeline on a recording with goals from a CSV; write a log.
+    #[arg(long, requires_all = ["recording", "goals", "out"])]
+    dry_run: bool,
+    /// The recording a dry run plays (MCAP, `visroad record`).
+    #[arg(long, value_name = "REC.mcap", requires = "dry_run")]
+    recording: Option<PathBuf>,
+    /// Goals of a dry run: `t_s` (seconds from the recording's first frame)
+    /// then either the learned joint angles or `cam0=PATH`,`cam1=PATH` image pairs.
+    #[arg(long, value_name = "G.csv", requires = "dry_run")]
+    goals: Option<PathBuf>,
+    /// The dry run's log (JSON lines).
+    #[arg(long, value_name = "LOG", requires = "dry_run")]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    devices: DeviceArgs,
+}
+
+pub fn run(ctx: &Context, args: DaemonArgs) -> anyhow::Result<()> {
+    let cfg = args.devices.apply(&ctx.config);
+    let model_path = args
+        .model
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(&cfg.daemon.model));
+    let planning = load_model(&model_path)?;
+    if args.dry_run {
+        let opts = DryRunOptions {
+            recording: args.recording.expect("clap requires it"),
+            goals: args.goals.expect("clap requires it"),
+            out: args.out.expect("clap requires it"),
+        };
+        let summary = dry_run::run(&cfg, &planning, &opts)?;
+        println!("{summary}");
+        return Ok(());
+    }
+    let rig = if args.sim {
+        Rig::sim(&cfg)?
+    } else {
+        Rig::live(&cfg)?
+    };
+    let daemon = Daemon::start(&cfg, planning, rig, Notifier::from_env(), Signals::Handle)
+        .context("starting the daemon")?;
+    eprintln!(
+        "visroad daemon running (model {}, IPC domain `{}`); SIGTERM or Ctrl-C stops it",
+        model_path.display(),
+        cfg.daemon.ipc_prefix
+    );
+    daemon.wait();
+    eprintln!("visroad daemon stopped");
+    Ok(())
+}

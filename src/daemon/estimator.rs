@@ -1,0 +1,152 @@
+//! Online estimation: frame pairs through the front end (its background
+//! models running on the live stream, started from the model's background
+//! frames), the PCA basis, the reducer and the GP, to joint angles with
+//! their σ. [`Estimator`] does one pair; [`run`] is the estimator thread,
+//! which pairs the two cameras' frames and hands every estimate to the
+//! control plane and the IPC thread.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::SyncSender;
+
+use tokio::sync::mpsc;
+use visroad_camera::clock::monotonic_ns;
+use visroad_camera::pairing::{Pair, PairedSources};
+use visroad_camera::{FrameSource, GrayImage};
+use visroad_ipc::{EstimateMsg, MAX_JOINTS};
+
+use super::health::Heartbeat;
+use super::ipc_server::ToIpc;
+use crate::config::Config;
+use crate::learn::{Method, Model, Prediction};
+use crate::vision::{Frontend, to_gray};
+
+/// One estimate of the learned joints.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// Counts estimates from 0.
+    pub seq: u64,
+    pub mean: Vec<f64>,
+    pub sigma: Vec<f64>,
+    /// Capture times of the pair's frames (monotonic ns).
+    pub t_cam_ns: [u64; 2],
+    /// From the later frame's capture to the estimate being ready.
+    pub latency_ns: u64,
+}
+
+impl Estimate {
+    /// The pair's time: the later frame's capture.
+    pub fn t_ns(&self) -> u64 {
+        self.t_cam_ns[0].max(self.t_cam_ns[1])
+    }
+
+    pub fn to_msg(&self) -> EstimateMsg {
+        let mut m = EstimateMsg {
+            seq: self.seq,
+            n_joints: self.mean.len().min(MAX_JOINTS) as u32,
+            t_cam0_ns: self.t_cam_ns[0],
+            t_cam1_ns: self.t_cam_ns[1],
+            latency_ns: self.latency_ns,
+            ..Default::default()
+        };
+        let n = m.n_joints as usize;
+        m.angles_deg[..n].copy_from_slice(&self.mean[..n]);
+        m.sigma_deg[..n].copy_from_slice(&self.sigma[..n]);
+        m
+    }
+}
+
+/// The model's pipeline with a front end of its own.
+pub struct Estimator {
+    model: Arc<Model>,
+    frontend: Frontend,
+    seq: u64,
+}
+
+impl Estimator {
+    /// A front end with the vision settings the model was trained with,
+    /// its background models started from the model's background frames
+    /// when it has them.
+    pub fn new(model: Arc<Model>, model_cfg: &Config) -> anyhow::Result<Self> {
+        let frontend = front_end(&model, model_cfg)?;
+        Ok(Self {
+            model,
+            frontend,
+            seq: 0,
+        })
+    }
+
+    /// Angles of one frame pair; the front end's background models learn from it.
+    pub fn estimate(&mut self, pair: &Pair) -> anyhow::Result<Estimate> {
+        let gray = [to_gray(&pair.frames[0])?, to_gray(&pair.frames[1])?];
+        let p = predict(&self.model, &mut self.frontend, [&gray[0], &gray[1]])?;
+        let t_cam_ns = [pair.frames[0].t_ns, pair.frames[1].t_ns];
+        let e = Estimate {
+            seq: self.seq,
+            mean: p.mean,
+            sigma: p.sigma,
+            t_cam_ns,
+            latency_ns: monotonic_ns().saturating_sub(t_cam_ns[0].max(t_cam_ns[1])),
+        };
+        self.seq += 1;
+        Ok(e)
+    }
+}
+
+/// A front end for `model`, started from its background frames when stored.
+pub fn front_end(model: &Model, model_cfg: &Config) -> anyhow::Result<Frontend> {
+    let bg = model.backgrounds.as_ref().map(|b| [&b[0], &b[1]]);
+    Ok(Frontend::new(model_cfg, bg)?)
+}
+
+/// One gray pair through `frontend` and `model`.
+pub fn predict(
+    model: &Model,
+    frontend: &mut Frontend,
+    pair: [&GrayImage; 2],
+) -> anyhow::Result<Prediction> {
+    let y = frontend.features(pair)?;
+    Ok(model.pipeline.predict(&model.basis.project(&y)?)?)
+}
+
+/// What the estimator thread tells the control plane.
+#[derive(Debug, Clone, PartialEq)]
+pub enum EstimatorEvent {
+    Estimate(Estimate),
+    /// The cameras stopped delivering pairs; the thread has ended.
+    CamerasLost(String),
+}
+
+/// Runs until `stop` is set or the cameras stop.
+pub fn run(
+    mut estimator: Estimator,
+    mut cams: [Box<dyn FrameSource + Send>; 2],
+    tolerance_ns: u64,
+    to_control: mpsc::Sender<EstimatorEvent>,
+    to_ipc: SyncSender<ToIpc>,
+    stop: Arc<AtomicBool>,
+    heartbeat: Heartbeat,
+) {
+    let [c0, c1] = &mut cams;
+    let mut pairs = PairedSources::new(c0.as_mut(), c1.as_mut(), tolerance_ns);
+    let lost = |why: String| {
+        tracing::error!(%why, "cameras lost");
+        let _ = to_control.blocking_send(EstimatorEvent::CamerasLost(why));
+    };
+    while !stop.load(Ordering::Relaxed) {
+        heartbeat.beat();
+        let pair = match pairs.next_pair() {
+            Ok(Some(p)) => p,
+            Ok(None) => return lost("a camera ended its stream".into()),
+            Err(e) => return lost(e.to_string()),
+        };
+        match estimator.estimate(&pair) {
+            Ok(e) => {
+                let _ = to_ipc.try_send(ToIpc::Estimate(e.to_msg()));
+                // The control plane wants the newest; a full queue drops this one.
+                let _ = to_control.try_send(EstimatorEvent::Estimate(e));
+            }
+            Err(e) => tracing::warn!(error = %format!("{e:#}"), "frame pair not estimated"),
+        }
+    }
+}

@@ -1,0 +1,142 @@
+//! A validated goal request to goal angles: a joint goal as given, an image
+//! goal through a front end of its own (started from the model's background
+//! frames, so one pair segments on its own) and the model. The σ gate and
+//! the limits decide whether the daemon takes the goal, and the roadmap
+//! whether there is a way to it.
+
+use visroad_camera::{Frame, PixelFormat};
+use visroad_ipc::{PixelCode, RejectReason, ValidGoal};
+
+use super::estimator::{front_end, predict};
+use crate::cli::plan_setup::Planning;
+use crate::config::Config;
+use crate::learn::Model;
+use crate::plan::{ExecutionModel, Obstacles, Plan, PlanError, Planner};
+use crate::vision::to_gray;
+
+/// The goal the daemon will plan to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GoalAngles {
+    /// Learned joints, degrees.
+    pub mean: Vec<f64>,
+    /// Predictive σ (zero for a joint goal).
+    pub sigma: Vec<f64>,
+}
+
+/// Why a goal is refused, as the client will be told.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refusal {
+    pub reason: RejectReason,
+    pub message: String,
+}
+
+impl Refusal {
+    pub fn new(reason: RejectReason, message: impl Into<String>) -> Self {
+        Self {
+            reason,
+            message: message.into(),
+        }
+    }
+}
+
+fn pixel_format(code: PixelCode) -> PixelFormat {
+    match code {
+        PixelCode::Gray8 => PixelFormat::Gray8,
+        PixelCode::Rgb8 => PixelFormat::Rgb8,
+        PixelCode::Yuyv => PixelFormat::Yuyv,
+        PixelCode::Mjpeg => PixelFormat::Mjpeg,
+    }
+}
+
+/// The goal angles of `goal`, refused when the estimate's σ exceeds
+/// `max_sigma_deg` on any joint or the angles lie outside the limits of
+/// `cfg` (the daemon's configuration; `model_cfg` is the model's).
+pub fn goal_angles(
+    goal: &ValidGoal<'_>,
+    model: &Model,
+    model_cfg: &Config,
+    cfg: &Config,
+    max_sigma_deg: f64,
+) -> Result<GoalAngles, Refusal> {
+    let g = match goal {
+        ValidGoal::Joints(q) => GoalAngles {
+            mean: q.clone(),
+            sigma: vec![0.0; q.len()],
+        },
+        ValidGoal::Images { format, cam0, cam1 } => {
+            let cam = &model_cfg.cameras[0];
+            let frame = |c: usize, data: &[u8]| Frame {
+                seq: 0,
+                t_ns: 0,
+                format: pixel_format(format[c]),
+                width: cam.width,
+                height: cam.height,
+                data: data.to_vec(),
+            };
+            let bad = |what: String| Refusal::new(RejectReason::BadRequest, what);
+            let gray0 = to_gray(&frame(0, cam0)).map_err(|e| bad(format!("cam0 image: {e}")))?;
+            let gray1 = to_gray(&frame(1, cam1)).map_err(|e| bad(format!("cam1 image: {e}")))?;
+            let mut fe = front_end(model, model_cfg).map_err(|e| bad(format!("{e:#}")))?;
+            let p = predict(model, &mut fe, [&gray0, &gray1])
+                .map_err(|e| bad(format!("goal images: {e:#}")))?;
+            let worst = p.sigma.iter().copied().fold(0.0, f64::max);
+            if !(worst <= max_sigma_deg) {
+                return Err(Refusal::new(
+                    RejectReason::Uncertain,
+                    format!(
+                        "the goal estimate's σ reaches {worst:.2}° (daemon.max_goal_sigma_deg = {max_sigma_deg}°)"
+                    ),
+                ));
+            }
+            GoalAngles {
+                mean: p.mean,
+                sigma: p.sigma,
+            }
+        }
+    };
+    if !cfg.arm.within_limits(&g.mean) {
+        let limits: Vec<String> = cfg
+            .arm
+            .learned_joints()
+            .map(|j| format!("{} [{}, {}]", j.name, j.limits_deg[0], j.limits_deg[1]))
+            .collect();
+        return Err(Refusal::new(
+            RejectReason::OutOfLimits,
+            format!(
+                "goal {:?}° is outside the joint limits {}",
+                g.mean,
+                limits.join(", ")
+            ),
+        ));
+    }
+    Ok(g)
+}
+
+/// The plan from `start` to `goal` (learned joints) through the model's
+/// roadmap, around the configured keep-out boxes.
+pub fn plan_goal(
+    cfg: &Config,
+    planning: &Planning,
+    exec: &ExecutionModel,
+    start: &[f64],
+    goal: &[f64],
+) -> Result<Plan, Refusal> {
+    let obstacles = Obstacles {
+        keep_out: &cfg.plan.keep_out,
+        visual: None,
+    };
+    let planner = Planner::new(
+        &planning.roadmap,
+        &cfg.arm,
+        &cfg.plan,
+        obstacles,
+        exec.clone(),
+    )
+    .map_err(|e| Refusal::new(RejectReason::NoPath, e.to_string()))?;
+    planner
+        .plan(start, goal, cfg.plan.graph)
+        .map_err(|e| match e {
+            PlanError::OutsideLimits { .. } => Refusal::new(RejectReason::OutOfLimits, e.to_string()),
+            _ => Refusal::new(RejectReason::NoPath, e.to_string()),
+        })
+}

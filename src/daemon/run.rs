@@ -1,0 +1,258 @@
+//! Starting and stopping the daemon: the threads (IPC, serial, estimator,
+//! and the control plane's tokio runtime), the bounded channels between
+//! them, and an orderly end: the control plane halts the arm and answers
+//! the goal in flight, then every thread is stopped and joined.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, sync_channel};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use anyhow::Context as _;
+use tokio::sync::{mpsc, oneshot};
+use visroad_crs::sim::SimHandle;
+use visroad_ipc::GoalLimits;
+
+use super::control::{Control, ControlSettings, Links};
+use super::estimator::{self, Estimator};
+use super::health::Health;
+use super::ipc_server::{self, IpcSettings};
+use super::notify::Notifier;
+use super::rig::Rig;
+use super::serial::{self, SerialSettings};
+use crate::cli::plan_setup::{Planning, execution_model, load};
+use crate::config::Config;
+
+/// Largest MJPEG goal image accepted.
+const MAX_COMPRESSED_GOAL: usize = 8 << 20;
+/// Queue lengths of the channels.
+const QUEUE: usize = 64;
+
+/// What ends the control plane besides [`Daemon::shutdown`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Signals {
+    /// SIGTERM and SIGINT stop the daemon (the command line).
+    Handle,
+    /// Leave signals alone (a daemon inside a test process).
+    Ignore,
+}
+
+/// A running daemon.
+pub struct Daemon {
+    stop: Arc<AtomicBool>,
+    shutdown: Option<oneshot::Sender<()>>,
+    control: Option<JoinHandle<()>>,
+    threads: Vec<JoinHandle<()>>,
+    sim: Option<SimHandle>,
+    /// Kept alive as long as the daemon: the simulated controller's thread.
+    _rig_sim: Option<visroad_crs::sim::SimController>,
+}
+
+/// A model file loaded for the daemon: model, stored configuration, roadmap.
+pub fn load_model(path: &Path) -> anyhow::Result<Planning> {
+    load(path).with_context(|| format!("loading model {}", path.display()))
+}
+
+impl Daemon {
+    /// Starts every thread; returns once clients can connect.
+    pub fn start(
+        cfg: &Config,
+        planning: Planning,
+        rig: Rig,
+        notifier: Notifier,
+        signals: Signals,
+    ) -> anyhow::Result<Self> {
+        let planning = Arc::new(planning);
+        let model_cfg = &planning.model_cfg;
+        if model_cfg.arm.learned != cfg.arm.learned {
+            anyhow::bail!(
+                "the model learns joints {:?} but the configuration {:?}",
+                model_cfg.arm.learned,
+                cfg.arm.learned
+            );
+        }
+        let cam = &model_cfg.cameras[0];
+        let limits = GoalLimits {
+            n_joints: cfg.n_learned(),
+            width: cam.width,
+            height: cam.height,
+            max_compressed_len: MAX_COMPRESSED_GOAL,
+        };
+        let stop = Arc::new(AtomicBool::new(false));
+        let mut health = Health::new();
+        let mut threads = Vec::new();
+
+        let (to_control, from_ipc_std) = sync_channel(QUEUE);
+        let (to_ipc, from_control) = sync_channel(QUEUE);
+        let (ready_tx, ready_rx) = sync_channel(1);
+        let settings = IpcSettings {
+            prefix: cfg.daemon.ipc_prefix.clone(),
+            limits,
+        };
+        let hb = health.register("ipc");
+        let s = stop.clone();
+        threads.push(spawn("ipc", move || {
+            ipc_server::run(settings, to_control, from_control, s, hb, ready_tx)
+        })?);
+        ready_rx
+            .recv_timeout(Duration::from_secs(10))
+            .context("the IPC thread did not start")??;
+        let from_ipc = bridge(from_ipc_std, stop.clone(), &mut threads)?;
+
+        let Rig {
+            mode,
+            arm,
+            cameras,
+            fps,
+            sim,
+        } = rig;
+        let halt = arm.halt_signal();
+        let (arm_tx, arm_rx) = sync_channel(QUEUE);
+        let (arm_events_tx, arm_events) = mpsc::channel(QUEUE);
+        let hb = health.register("serial");
+        let s = stop.clone();
+        let serial_settings = SerialSettings {
+            idle_poll: Duration::from_secs_f64(cfg.daemon.position_poll_s),
+        };
+        threads.push(spawn("serial", move || {
+            serial::run(arm, serial_settings, arm_rx, arm_events_tx, s, hb)
+        })?);
+
+        let est = Estimator::new(planning.model.clone(), model_cfg)?;
+        let (est_tx, estimates) = mpsc::channel(4);
+        let hb = health.register("estimator");
+        let s = stop.clone();
+        let tolerance = cfg.capture.pair_tolerance_ns(fps);
+        let ipc = to_ipc.clone();
+        threads.push(spawn("estimator", move || {
+            estimator::run(est, cameras, tolerance, est_tx, ipc, s, hb)
+        })?);
+
+        let links = Links {
+            from_ipc,
+            estimates,
+            arm_events,
+            to_ipc,
+            arm: arm_tx,
+            halt,
+        };
+        let control = Control::new(
+            cfg.clone(),
+            planning.clone(),
+            execution_model(cfg)?,
+            ControlSettings::from_config(cfg, mode, limits),
+            links,
+            health,
+            notifier,
+        );
+        let (shutdown_tx, shutdown_rx) = oneshot::channel::<()>();
+        let runtime = tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .enable_io()
+            .build()
+            .context("starting the control plane's runtime")?;
+        let control = spawn("control", move || {
+            runtime.block_on(control.run(async move {
+                match signals {
+                    Signals::Ignore => {
+                        let _ = shutdown_rx.await;
+                    }
+                    Signals::Handle => tokio::select! {
+                        _ = shutdown_rx => {}
+                        _ = terminated() => tracing::info!("signal received: stopping"),
+                    },
+                }
+            }))
+        })?;
+        let sim_handle = sim.as_ref().map(|s| s.handle());
+        tracing::info!(mode = mode.name(), prefix = %cfg.daemon.ipc_prefix, "daemon running");
+        Ok(Self {
+            stop,
+            shutdown: Some(shutdown_tx),
+            control: Some(control),
+            threads,
+            sim: sim_handle,
+            _rig_sim: sim,
+        })
+    }
+
+    /// The simulated controller (sim mode), e.g. to read the true joint state.
+    pub fn sim(&self) -> Option<&SimHandle> {
+        self.sim.as_ref()
+    }
+
+    /// Blocks until the control plane ends (a signal), then stops the rest.
+    pub fn wait(mut self) {
+        if let Some(c) = self.control.take() {
+            let _ = c.join();
+        }
+    }
+
+    /// Halts the arm, answers the goal in flight, stops every thread.
+    pub fn shutdown(self) {
+        drop(self);
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        if let Some(tx) = self.shutdown.take() {
+            let _ = tx.send(());
+        }
+        if let Some(c) = self.control.take() {
+            let _ = c.join();
+        }
+        self.stop.store(true, Ordering::SeqCst);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
+async fn terminated() {
+    use tokio::signal::unix::{SignalKind, signal};
+    let (Ok(mut term), Ok(mut int)) = (
+        signal(SignalKind::terminate()),
+        signal(SignalKind::interrupt()),
+    ) else {
+        tracing::error!("cannot install the SIGTERM/SIGINT handlers");
+        return std::future::pending().await;
+    };
+    tokio::select! {
+        _ = term.recv() => {}
+        _ = int.recv() => {}
+    }
+}
+
+fn spawn(name: &str, f: impl FnOnce() + Send + 'static) -> anyhow::Result<JoinHandle<()>> {
+    std::thread::Builder::new()
+        .name(name.to_string())
+        .spawn(f)
+        .with_context(|| format!("starting the {name} thread"))
+}
+
+/// Forwards a std channel (filled by a thread that cannot await) into a
+/// tokio one the control plane selects on.
+fn bridge<T: Send + 'static>(
+    rx: Receiver<T>,
+    stop: Arc<AtomicBool>,
+    threads: &mut Vec<JoinHandle<()>>,
+) -> anyhow::Result<mpsc::Receiver<T>> {
+    let (tx, out) = mpsc::channel(QUEUE);
+    threads.push(spawn("ipc-bridge", move || {
+        while !stop.load(Ordering::Relaxed) {
+            match rx.recv_timeout(Duration::from_millis(50)) {
+                Ok(v) => {
+                    if tx.blocking_send(v).is_err() {
+                        return;
+                    }
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => return,
+            }
+        }
+    })?);
+    Ok(out)
+}

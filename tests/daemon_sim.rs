@@ -1,0 +1,296 @@
+//! The daemon end to end in sim mode: the simulated controller on a pty,
+//! the simulator's cameras rendering its true state, iceoryx2 with a
+//! unique prefix per test, clients in this process and in child processes.
+//! One daemon runs at a time (the machine renders, estimates and paces the
+//! serial line for it in real time).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use visroad::config::{Config, ConfigSource, DEFAULT_TOML};
+use visroad::daemon::client::{GoalStream, IpcClient, image_goal, joint_goal};
+use visroad::daemon::notify::Notifier;
+use visroad::daemon::rig::Rig;
+use visroad::daemon::run::{Daemon, Signals, load_model};
+use visroad::dataset::Dataset;
+use visroad::sim::Renderer;
+use visroad_crs::sim::{Fault, Trigger};
+use visroad_ipc::{AbortReason, GoalEvent, GoalResponse, ImageDesc, PixelCode, RejectReason};
+
+fn visroad(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args(args)
+        .output()
+        .expect("run visroad")
+}
+
+fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A model trained on a simulated sequence, shared by the tests.
+fn model() -> &'static (tempfile::TempDir, PathBuf) {
+    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let tmp = tempfile::tempdir().unwrap();
+        let ds = tmp.path().join("ds");
+        let m = tmp.path().join("m.vrm");
+        let s = |p: &Path| p.to_str().unwrap().to_string();
+        ok(&visroad(&["-q", "dataset", "synth", "--out", &s(&ds), "--n", "600"]));
+        ok(&visroad(&["-q", "train", "--dataset", &s(&ds), "--out", &s(&m)]));
+        (tmp, m)
+    })
+}
+
+/// One daemon at a time.
+fn serial() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn config(tag: &str) -> (Config, String) {
+    let prefix = format!("vrsim_{tag}_{}_", std::process::id());
+    let text = DEFAULT_TOML.replace(
+        "ipc_prefix = \"visroad_\"",
+        &format!("ipc_prefix = \"{prefix}\""),
+    );
+    assert_ne!(text, DEFAULT_TOML, "the embedded config names its ipc_prefix");
+    (Config::from_toml(&text, ConfigSource::Embedded).unwrap(), text)
+}
+
+fn start(cfg: &Config) -> Daemon {
+    let planning = load_model(&model().1).unwrap();
+    let rig = Rig::sim(cfg).unwrap();
+    Daemon::start(cfg, planning, rig, Notifier::from_env(), Signals::Ignore).unwrap()
+}
+
+fn learned(cfg: &Config, q: &[f64]) -> Vec<f64> {
+    cfg.arm.learned.iter().map(|&i| q[i]).collect()
+}
+
+/// Every response until the goal's last (Rejected, Done or Aborted).
+fn follow(stream: &GoalStream) -> Vec<GoalResponse> {
+    let mut out = Vec::new();
+    loop {
+        let r = stream
+            .next(Duration::from_secs(60))
+            .unwrap()
+            .expect("a response within 60 s");
+        out.push(r);
+        if matches!(
+            GoalEvent::try_from(r.event),
+            Ok(GoalEvent::Rejected | GoalEvent::Done | GoalEvent::Aborted)
+        ) {
+            return out;
+        }
+    }
+}
+
+fn events(rs: &[GoalResponse]) -> Vec<GoalEvent> {
+    rs.iter()
+        .map(|r| GoalEvent::try_from(r.event).unwrap())
+        .collect()
+}
+
+/// A configuration on the training sequence between two of its samples:
+/// not a training configuration, inside what the model has seen.
+fn unseen_configuration(cfg: &Config, seed: u64) -> Vec<f64> {
+    let ds = Dataset::open(&model().0.path().join("ds"), cfg).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let k = rng.random_range(50..ds.len() - 1);
+    let f: f64 = rng.random_range(0.25..0.75);
+    let (a, b) = (ds.angles(k), ds.angles(k + 1));
+    a.iter().zip(b).map(|(x, y)| x + f * (y - x)).collect()
+}
+
+#[test]
+fn an_image_goal_is_reached_within_two_degrees() {
+    let _one = serial();
+    let (cfg, _) = config("image");
+    let daemon = start(&cfg);
+    let goal = unseen_configuration(&cfg, 11);
+    let pair = Renderer::new(&cfg).render(&cfg.arm.full_joints(&goal), 7);
+    let (header, payload) = image_goal(1, [&pair.frames[0], &pair.frames[1]]);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let stream = client.send_goal(header, &payload).unwrap().expect("a daemon");
+    let rs = follow(&stream);
+    let ev = events(&rs);
+    assert_eq!(ev.first(), Some(&GoalEvent::Accepted), "{ev:?}");
+    assert_eq!(ev.last(), Some(&GoalEvent::Done), "{ev:?}");
+    assert!(ev.contains(&GoalEvent::Progress), "{ev:?}");
+    let truth = learned(&cfg, &daemon.sim().unwrap().joints_deg());
+    for (j, (t, g)) in truth.iter().zip(&goal).enumerate() {
+        assert!(
+            (t - g).abs() <= 2.0,
+            "joint {j}: the arm is at {t:.2}°, the goal was {g:.2}° (estimated {:?})",
+            &rs[0].goal_deg[..3]
+        );
+    }
+}
+
+#[test]
+fn bad_goals_are_rejected_with_their_codes() {
+    let _one = serial();
+    let (cfg, _) = config("reject");
+    let _daemon = start(&cfg);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let reason = |rs: &[GoalResponse]| {
+        assert_eq!(events(rs), vec![GoalEvent::Rejected]);
+        RejectReason::try_from(rs[0].reason).unwrap()
+    };
+    // Beyond the elbow's limit.
+    let s = client
+        .send_goal(joint_goal(1, &[0.0, 0.0, 500.0]), &[])
+        .unwrap()
+        .unwrap();
+    assert_eq!(reason(&follow(&s)), RejectReason::OutOfLimits);
+    // An MJPEG frame that is not a JPEG.
+    let cam = &cfg.cameras[0];
+    let mut header = joint_goal(2, &[]);
+    header.kind = visroad_ipc::GoalKind::Images as u32;
+    header.n_joints = 0;
+    let garbage: Vec<u8> = (0..4000u32).map(|i| (i * 7919 % 251) as u8).collect();
+    for d in &mut header.images {
+        *d = ImageDesc {
+            width: cam.width,
+            height: cam.height,
+            pixel_format: PixelCode::Mjpeg as u32,
+            byte_len: 2000,
+        };
+    }
+    let s = client.send_goal(header, &garbage).unwrap().unwrap();
+    assert_eq!(reason(&follow(&s)), RejectReason::BadRequest);
+    // Image lengths that do not add up to the payload.
+    header.images[1].byte_len = 1999;
+    let s = client.send_goal(header, &garbage).unwrap().unwrap();
+    assert_eq!(reason(&follow(&s)), RejectReason::BadRequest);
+}
+
+/// A joint goal far from the start, so the arm moves for a while.
+fn far_goal(cfg: &Config, daemon: &Daemon) -> Vec<f64> {
+    let at = learned(cfg, &daemon.sim().unwrap().joints_deg());
+    let ds = Dataset::open(&model().0.path().join("ds"), cfg).unwrap();
+    (0..ds.len())
+        .map(|k| ds.angles(k).to_vec())
+        .max_by(|a, b| {
+            let d = |q: &[f64]| q.iter().zip(&at).map(|(x, y)| (x - y).abs()).sum::<f64>();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap()
+}
+
+#[test]
+fn controller_silence_mid_path_halts_and_aborts_with_driver_fault() {
+    let _one = serial();
+    let (cfg, _) = config("silence");
+    let daemon = start(&cfg);
+    let sim = daemon.sim().unwrap().clone();
+    let goal = far_goal(&cfg, &daemon);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let moves_before = sim
+        .received()
+        .iter()
+        .filter(|r| r.line.starts_with("MOVE"))
+        .count();
+    sim.schedule(
+        Trigger::after("MOVE", moves_before + 2, Duration::from_millis(100)),
+        Fault::Silence,
+    );
+    let s = client.send_goal(joint_goal(3, &goal), &[]).unwrap().unwrap();
+    let rs = follow(&s);
+    let ev = events(&rs);
+    assert_eq!(ev.first(), Some(&GoalEvent::Accepted), "{ev:?}");
+    assert_eq!(ev.last(), Some(&GoalEvent::Aborted), "{ev:?}");
+    assert_eq!(
+        AbortReason::try_from(rs.last().unwrap().reason),
+        Ok(AbortReason::DriverFault)
+    );
+    let halted = sim
+        .received()
+        .iter()
+        .any(|r| r.line.trim().eq_ignore_ascii_case("HALT"));
+    assert!(halted, "the driver sent HALT to the silent controller");
+}
+
+#[test]
+fn visroad_halt_stops_a_moving_arm() {
+    let _one = serial();
+    let (cfg, text) = config("halt");
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg_path = tmp.path().join("visroad.toml");
+    std::fs::write(&cfg_path, text).unwrap();
+    let daemon = start(&cfg);
+    let sim = daemon.sim().unwrap().clone();
+    let goal = far_goal(&cfg, &daemon);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let s = client.send_goal(joint_goal(4, &goal), &[]).unwrap().unwrap();
+    let accepted = s.next(Duration::from_secs(30)).unwrap().unwrap();
+    assert_eq!(GoalEvent::try_from(accepted.event), Ok(GoalEvent::Accepted));
+    // Wait until the arm is under way.
+    let start_q = sim.joints_deg();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while sim.joints_deg() == start_q {
+        assert!(Instant::now() < deadline, "the arm never moved");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = ok(&visroad(&["--config", cfg_path.to_str().unwrap(), "halt"]));
+    assert!(out.contains("halted"), "{out}");
+    let rs = follow(&s);
+    let last = rs.last().unwrap();
+    assert_eq!(GoalEvent::try_from(last.event), Ok(GoalEvent::Aborted));
+    assert_eq!(AbortReason::try_from(last.reason), Ok(AbortReason::Halted));
+    let a = sim.joints_deg();
+    std::thread::sleep(Duration::from_millis(400));
+    assert_eq!(a, sim.joints_deg(), "the arm still moves after the halt");
+    let off: f64 = learned(&cfg, &a)
+        .iter()
+        .zip(&goal)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(off > 1.0, "the arm was stopped before its goal");
+}
+
+#[test]
+fn a_client_killed_mid_request_does_not_stall_the_daemon() {
+    let _one = serial();
+    let (cfg, text) = config("kill");
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg_path = tmp.path().join("visroad.toml");
+    std::fs::write(&cfg_path, text).unwrap();
+    let daemon = start(&cfg);
+    let sim = daemon.sim().unwrap().clone();
+    let goal = far_goal(&cfg, &daemon);
+    let joints = goal
+        .iter()
+        .map(|a| format!("{a:.3}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args(["-q", "--config", cfg_path.to_str().unwrap(), "goal", "--wait", "--joints", &joints])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start_q = sim.joints_deg();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while sim.joints_deg() == start_q {
+        assert!(Instant::now() < deadline, "the child's goal never moved the arm");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // The daemon takes the next goal at once (preempting the orphaned one).
+    let back = unseen_configuration(&cfg, 23);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let sent = Instant::now();
+    let s = client.send_goal(joint_goal(5, &back), &[]).unwrap().unwrap();
+    let first = s.next(Duration::from_secs(10)).unwrap().expect("an answer");
+    assert_eq!(GoalEvent::try_from(first.event), Ok(GoalEvent::Accepted));
+    assert!(sent.elapsed() < Duration::from_secs(8), "{:?}", sent.elapsed());
+    let rs = follow(&s);
+    assert_eq!(events(&rs).last(), Some(&GoalEvent::Done));
+}
