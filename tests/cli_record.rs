@@ -185,3 +185,155 @@ fn import_of_a_dataset_with_a_missing_frame_exits_2_naming_it() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("none.mcap"));
 }
+
+/// The embedded config at the model's image size, so the test renders little.
+fn small_config(dir: &Path) -> (std::path::PathBuf, visroad::config::Config) {
+    let text = visroad::config::DEFAULT_TOML
+        .replace("width = 640", "width = 220")
+        .replace("height = 480", "height = 165");
+    let path = dir.join("small.toml");
+    std::fs::write(&path, &text).unwrap();
+    let cfg =
+        visroad::config::Config::from_toml(&text, visroad::config::ConfigSource::Embedded).unwrap();
+    (path, cfg)
+}
+
+#[test]
+fn record_sim_films_the_simulated_arm_with_its_w2_readings() {
+    use visroad::record::{Entry, JointTimeline, RecordingReader};
+
+    let tmp = tempfile::tempdir().unwrap();
+    let (cfg_path, cfg) = small_config(tmp.path());
+    let rec = tmp.path().join("sim.mcap");
+    let o = visroad(&[
+        "-q",
+        "--config",
+        s(&cfg_path),
+        "record",
+        "--sim",
+        "--duration",
+        "4",
+        "--out",
+        s(&rec),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut reader = RecordingReader::open(&rec).unwrap();
+    assert_eq!(reader.info().unwrap().source, "sim");
+    let (mut frames, mut joints) = ([vec![], vec![]], vec![]);
+    while let Some(e) = reader.next_entry().unwrap() {
+        match e {
+            Entry::Frame { cam, frame } => frames[cam].push(frame),
+            Entry::Joints(j) => joints.push(j),
+        }
+    }
+    let mut timeline = JointTimeline::default();
+    for j in &joints {
+        timeline.push(j.clone()).unwrap();
+    }
+    // 4 s at sim.fps = 30, less the start; sequence numbers without gaps.
+    for f in &frames {
+        assert!(f.len() >= 90, "{} frames", f.len());
+        assert!(f.iter().enumerate().all(|(i, f)| f.seq == i as u64));
+    }
+    assert!(timeline.len() >= 20, "{} W2 readings", timeline.len());
+    // The simulated arm tours: its readings move by more than a degree.
+    let moved = joints.iter().any(|j| {
+        j.deg
+            .iter()
+            .zip(&joints[0].deg)
+            .any(|(a, b)| (a - b).abs() > 1.0)
+    });
+    assert!(moved, "the arm did not move during the recording");
+    // A frame taken while the arm holds still is the simulator's render at
+    // the W2 reading (to the encoder's resolution: a few edge pixels).
+    let renderer = visroad::sim::Renderer::new(&cfg);
+    let still_ms = 150_000_000;
+    let mut checked = 0;
+    for (cam, frames) in frames.iter().enumerate() {
+        for f in frames.iter().step_by(5) {
+            let (Some(a), Some(q), Some(b)) = (
+                timeline.at(f.t_ns.saturating_sub(still_ms), still_ms * 2),
+                timeline.at(f.t_ns, still_ms * 2),
+                timeline.at(f.t_ns + still_ms, still_ms * 2),
+            ) else {
+                continue;
+            };
+            let still = |x: &[f64]| x.iter().zip(&q).all(|(u, v)| (u - v).abs() < 1e-6);
+            if !(still(&a) && still(&b)) {
+                continue;
+            }
+            let caps = visroad::kinematics::forward(&cfg.arm, &q).capsules(&cfg.arm.radii_m);
+            let n = f.data.len();
+            let (mut img, mut mask) = (vec![0; n], vec![0; n]);
+            renderer.render_view_into(
+                cam,
+                Some(&caps),
+                f.seq,
+                &mut img,
+                &mut mask,
+                &mut visroad::sim::Scratch::default(),
+            );
+            let differ = img.iter().zip(&f.data).filter(|(x, y)| x != y).count();
+            assert!(
+                differ * 200 < n,
+                "cam{cam} frame {}: {differ} pixels differ",
+                f.seq
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 4, "{checked} still frames checked");
+}
+
+#[test]
+fn every_command_that_opens_the_controller_takes_port_the_same_way() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (rec, dir) = (tmp.path().join("r.mcap"), tmp.path().join("c"));
+    let port = "/nonexistent/ttyUSB9";
+    // `record --joints` reads the configured port: this config names the missing one.
+    let cfg = tmp.path().join("port.toml");
+    let text = visroad::config::DEFAULT_TOML.replace(
+        "port = \"/dev/serial/by-id/usb-FTDI_FT232R_USB_UART-if00-port0\"",
+        &format!("port = \"{port}\""),
+    );
+    assert_ne!(text, visroad::config::DEFAULT_TOML);
+    std::fs::write(&cfg, text).unwrap();
+    for args in [
+        vec!["arm", "where", "--port", port],
+        vec![
+            "collect",
+            "--out",
+            s(&dir),
+            "--configs",
+            "2",
+            "--port",
+            port,
+        ],
+        // The port is opened before the cameras: its error comes first.
+        vec![
+            "record",
+            "--out",
+            s(&rec),
+            "--duration",
+            "1",
+            "--port",
+            port,
+        ],
+        vec!["--config", s(&cfg), "record", "--out", s(&rec), "--joints"],
+    ] {
+        let o = visroad(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("cannot open serial port {port}")),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+    assert!(!rec.exists() && !dir.join("recording.mcap").exists());
+    // The simulator replaces every device.
+    for cmd in ["record", "collect"] {
+        let o = visroad(&[cmd, "--out", s(&rec), "--sim", "--port", "/dev/null"]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));
+    }
+}

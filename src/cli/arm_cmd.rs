@@ -8,7 +8,6 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 use clap::{Args, Subcommand};
-use visroad_crs::serialport::SerialPort as _;
 use visroad_crs::sim::SimController;
 use visroad_crs::{
     Arm, ArmError, ControllerInfo, CrsArm, HaltSignal, Percent, Position, Progress,
@@ -16,16 +15,15 @@ use visroad_crs::{
 };
 
 use super::bench_cmd::p50_p95;
+use super::devices::PortArg;
 use super::exit::BadInput;
 use super::{Angles, Context, arm_setup, check_learned_count, progress, waypoints_csv};
 use crate::config::Config;
 
 #[derive(Debug, Args)]
 pub struct ArmArgs {
-    /// Serial port of the controller, e.g. /dev/serial/by-id/... or a
-    /// /dev/pts/N from `visroad sim controller` (default: serial.port).
-    #[arg(long, global = true, value_name = "PATH")]
-    port: Option<String>,
+    #[command(flatten)]
+    port: PortArg,
     /// Talk to an in-process simulated controller (homed, powered) instead of a port.
     #[arg(long, global = true, conflicts_with = "port")]
     dry_run: bool,
@@ -112,25 +110,12 @@ fn open(
     cfg: &Config,
     args: &ArmArgs,
 ) -> anyhow::Result<(CrsArm<SerialTransport>, Option<SimController>)> {
-    let model = arm_setup::arm_model(cfg)?;
-    let settings = arm_setup::driver_settings(cfg);
     if args.dry_run {
-        let mut sim = arm_setup::sim_settings(cfg)?;
-        sim.start_homed = true;
-        sim.start_limp = false;
-        sim.start_in_aci = false;
-        let (controller, slave) = SimController::pair(sim, Some(arm_setup::world(cfg)))?;
-        eprintln!(
-            "dry run: in-process simulated controller on {}",
-            slave.name().unwrap_or_default()
-        );
-        let write_timeout = arm_setup::line_settings(cfg, "").write_timeout;
-        let transport = SerialTransport::from_port(slave, write_timeout);
-        return Ok((CrsArm::new(transport, model, settings), Some(controller)));
+        let (arm, controller) = arm_setup::sim_arm(cfg)?;
+        eprintln!("dry run: in-process simulated controller");
+        return Ok((arm, Some(controller)));
     }
-    let port = args.port.clone().unwrap_or_else(|| cfg.serial.port.clone());
-    let transport = SerialTransport::open(&arm_setup::line_settings(cfg, &port))?;
-    Ok((CrsArm::new(transport, model, settings), None))
+    Ok((arm_setup::open_arm(&args.port.apply(cfg))?, None))
 }
 
 /// First Ctrl-C: halt the move in flight; second: exit.

@@ -7,11 +7,12 @@ use std::time::Duration;
 
 use anyhow::Context as _;
 use visroad_crs::aci::Variant;
-use visroad_crs::sim::{EstopOutput, PromptMode, SimSettings, WorldFn};
+use visroad_crs::serialport::SerialPort as _;
+use visroad_crs::sim::{EstopOutput, PromptMode, SimController, SimSettings, WorldFn};
 use visroad_crs::transport::{FlowControl, Parity, StopBits};
 use visroad_crs::{
-    AciMode, ArmModel, Completion, Coupling, DeadlineModel, DriverSettings, JointSpec,
-    LineSettings, Percent, PulseTable,
+    AciMode, ArmModel, Completion, Coupling, CrsArm, DeadlineModel, DriverSettings, JointSpec,
+    LineSettings, Percent, PulseTable, SerialTransport,
 };
 
 use crate::config::{
@@ -147,6 +148,34 @@ pub fn sim_settings(cfg: &Config) -> anyhow::Result<SimSettings> {
     sim.max_linear_speed = s.max_linear_speed_mm_s;
     sim.seed = cfg.seeds.crs_sim;
     Ok(sim)
+}
+
+/// The driver on the controller at `serial.port` (after any `--port`).
+pub fn open_arm(cfg: &Config) -> anyhow::Result<CrsArm<SerialTransport>> {
+    let transport = SerialTransport::open(&line_settings(cfg, &cfg.serial.port))?;
+    Ok(CrsArm::new(
+        transport,
+        arm_model(cfg)?,
+        driver_settings(cfg),
+    ))
+}
+
+/// The driver on an in-process simulated controller on a pseudo-terminal,
+/// homed and powered (ready to move); it runs as long as the returned
+/// controller lives.
+pub fn sim_arm(cfg: &Config) -> anyhow::Result<(CrsArm<SerialTransport>, SimController)> {
+    let mut sim = sim_settings(cfg)?;
+    sim.start_homed = true;
+    sim.start_limp = false;
+    sim.start_in_aci = false;
+    let (controller, slave) = SimController::pair(sim, Some(world(cfg)))?;
+    tracing::info!(
+        pty = slave.name().unwrap_or_default(),
+        "in-process simulated controller"
+    );
+    let transport = SerialTransport::from_port(slave, line_settings(cfg, "").write_timeout);
+    let arm = CrsArm::new(transport, arm_model(cfg)?, driver_settings(cfg));
+    Ok((arm, controller))
 }
 
 /// `W2`'s WORLD row for the simulated controller: the tool tip from the

@@ -6,26 +6,21 @@
 
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::Context as _;
 use clap::Args;
-use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use visroad_camera::CaptureThread;
-use visroad_crs::serialport::SerialPort as _;
-use visroad_crs::sim::SimController;
-use visroad_crs::{Arm, CrsArm, SerialTransport, State};
+use visroad_crs::{Arm, State};
 
 use super::dataset_cmd::{LabelArgs, LabelKind};
 use super::devices::DeviceArgs;
 use super::exit::BadInput;
 use super::{Context, arm_setup, progress};
-use crate::dataset::synth::{path_is_free, sample_free};
-use crate::record::collect::{CollectLabel, CollectOptions, collect};
-use crate::record::live::open_cameras;
-use crate::sim::Renderer;
-use crate::sim::camera::{JointsNow, SimCamera};
+use crate::record::collect::{CollectLabel, CollectOptions, Tour, collect};
+use crate::record::export::LabelMode;
+use crate::record::live::{open_cameras, sim_cameras};
+use crate::sim::camera::JointsNow;
 
 #[derive(Debug, Args)]
 pub struct CollectArgs {
@@ -43,30 +38,15 @@ pub struct CollectArgs {
     /// Seed of the configurations [default: seeds.dataset].
     #[arg(long)]
     seed: Option<u64>,
-    /// The simulated controller and cameras instead of hardware.
-    #[arg(long)]
+    /// The simulated controller (on a pseudo-terminal, paced at the baud
+    /// rate) and cameras instead of hardware. Needs nothing but the binary.
+    #[arg(long, conflicts_with_all = ["cam0", "cam1", "port"])]
     sim: bool,
     /// Replace a dataset or recording already in --out.
     #[arg(long)]
     force: bool,
     #[command(flatten)]
     devices: DeviceArgs,
-}
-
-/// Random free configurations, each reachable from the last along a free path.
-fn targets(cfg: &crate::config::Config, n: usize, seed: u64, from: &[f64]) -> Vec<Vec<f64>> {
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let learned = |q: &[f64]| cfg.arm.learned.iter().map(|&i| q[i]).collect::<Vec<f64>>();
-    let mut at = learned(from);
-    let mut out = Vec::with_capacity(n);
-    while out.len() < n {
-        let q = sample_free(cfg, &mut rng);
-        if path_is_free(cfg, &at, &q) {
-            out.push(cfg.arm.full_joints(&q));
-            at = q;
-        }
-    }
-    out
 }
 
 pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
@@ -80,37 +60,21 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
-    // Validates the flags; the timing is measured at the controller later.
-    args.label.mode(0, 0.0)?;
-    let label = match args.label.label {
-        LabelKind::Stationary => CollectLabel::Stationary,
-        LabelKind::Interpolated => CollectLabel::Interpolated {
-            max_sigma_deg: args.label.max_sigma_deg,
-        },
+    // The timing and the stillness tolerance are the controller's, known later.
+    let label = match args.label.mode(LabelKind::Stationary, 0, 0.0)? {
+        LabelMode::Stationary { .. } => CollectLabel::Stationary,
+        LabelMode::Interpolated { max_sigma_deg, .. } => {
+            CollectLabel::Interpolated { max_sigma_deg }
+        }
     };
     let cfg = args.devices.apply(&ctx.config);
-    let model = arm_setup::arm_model(&cfg)?;
-    let settings = arm_setup::driver_settings(&cfg);
     // The simulated controller lives as long as the driver talking to it.
-    let (transport, sim) = if args.sim {
-        let mut s = arm_setup::sim_settings(&cfg)?;
-        s.start_homed = true;
-        s.start_limp = false;
-        s.start_in_aci = false;
-        let (controller, slave) = SimController::pair(s, Some(arm_setup::world(&cfg)))?;
-        tracing::info!(
-            pty = slave.name().unwrap_or_default(),
-            "simulated controller"
-        );
-        let timeout = arm_setup::line_settings(&cfg, "").write_timeout;
-        (SerialTransport::from_port(slave, timeout), Some(controller))
+    let (mut arm, sim) = if args.sim {
+        let (arm, controller) = arm_setup::sim_arm(&cfg)?;
+        (arm, Some(controller))
     } else {
-        (
-            SerialTransport::open(&arm_setup::line_settings(&cfg, &cfg.serial.port))?,
-            None,
-        )
+        (arm_setup::open_arm(&cfg)?, None)
     };
-    let mut arm = CrsArm::new(transport, model, settings);
     let info = arm.connect().context("connecting to the controller")?;
     if info.state != State::Idle {
         return Err(BadInput(format!(
@@ -120,12 +84,13 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
         .into());
     }
     let opts = CollectOptions {
-        targets: targets(
+        targets: Tour::new(
             &cfg,
-            args.configs,
             args.seed.unwrap_or(cfg.seeds.dataset),
             &info.position.joints_deg,
-        ),
+        )
+        .take(args.configs)
+        .collect(),
         hold: Duration::from_secs_f64(hold),
         label,
         overwrite: args.force,
@@ -133,22 +98,9 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
     };
     let (cams, source, fps): ([CaptureThread; 2], &str, f64) = match &sim {
         Some(controller) => {
-            let renderer = Arc::new(Renderer::new(&cfg));
             let handle = controller.handle();
             let joints: JointsNow = Arc::new(move || handle.joints_deg());
-            let start = Instant::now();
-            let open = |c: usize| {
-                let cam = SimCamera::new(
-                    c,
-                    renderer.clone(),
-                    &cfg.arm,
-                    cfg.sim.fps,
-                    joints.clone(),
-                    start,
-                );
-                CaptureThread::spawn(&format!("cam{c}"), 30, move || Ok(cam))
-            };
-            ([open(0)?, open(1)?], "sim", cfg.sim.fps)
+            (sim_cameras(&cfg, joints)?, "sim", cfg.sim.fps)
         }
         None => (open_cameras(&cfg)?, "v4l2", cfg.capture.fps),
     };
@@ -191,12 +143,14 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use std::sync::Mutex;
+    use std::time::Instant;
 
     use super::*;
     use crate::config::{Config, ConfigSource, DEFAULT_TOML};
     use crate::dataset::Dataset;
     use crate::kinematics::forward;
-    use crate::sim::Scratch;
+    use crate::sim::camera::SimCamera;
+    use crate::sim::{Renderer, Scratch};
 
     /// Runs a short simulated collection, returning the dataset folder, what
     /// each camera's frame `seq` really showed, and the export report.
@@ -212,15 +166,7 @@ mod tests {
             .replace("width = 640", "width = 220")
             .replace("height = 480", "height = 165");
         let cfg = Config::from_toml(&text, ConfigSource::Embedded).unwrap();
-        let mut s = arm_setup::sim_settings(&cfg).unwrap();
-        s.start_homed = true;
-        let (controller, slave) = SimController::pair(s, Some(arm_setup::world(&cfg))).unwrap();
-        let transport = SerialTransport::from_port(slave, Duration::from_secs(1));
-        let mut arm = CrsArm::new(
-            transport,
-            arm_setup::arm_model(&cfg).unwrap(),
-            arm_setup::driver_settings(&cfg),
-        );
+        let (mut arm, controller) = arm_setup::sim_arm(&cfg).unwrap();
         let info = arm.connect().unwrap();
         let renderer = Arc::new(Renderer::new(&cfg));
         let truth: Vec<Arc<Mutex<Vec<Vec<f64>>>>> = (0..2).map(|_| Arc::default()).collect();
@@ -236,7 +182,9 @@ mod tests {
             CaptureThread::spawn("cam", 30, move || Ok(cam)).unwrap()
         });
         let opts = CollectOptions {
-            targets: targets(&cfg, 3, 7, &info.position.joints_deg),
+            targets: Tour::new(&cfg, 7, &info.position.joints_deg)
+                .take(3)
+                .collect(),
             hold: Duration::from_millis(400),
             label,
             overwrite: false,

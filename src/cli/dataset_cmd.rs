@@ -51,9 +51,10 @@ pub struct ExportArgs {
 pub struct LabelArgs {
     /// `stationary`: only pairs taken while the arm held still; `interpolated`:
     /// also pairs taken while moving, dropped when the label's estimated
-    /// uncertainty exceeds --max-sigma-deg (written to labels_sigma.csv).
-    #[arg(long, value_enum, default_value = "interpolated")]
-    pub label: LabelKind,
+    /// uncertainty exceeds --max-sigma-deg (written to labels_sigma.csv)
+    /// [default: `dataset export` interpolated, `collect` stationary].
+    #[arg(long, value_enum)]
+    pub label: Option<LabelKind>,
     /// Largest estimated label uncertainty kept in `interpolated` mode, degrees.
     #[arg(long, value_name = "DEG", default_value_t = 0.3)]
     pub max_sigma_deg: f64,
@@ -66,8 +67,14 @@ pub enum LabelKind {
 }
 
 impl LabelArgs {
-    /// The mode, with the readings' timing uncertainty and the stillness tolerance.
-    pub fn mode(&self, timing_ns: u64, still_deg: f64) -> anyhow::Result<LabelMode> {
+    /// The mode (`default` unless given), with the readings' timing
+    /// uncertainty and the stillness tolerance.
+    pub fn mode(
+        &self,
+        default: LabelKind,
+        timing_ns: u64,
+        still_deg: f64,
+    ) -> anyhow::Result<LabelMode> {
         if !(self.max_sigma_deg > 0.0 && self.max_sigma_deg.is_finite()) {
             return Err(BadInput(format!(
                 "--max-sigma-deg {}: expected a positive number of degrees",
@@ -75,7 +82,7 @@ impl LabelArgs {
             ))
             .into());
         }
-        Ok(match self.label {
+        Ok(match self.label.unwrap_or(default) {
             LabelKind::Stationary => LabelMode::Stationary { still_deg },
             LabelKind::Interpolated => LabelMode::Interpolated {
                 max_sigma_deg: self.max_sigma_deg,
@@ -181,7 +188,9 @@ fn export_cmd(ctx: &Context, args: ExportArgs) -> anyhow::Result<()> {
     }
     let opts = ExportOptions {
         // A recording says nothing of its readings' timing: taken as exact.
-        label: args.label.mode(0, ctx.config.crs.stable_deg)?,
+        label: args
+            .label
+            .mode(LabelKind::Interpolated, 0, ctx.config.crs.stable_deg)?,
         overwrite: args.force,
         salvage: args.salvage,
         max_label_gap_ns: (args.max_label_gap_ms * 1e6) as u64,

@@ -1,6 +1,6 @@
 //! `--cam0`, `--cam1` and `--port`: the devices a command opens, from the
 //! config unless given, overridden the same way by every command that
-//! opens hardware.
+//! opens hardware (`arm` takes the port alone, `record` and `collect` all three).
 
 use std::path::PathBuf;
 
@@ -8,7 +8,7 @@ use clap::Args;
 
 use crate::config::Config;
 
-/// Device overrides, flattened into each command that opens devices.
+/// Device overrides, flattened into each command that opens cameras.
 #[derive(Debug, Clone, Default, Args)]
 pub struct DeviceArgs {
     /// V4L2 device of camera 0 [default: cameras[0].device from the config].
@@ -17,20 +17,36 @@ pub struct DeviceArgs {
     /// V4L2 device of camera 1 [default: cameras[1].device from the config].
     #[arg(long, value_name = "PATH")]
     pub cam1: Option<PathBuf>,
-    /// Serial port of the CRS controller [default: serial.port from the config].
-    #[arg(long, value_name = "PATH")]
+    #[command(flatten)]
+    pub port: PortArg,
+}
+
+/// The serial port override, flattened into each command that opens the controller.
+#[derive(Debug, Clone, Default, Args)]
+pub struct PortArg {
+    /// Serial port of the CRS controller, e.g. /dev/serial/by-id/... or a
+    /// /dev/pts/N from `visroad sim controller` [default: serial.port from the config].
+    #[arg(long, global = true, value_name = "PATH")]
     pub port: Option<PathBuf>,
 }
 
 impl DeviceArgs {
     /// `cfg` with the given devices in place of the configured ones.
     pub fn apply(&self, cfg: &Config) -> Config {
-        let mut cfg = cfg.clone();
+        let mut cfg = self.port.apply(cfg);
         for (cam, path) in [&self.cam0, &self.cam1].into_iter().enumerate() {
             if let Some(p) = path {
                 cfg.cameras[cam].device = p.display().to_string();
             }
         }
+        cfg
+    }
+}
+
+impl PortArg {
+    /// `cfg` with the given port in place of the configured one.
+    pub fn apply(&self, cfg: &Config) -> Config {
+        let mut cfg = cfg.clone();
         if let Some(p) = &self.port {
             cfg.serial.port = p.display().to_string();
         }
@@ -47,7 +63,9 @@ mod tests {
         let cfg = Config::embedded().unwrap();
         let args = DeviceArgs {
             cam1: Some("/dev/video7".into()),
-            port: Some("/dev/ttyUSB3".into()),
+            port: PortArg {
+                port: Some("/dev/ttyUSB3".into()),
+            },
             ..Default::default()
         };
         let out = args.apply(&cfg);
@@ -57,6 +75,10 @@ mod tests {
         assert_eq!(
             DeviceArgs::default().apply(&cfg).serial.port,
             cfg.serial.port
+        );
+        assert_eq!(
+            args.port.apply(&cfg).cameras[1].device,
+            cfg.cameras[1].device
         );
     }
 }

@@ -65,6 +65,13 @@ pub fn code_for(err: &anyhow::Error) -> u8 {
         if let Some(a) = e.downcast_ref::<visroad_crs::ArmError>() {
             return a.is_bad_input();
         }
+        // A serial port that does not exist was named by the user (or the
+        // config), as a missing camera is; one that exists but fails is not.
+        if let Some(visroad_crs::TransportError::Open { port, .. }) =
+            e.downcast_ref::<visroad_crs::TransportError>()
+        {
+            return !std::path::Path::new(port).exists();
+        }
         // Frames of the wrong size or format, corrupt MJPEG: the input's fault.
         if e.is::<VisionError>() {
             return true;

@@ -21,6 +21,9 @@ pub struct RecordConfig {
     /// Uncompressed size at which a chunk is closed and written; a crash
     /// loses at most the chunk being filled.
     pub chunk_size_kib: u64,
+    /// How often `visroad record` reads the controller's `W2` for
+    /// `/joints` while the arm holds still or is moved by hand.
+    pub joints_hz: f64,
 }
 
 impl RecordConfig {
@@ -32,6 +35,12 @@ impl RecordConfig {
                     "must be within 64..1048576 KiB, got {}",
                     self.chunk_size_kib
                 ),
+            });
+        }
+        if !(self.joints_hz > 0.0 && self.joints_hz <= 100.0) {
+            return Err(Violation {
+                key: "record.joints_hz".into(),
+                message: format!("must be within (0, 100] Hz, got {}", self.joints_hz),
             });
         }
         Ok(())

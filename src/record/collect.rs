@@ -10,6 +10,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use visroad_camera::clock::monotonic_ns;
 use visroad_camera::pairing::Interleave;
 use visroad_camera::{CaptureThread, FrameError, FrameSource};
@@ -18,6 +20,7 @@ use visroad_crs::{Arm, ArmError, Progress, Waypoint};
 use super::export::{ExportOptions, ExportReport, LabelMode, export};
 use super::{ConvertError, JointSample, RecordError, RecordingInfo, RecordingWriter};
 use crate::config::Config;
+use crate::dataset::synth::{path_is_free, sample_free};
 
 /// Name of the recording inside a collected dataset folder.
 pub const RECORDING: &str = "recording.mcap";
@@ -122,7 +125,17 @@ fn drive<A: Arm>(
     };
     (
         Some(timing),
-        visit(arm, opts, baud, names, out, stop, timing, progress),
+        visit(
+            arm,
+            opts.targets.iter().cloned(),
+            opts.hold,
+            baud,
+            names,
+            out,
+            stop,
+            timing,
+            progress,
+        ),
     )
 }
 
@@ -130,7 +143,8 @@ fn drive<A: Arm>(
 #[allow(clippy::too_many_arguments)]
 fn visit<A: Arm>(
     arm: &mut A,
-    opts: &CollectOptions,
+    targets: impl Iterator<Item = Vec<f64>>,
+    hold: Duration,
     baud: u32,
     names: &[String],
     out: &mpsc::Sender<JointSample>,
@@ -149,12 +163,12 @@ fn visit<A: Arm>(
             });
         }
     };
-    for (i, target) in opts.targets.iter().enumerate() {
+    for (i, target) in targets.enumerate() {
         if stop.load(Ordering::Relaxed) {
             return Err(ArmError::HaltRequested);
         }
         let mut polled = Vec::new();
-        arm.stream(&[Waypoint::new(target.clone())], &mut |p: Progress| {
+        arm.stream(&[Waypoint::new(target)], &mut |p: Progress| {
             if let Progress::Polled { joints_deg, .. } = p {
                 polled.push((monotonic_ns().saturating_sub(timing.latency_ns), joints_deg));
             }
@@ -163,14 +177,112 @@ fn visit<A: Arm>(
             send(t, q);
         }
         let held = Instant::now();
-        while held.elapsed() < opts.hold {
-            let t0 = monotonic_ns();
-            let p = arm.position()?;
-            send(t0 + command_ns(baud), p.joints_deg);
-        }
+        poll_w2(arm, baud, Duration::ZERO, &mut send, &|| {
+            held.elapsed() >= hold || stop.load(Ordering::Relaxed)
+        })?;
         progress(i + 1);
     }
     Ok(())
+}
+
+/// Reads `W2` until `done`, at most once per `period`, passing each reading
+/// with the instant the controller sampled it.
+fn poll_w2<A: Arm>(
+    arm: &mut A,
+    baud: u32,
+    period: Duration,
+    send: &mut dyn FnMut(u64, Vec<f64>),
+    done: &dyn Fn() -> bool,
+) -> Result<(), ArmError> {
+    while !done() {
+        let started = Instant::now();
+        let t0 = monotonic_ns();
+        let p = arm.position()?;
+        send(t0 + command_ns(baud), p.joints_deg);
+        if let Some(rest) = period.checked_sub(started.elapsed()) {
+            std::thread::sleep(rest);
+        }
+    }
+    Ok(())
+}
+
+/// What moves the arm while a recording's `/joints` are read.
+#[derive(Debug, Clone)]
+pub enum Motion {
+    /// Nothing (a real arm is moved by hand or by the pendant): `W2` is
+    /// only read, every `period`.
+    Watch { period: Duration },
+    /// The arm tours random free configurations, holding still `hold` at each.
+    Tour { tour: Box<Tour>, hold: Duration },
+}
+
+/// Feeds a recording's `/joints` from the controller's `W2` readings,
+/// stamped as [`collect`] stamps them, until `stop` is set; then halts any
+/// move in flight and returns.
+pub fn feed<A: Arm>(
+    arm: &mut A,
+    motion: Motion,
+    baud: u32,
+    names: &[String],
+    out: &mpsc::Sender<JointSample>,
+    stop: &AtomicBool,
+) -> Result<(), ArmError> {
+    let ended = match motion {
+        Motion::Watch { period } => {
+            let mut send = |t_ns, deg| {
+                let _ = out.send(JointSample {
+                    t_ns,
+                    names: names.to_vec(),
+                    deg,
+                });
+            };
+            poll_w2(arm, baud, period, &mut send, &|| {
+                stop.load(Ordering::Relaxed)
+            })
+        }
+        Motion::Tour { tour, hold } => calibrate(arm, baud, out, names)
+            .and_then(|t| visit(arm, tour, hold, baud, names, out, stop, t, &|_| {})),
+    };
+    match ended {
+        Err(ArmError::HaltRequested) if stop.load(Ordering::Relaxed) => Ok(()),
+        r => r,
+    }
+}
+
+/// Random free configurations (full joint vectors), each reachable from the
+/// last along a free path, without end.
+#[derive(Debug, Clone)]
+pub struct Tour {
+    cfg: Config,
+    rng: Xoshiro256PlusPlus,
+    /// Learned-joint angles of the last configuration.
+    at: Vec<f64>,
+}
+
+impl Tour {
+    /// Starts from `from` (every axis, degrees), seeded by `seed`.
+    pub fn new(cfg: &Config, seed: u64, from: &[f64]) -> Self {
+        Self {
+            cfg: cfg.clone(),
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+            at: cfg.arm.learned.iter().map(|&i| from[i]).collect(),
+        }
+    }
+}
+
+impl Iterator for Tour {
+    type Item = Vec<f64>;
+
+    fn next(&mut self) -> Option<Vec<f64>> {
+        loop {
+            let q = sample_free(&self.cfg, &mut self.rng);
+            if path_is_free(&self.cfg, &self.at, &q) {
+                let full = self.cfg.arm.full_joints(&q);
+                self.at = q;
+                return Some(full);
+            }
+        }
+    }
 }
 
 /// Collects into `dir`: `dir/recording.mcap` and the labelled dataset.

@@ -1,11 +1,16 @@
-//! The two configured cameras, opened one after the other (so a failure
-//! names the camera, and USB bandwidth is claimed in order), each streaming
-//! on its own thread.
+//! The two cameras, each streaming on its own thread: the configured V4L2
+//! devices, opened one after the other (so a failure names the camera, and
+//! USB bandwidth is claimed in order), or the simulator's two views.
+
+use std::sync::Arc;
+use std::time::Instant;
 
 use visroad_camera::v4l2::V4l2Camera;
 use visroad_camera::{CaptureThread, FrameError};
 
 use crate::config::Config;
+use crate::sim::Renderer;
+use crate::sim::camera::{JointsNow, SimCamera};
 
 /// Frames a capture thread holds for a slow consumer (one second at 30 fps).
 const QUEUE_FRAMES: usize = 30;
@@ -22,4 +27,23 @@ pub fn open_cameras(cfg: &Config) -> Result<[CaptureThread; 2], FrameError> {
     let cam0 = open(0)?;
     let cam1 = open(1)?;
     Ok([cam0, cam1])
+}
+
+/// The simulator's two views at `sim.fps`, exposing together, of the arm at
+/// whatever `joints` reports at each exposure.
+pub fn sim_cameras(cfg: &Config, joints: JointsNow) -> Result<[CaptureThread; 2], FrameError> {
+    let renderer = Arc::new(Renderer::new(cfg));
+    let start = Instant::now();
+    let open = |c: usize| {
+        let cam = SimCamera::new(
+            c,
+            renderer.clone(),
+            &cfg.arm,
+            cfg.sim.fps,
+            joints.clone(),
+            start,
+        );
+        CaptureThread::spawn(&format!("cam{c}"), QUEUE_FRAMES, move || Ok(cam))
+    };
+    Ok([open(0)?, open(1)?])
 }
