@@ -337,3 +337,40 @@ fn every_command_that_opens_the_controller_takes_port_the_same_way() {
         assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn collect_sim_needs_only_the_binary_and_labels_stationary_by_default() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (cfg_path, cfg) = small_config(tmp.path());
+    let out = tmp.path().join("c");
+    let o = visroad(&[
+        "-q",
+        "--config",
+        s(&cfg_path),
+        "collect",
+        "--sim",
+        "--configs",
+        "2",
+        "--hold",
+        "0.6",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("recording.mcap").is_file());
+    // Stationary labels carry no uncertainty file; interpolated ones do.
+    assert!(!out.join("labels_sigma.csv").exists());
+    let ds = visroad::dataset::Dataset::open(&out, &cfg).unwrap();
+    assert!(ds.len() >= 10, "{} pairs", ds.len());
+    // Held still at two configurations (and the start): at most three distinct labels.
+    let mut labels: Vec<Vec<i64>> = (0..ds.len())
+        .map(|k| {
+            ds.angles(k)
+                .iter()
+                .map(|a| (a * 10.0).round() as i64)
+                .collect()
+        })
+        .collect();
+    labels.dedup();
+    assert!(labels.len() <= 3, "{labels:?}");
+}
