@@ -41,8 +41,23 @@ fn model() -> &'static (tempfile::TempDir, PathBuf) {
         let ds = tmp.path().join("ds");
         let m = tmp.path().join("m.vrm");
         let s = |p: &Path| p.to_str().unwrap().to_string();
-        ok(&visroad(&["-q", "dataset", "synth", "--out", &s(&ds), "--n", "600"]));
-        ok(&visroad(&["-q", "train", "--dataset", &s(&ds), "--out", &s(&m)]));
+        ok(&visroad(&[
+            "-q",
+            "dataset",
+            "synth",
+            "--out",
+            &s(&ds),
+            "--n",
+            "600",
+        ]));
+        ok(&visroad(&[
+            "-q",
+            "train",
+            "--dataset",
+            &s(&ds),
+            "--out",
+            &s(&m),
+        ]));
         (tmp, m)
     })
 }
@@ -59,8 +74,14 @@ fn config(tag: &str) -> (Config, String) {
         "ipc_prefix = \"visroad_\"",
         &format!("ipc_prefix = \"{prefix}\""),
     );
-    assert_ne!(text, DEFAULT_TOML, "the embedded config names its ipc_prefix");
-    (Config::from_toml(&text, ConfigSource::Embedded).unwrap(), text)
+    assert_ne!(
+        text, DEFAULT_TOML,
+        "the embedded config names its ipc_prefix"
+    );
+    (
+        Config::from_toml(&text, ConfigSource::Embedded).unwrap(),
+        text,
+    )
 }
 
 fn start(cfg: &Config) -> Daemon {
@@ -117,7 +138,10 @@ fn an_image_goal_is_reached_within_two_degrees() {
     let pair = Renderer::new(&cfg).render(&cfg.arm.full_joints(&goal), 7);
     let (header, payload) = image_goal(1, [&pair.frames[0], &pair.frames[1]]);
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
-    let stream = client.send_goal(header, &payload).unwrap().expect("a daemon");
+    let stream = client
+        .send_goal(header, &payload)
+        .unwrap()
+        .expect("a daemon");
     let rs = follow(&stream);
     let ev = events(&rs);
     assert_eq!(ev.first(), Some(&GoalEvent::Accepted), "{ev:?}");
@@ -201,7 +225,10 @@ fn controller_silence_mid_path_halts_and_aborts_with_driver_fault() {
         Trigger::after("MOVE", moves_before + 2, Duration::from_millis(100)),
         Fault::Silence,
     );
-    let s = client.send_goal(joint_goal(3, &goal), &[]).unwrap().unwrap();
+    let s = client
+        .send_goal(joint_goal(3, &goal), &[])
+        .unwrap()
+        .unwrap();
     let rs = follow(&s);
     let ev = events(&rs);
     assert_eq!(ev.first(), Some(&GoalEvent::Accepted), "{ev:?}");
@@ -228,7 +255,10 @@ fn visroad_halt_stops_a_moving_arm() {
     let sim = daemon.sim().unwrap().clone();
     let goal = far_goal(&cfg, &daemon);
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
-    let s = client.send_goal(joint_goal(4, &goal), &[]).unwrap().unwrap();
+    let s = client
+        .send_goal(joint_goal(4, &goal), &[])
+        .unwrap()
+        .unwrap();
     let accepted = s.next(Duration::from_secs(30)).unwrap().unwrap();
     assert_eq!(GoalEvent::try_from(accepted.event), Ok(GoalEvent::Accepted));
     // Wait until the arm is under way.
@@ -244,9 +274,27 @@ fn visroad_halt_stops_a_moving_arm() {
     let last = rs.last().unwrap();
     assert_eq!(GoalEvent::try_from(last.event), Ok(GoalEvent::Aborted));
     assert_eq!(AbortReason::try_from(last.reason), Ok(AbortReason::Halted));
-    let a = sim.joints_deg();
+    // HALT decelerates the arm; it must come to rest and stay there.
+    let deadline = Instant::now() + Duration::from_secs(3);
+    let mut a = sim.joints_deg();
+    loop {
+        std::thread::sleep(Duration::from_millis(200));
+        let b = sim.joints_deg();
+        if a == b {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the arm still moves 3 s after the halt"
+        );
+        a = b;
+    }
     std::thread::sleep(Duration::from_millis(400));
-    assert_eq!(a, sim.joints_deg(), "the arm still moves after the halt");
+    assert_eq!(
+        a,
+        sim.joints_deg(),
+        "the arm moved again after coming to rest"
+    );
     let off: f64 = learned(&cfg, &a)
         .iter()
         .zip(&goal)
@@ -271,14 +319,25 @@ fn a_client_killed_mid_request_does_not_stall_the_daemon() {
         .collect::<Vec<_>>()
         .join(",");
     let mut child = Command::new(env!("CARGO_BIN_EXE_visroad"))
-        .args(["-q", "--config", cfg_path.to_str().unwrap(), "goal", "--wait", "--joints", &joints])
+        .args([
+            "-q",
+            "--config",
+            cfg_path.to_str().unwrap(),
+            "goal",
+            "--wait",
+            "--joints",
+            &joints,
+        ])
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
     let start_q = sim.joints_deg();
     let deadline = Instant::now() + Duration::from_secs(20);
     while sim.joints_deg() == start_q {
-        assert!(Instant::now() < deadline, "the child's goal never moved the arm");
+        assert!(
+            Instant::now() < deadline,
+            "the child's goal never moved the arm"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     child.kill().unwrap();
@@ -287,10 +346,96 @@ fn a_client_killed_mid_request_does_not_stall_the_daemon() {
     let back = unseen_configuration(&cfg, 23);
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
     let sent = Instant::now();
-    let s = client.send_goal(joint_goal(5, &back), &[]).unwrap().unwrap();
+    let s = client
+        .send_goal(joint_goal(5, &back), &[])
+        .unwrap()
+        .unwrap();
     let first = s.next(Duration::from_secs(10)).unwrap().expect("an answer");
     assert_eq!(GoalEvent::try_from(first.event), Ok(GoalEvent::Accepted));
-    assert!(sent.elapsed() < Duration::from_secs(8), "{:?}", sent.elapsed());
+    assert!(
+        sent.elapsed() < Duration::from_secs(8),
+        "{:?}",
+        sent.elapsed()
+    );
     let rs = follow(&s);
     assert_eq!(events(&rs).last(), Some(&GoalEvent::Done));
+}
+
+#[test]
+fn a_dry_run_gives_a_byte_identical_log() {
+    let _one = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    let p = |name: &str| tmp.path().join(name).to_str().unwrap().to_string();
+    ok(&visroad(&[
+        "-q",
+        "record",
+        "--sim",
+        "--duration",
+        "2",
+        "--out",
+        &p("rec.mcap"),
+    ]));
+    let (cfg, _) = config("dry");
+    let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+    let q = |k: usize| {
+        ds.angles(k)
+            .iter()
+            .map(|a| format!("{a:.3}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let pair = Renderer::new(&cfg).render(&cfg.arm.full_joints(ds.angles(300)), 3);
+    visroad::imageio::write_gray(&tmp.path().join("g0.png"), &pair.frames[0]).unwrap();
+    visroad::imageio::write_gray(&tmp.path().join("g1.png"), &pair.frames[1]).unwrap();
+    std::fs::write(
+        tmp.path().join("goals.csv"),
+        format!(
+            "t_s,goal\n0.2,{}\n0.6,{}\n1.0,g0.png,g1.png\n1.2,0,0,900\n",
+            q(100),
+            q(400)
+        ),
+    )
+    .unwrap();
+    let m = model().1.to_str().unwrap().to_string();
+    let run = |log: &str| {
+        ok(&visroad(&[
+            "-q",
+            "daemon",
+            "--model",
+            &m,
+            "--dry-run",
+            "--recording",
+            &p("rec.mcap"),
+            "--goals",
+            &p("goals.csv"),
+            "--out",
+            &p(log),
+        ]))
+    };
+    let summary = run("a.jsonl");
+    assert!(summary.contains("4 goals"), "{summary}");
+    run("b.jsonl");
+    let a = std::fs::read(p("a.jsonl")).unwrap();
+    assert_eq!(
+        a,
+        std::fs::read(p("b.jsonl")).unwrap(),
+        "the two logs differ"
+    );
+    let text = String::from_utf8(a).unwrap();
+    let count = |needle: &str| text.lines().filter(|l| l.contains(needle)).count();
+    assert!(count("\"angles_deg\"") >= 40, "estimates logged");
+    assert_eq!(
+        count("\"plan\""),
+        2 + usize::from(text.contains("\"goal\":2,\"goal_deg\""))
+    );
+    assert!(count("\"serial\":\"POINT") >= 2, "motion commands logged");
+    assert!(count("\"reached\"") >= 2, "waypoints reached logged");
+    assert!(
+        text.contains("OutOfLimits"),
+        "the goal beyond the limits is rejected"
+    );
+    assert!(
+        count("\"divergence_deg\"") > 0,
+        "divergence from the commanded arm logged"
+    );
 }

@@ -69,7 +69,13 @@ pub fn run(ctx: &Context, args: DaemonBenchArgs) -> anyhow::Result<()> {
         .iter()
         .map(|&i| planning.roadmap.node(i.min(nodes as u32 - 1)).to_vec())
         .collect();
-    let daemon = Daemon::start(&cfg, planning, Rig::sim(&cfg)?, Notifier::from_env(), Signals::Ignore)?;
+    let daemon = Daemon::start(
+        &cfg,
+        planning,
+        Rig::sim(&cfg)?,
+        Notifier::from_env(),
+        Signals::Ignore,
+    )?;
     let sim = daemon.sim().expect("sim mode").clone();
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix)?;
 
@@ -108,7 +114,10 @@ pub fn run(ctx: &Context, args: DaemonBenchArgs) -> anyhow::Result<()> {
             match GoalEvent::try_from(r.event) {
                 Ok(GoalEvent::Done) => break,
                 Ok(GoalEvent::Rejected | GoalEvent::Aborted) => {
-                    bail!("goal {k} to {target:?} ended {}", GoalEvent::describe(r.event))
+                    bail!(
+                        "goal {k} to {target:?} ended {}",
+                        GoalEvent::describe(r.event)
+                    )
                 }
                 _ => {}
             }

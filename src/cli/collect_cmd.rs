@@ -19,7 +19,7 @@ use super::exit::BadInput;
 use super::{Context, arm_setup, progress};
 use crate::record::collect::{CollectLabel, CollectOptions, Tour, collect};
 use crate::record::export::LabelMode;
-use crate::record::live::{open_cameras, sim_cameras};
+use crate::record::live::{QUEUE_FRAMES, open_cameras, sim_cameras};
 use crate::sim::camera::JointsNow;
 
 #[derive(Debug, Args)]
@@ -100,7 +100,7 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
         Some(controller) => {
             let handle = controller.handle();
             let joints: JointsNow = Arc::new(move || handle.joints_deg());
-            (sim_cameras(&cfg, joints)?, "sim", cfg.sim.fps)
+            (sim_cameras(&cfg, joints, QUEUE_FRAMES)?, "sim", cfg.sim.fps)
         }
         None => (open_cameras(&cfg)?, "v4l2", cfg.capture.fps),
     };

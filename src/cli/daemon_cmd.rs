@@ -17,9 +17,11 @@ use crate::daemon::rig::Rig;
 use crate::daemon::run::{Daemon, Signals, load_model};
 
 #[derive(Debug, Args)]
-#[command(after_help = "Stops on SIGTERM or SIGINT: halts the arm, answers the goal in flight, \
+#[command(
+    after_help = "Stops on SIGTERM or SIGINT: halts the arm, answers the goal in flight, \
 exits 0. Under systemd (Type=notify) it sends READY=1 once the model is loaded and both cameras \
-stream, and WATCHDOG=1 only while every thread's heartbeat is fresh.")]
+stream, and WATCHDOG=1 only while every thread's heartbeat is fresh."
+)]
 pub struct DaemonArgs {
     /// Trained model file [default: daemon.model from the config].
     #[arg(long, value_name = "FILE")]

@@ -67,7 +67,7 @@ pub(super) fn estimate_pair(
 
 pub fn run(_ctx: &Context, args: EstimateArgs) -> anyhow::Result<()> {
     let model = Model::load(&args.model)?;
-    let cfg = Config::from_toml(&model.config_toml, ConfigSource::File(args.model.clone()))
+    let cfg = Config::from_stored_toml(&model.config_toml, ConfigSource::File(args.model.clone()))
         .with_context(|| format!("the configuration stored in model {}", args.model.display()))?;
     let p = estimate_pair(
         &model,

@@ -176,7 +176,7 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
     let mut predictions = Vec::new();
     let (split, n_train) = if let Some(path) = &args.model {
         let model = stages.run("load", || Model::load(path).map_err(Into::into))?;
-        let cfg = Config::from_toml(&model.config_toml, ConfigSource::File(path.clone()))
+        let cfg = Config::from_stored_toml(&model.config_toml, ConfigSource::File(path.clone()))
             .with_context(|| format!("the configuration stored in model {}", path.display()))?;
         if cfg.n_learned() != model.n_joints() {
             return Err(BadInput(format!(

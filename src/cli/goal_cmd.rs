@@ -43,7 +43,10 @@ pub fn run(ctx: &Context, args: GoalArgs) -> anyhow::Result<()> {
             (joint_goal(id, q), Vec::new())
         }
         (None, Some(paths)) => {
-            let pair = [imageio::read_gray(&paths[0])?, imageio::read_gray(&paths[1])?];
+            let pair = [
+                imageio::read_gray(&paths[0])?,
+                imageio::read_gray(&paths[1])?,
+            ];
             image_goal(id, [&pair[0], &pair[1]])
         }
         (None, None) => unreachable!("clap requires --images or --joints"),

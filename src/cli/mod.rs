@@ -12,8 +12,8 @@ mod bench_sim;
 mod bench_vision;
 mod cameras_cmd;
 mod collect_cmd;
-mod daemon_cmd;
 pub mod cpu_clock;
+mod daemon_cmd;
 mod dataset_cmd;
 mod devices;
 mod estimate_cmd;
@@ -30,8 +30,8 @@ mod silhouettes_cmd;
 mod sim_cmd;
 mod sim_controller;
 mod train_cmd;
-mod waypoints_csv;
 mod watch_cmd;
+mod waypoints_csv;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -160,13 +160,14 @@ fn init_logging(verbose: u8, quiet: bool) {
         (false, 1) => "debug",
         (false, _) => "trace",
     };
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(format!(
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+        tracing_subscriber::EnvFilter::new(format!(
             // iceoryx2 warns that it runs on its built-in defaults (no config file) in
             // every process; its errors still show, the rest from -v on.
             "visroad={level},iceoryx2_bb_loggers={},warn",
             if verbose > 0 { level } else { "error" }
-        )));
+        ))
+    });
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

@@ -60,7 +60,7 @@ pub fn describe(stats: &BuildStats) -> String {
 pub fn load(path: &Path) -> anyhow::Result<Planning> {
     let model = Model::load(path)?;
     let model_cfg =
-        Config::from_toml(&model.config_toml, ConfigSource::File(path.to_path_buf()))
+        Config::from_stored_toml(&model.config_toml, ConfigSource::File(path.to_path_buf()))
             .with_context(|| format!("the configuration stored in model {}", path.display()))?;
     let roadmap = match model.extra.get(&ROADMAP_TAG) {
         Some(bytes) => Roadmap::from_bytes(bytes)

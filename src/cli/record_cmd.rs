@@ -20,7 +20,7 @@ use super::exit::BadInput;
 use super::{Context, arm_setup, progress};
 use crate::config::Config;
 use crate::record::collect::{Motion, Tour, feed as feed_joints};
-use crate::record::live::{open_cameras, sim_cameras};
+use crate::record::live::{QUEUE_FRAMES, open_cameras, sim_cameras};
 use crate::record::{RecordingInfo, RecordingWriter};
 use crate::sim::camera::JointsNow;
 
@@ -121,7 +121,7 @@ fn sim_session(cfg: &Config) -> anyhow::Result<Session> {
     Ok(Session {
         source: "sim",
         fps: cfg.sim.fps,
-        cams: sim_cameras(cfg, joints)?,
+        cams: sim_cameras(cfg, joints, QUEUE_FRAMES)?,
         feed: Some(JointsFeed { arm, motion }),
         _sim: Some(controller),
     })

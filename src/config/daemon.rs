@@ -25,11 +25,5 @@ pub struct DaemonConfig {
     /// The systemd watchdog is fed only while every thread beat within this time.
     pub heartbeat_max_age_s: f64,
     /// The idle arm's position is read this often (supervision, fresh readings).
-    /// Defaulted so models trained before the key existed still load.
-    #[serde(default = "default_position_poll_s")]
     pub position_poll_s: f64,
-}
-
-fn default_position_poll_s() -> f64 {
-    0.2
 }

@@ -139,9 +139,42 @@ impl Config {
         Ok(cfg)
     }
 
+    /// A configuration stored by an earlier run (in a model file): keys
+    /// added to the program since then are taken from the embedded
+    /// configuration, so older models still load; everything the stored
+    /// text gives is kept and checked as usual.
+    pub fn from_stored_toml(text: &str, source_name: ConfigSource) -> Result<Self, ConfigError> {
+        let parse = |t: &str, source_name: &ConfigSource| {
+            t.parse::<toml::Table>().map_err(|e| ConfigError::Parse {
+                source_name: source_name.clone(),
+                message: e.to_string().trim_end().to_string(),
+            })
+        };
+        let mut stored = parse(text, &source_name)?;
+        fill_missing(&mut stored, &parse(DEFAULT_TOML, &ConfigSource::Embedded)?);
+        let merged = toml::to_string(&stored).map_err(|e| ConfigError::Parse {
+            source_name: source_name.clone(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml(&merged, source_name)
+    }
+
     /// Number of learned joints (the length of every angle vector).
     pub fn n_learned(&self) -> usize {
         self.arm.learned.len()
+    }
+}
+
+/// Copies into `into` every key of `from` it lacks, table by table.
+fn fill_missing(into: &mut toml::Table, from: &toml::Table) {
+    for (k, v) in from {
+        match (into.get_mut(k), v) {
+            (None, _) => {
+                into.insert(k.clone(), v.clone());
+            }
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => fill_missing(a, b),
+            _ => {}
+        }
     }
 }
 

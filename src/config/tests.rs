@@ -158,3 +158,20 @@ fn crs_speeds_and_poses_are_checked() {
     let err = with("stop_bits = 1", "stop_bits = 3").unwrap_err();
     assert!(err.to_string().contains("serial.stop_bits"), "{err}");
 }
+
+#[test]
+fn a_stored_config_lacking_newer_keys_loads_with_their_defaults() {
+    let old = DEFAULT_TOML
+        .lines()
+        .filter(|l| !l.starts_with("position_poll_s") && !l.starts_with("joints_hz"))
+        .collect::<Vec<_>>()
+        .join("\n")
+        .replace("divergence_deg = 6.0", "divergence_deg = 9.5");
+    assert!(Config::from_toml(&old, ConfigSource::Embedded).is_err());
+    let cfg = Config::from_stored_toml(&old, ConfigSource::Embedded).unwrap();
+    let embedded = Config::embedded().unwrap();
+    assert_eq!(cfg.daemon.position_poll_s, embedded.daemon.position_poll_s);
+    assert_eq!(cfg.daemon.divergence_deg, 9.5, "stored values are kept");
+    let bad = old.replace("divergence_deg = 9.5", "divergence_deg = -1.0");
+    assert!(Config::from_stored_toml(&bad, ConfigSource::Embedded).is_err());
+}

@@ -116,7 +116,11 @@ impl IpcClient {
     }
 
     /// Asks the daemon to halt; `Ok(None)` when it did not answer within `timeout`.
-    pub fn halt(&self, request_id: u64, timeout: Duration) -> Result<Option<HaltResponse>, IpcError> {
+    pub fn halt(
+        &self,
+        request_id: u64,
+        timeout: Duration,
+    ) -> Result<Option<HaltResponse>, IpcError> {
         let client = self
             .services
             .halt

@@ -362,7 +362,11 @@ impl Control {
         if let Some(a) = &mut self.active
             && a.abort.is_none()
         {
-            tracing::warn!(plan_id = a.plan_id, reason = reason.name(), "halting the arm");
+            tracing::warn!(
+                plan_id = a.plan_id,
+                reason = reason.name(),
+                "halting the arm"
+            );
             a.abort = Some(reason);
             self.links.halt.raise();
         }
@@ -396,7 +400,8 @@ impl Control {
         let to_ipc = self.links.to_ipc.clone();
         self.arm_state = ArmState::Halted;
         tokio::spawn(async move {
-            let halted = sent && matches!(tokio::time::timeout(HALT_TIMEOUT, rx).await, Ok(Ok(Ok(()))));
+            let halted =
+                sent && matches!(tokio::time::timeout(HALT_TIMEOUT, rx).await, Ok(Ok(Ok(()))));
             let _ = to_ipc.try_send(ToIpc::Halt {
                 ticket,
                 response: HaltResponse {
@@ -526,10 +531,9 @@ impl Control {
         }
         // An uncertain estimate is no evidence either way: it neither starts
         // nor ends a divergence (the arm may pass poses the model never saw).
-        if e
-            .sigma
+        if e.sigma
             .iter()
-            .any(|&s| !(s <= self.settings.max_goal_sigma_deg))
+            .any(|&s| s.is_nan() || s > self.settings.max_goal_sigma_deg)
         {
             return;
         }
@@ -560,9 +564,7 @@ impl Control {
     }
 
     fn on_tick(&mut self) {
-        if self.settings.supervise
-            && self.active.as_ref().is_some_and(|a| a.abort.is_none())
-        {
+        if self.settings.supervise && self.active.as_ref().is_some_and(|a| a.abort.is_none()) {
             let stale = self
                 .last_estimate
                 .as_ref()
@@ -572,7 +574,10 @@ impl Control {
                 self.stop(AbortReason::CameraLost);
             }
         }
-        if self.last_status.is_none_or(|t| t.elapsed() >= STATUS_PERIOD) {
+        if self
+            .last_status
+            .is_none_or(|t| t.elapsed() >= STATUS_PERIOD)
+        {
             self.last_status = Some(Instant::now());
             self.publish_status();
         }

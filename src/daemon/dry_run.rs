@@ -25,13 +25,13 @@ use visroad_crs::{Arm, Progress, Waypoint};
 use visroad_ipc::{PixelCode, ValidGoal};
 
 use super::estimator::Estimator;
-use crate::learn::Method as _;
 use super::goal_input::{GoalAngles, goal_angles, plan_goal};
 use super::rig::sim_arm;
 use crate::cli::exit::BadInput;
 use crate::cli::plan_setup::{Planning, execution_model};
 use crate::config::Config;
 use crate::imageio;
+use crate::learn::Method as _;
 use crate::plan::Plan;
 use crate::record::Playback;
 
@@ -163,7 +163,8 @@ pub fn run(cfg: &Config, planning: &Planning, opts: &DryRunOptions) -> anyhow::R
         .info()
         .map_or(cfg.capture.fps, |i| i.fps);
     let [c0, c1] = &mut cams;
-    let mut pairs = PairedSources::new(c0.as_mut(), c1.as_mut(), cfg.capture.pair_tolerance_ns(fps));
+    let mut pairs =
+        PairedSources::new(c0.as_mut(), c1.as_mut(), cfg.capture.pair_tolerance_ns(fps));
     let file = File::create(&opts.out)
         .with_context(|| format!("creating the dry-run log {}", opts.out.display()))?;
     let mut log = Log {
@@ -261,7 +262,10 @@ fn fire(
     let valid = match &g.goal {
         GoalSpec::Joints(q) => ValidGoal::Joints(q.clone()),
         GoalSpec::Images(paths) => {
-            images = [imageio::read_gray(&paths[0])?, imageio::read_gray(&paths[1])?];
+            images = [
+                imageio::read_gray(&paths[0])?,
+                imageio::read_gray(&paths[1])?,
+            ];
             gray_goal(&images)
         }
     };
@@ -275,12 +279,21 @@ fn fire(
     let GoalAngles { mean, sigma } = match goal {
         Ok(a) => a,
         Err(r) => {
-            log.line(json!({ "goal": k, "t_s": g.t_s, "rejected": r.reason.name(), "why": r.message }))?;
+            log.line(
+                json!({ "goal": k, "t_s": g.t_s, "rejected": r.reason.name(), "why": r.message }),
+            )?;
             return Ok(None);
         }
     };
-    let position = arm.position().context("reading the simulated controller's position")?;
-    let start: Vec<f64> = cfg.arm.learned.iter().map(|&i| position.joints_deg[i]).collect();
+    let position = arm
+        .position()
+        .context("reading the simulated controller's position")?;
+    let start: Vec<f64> = cfg
+        .arm
+        .learned
+        .iter()
+        .map(|&i| position.joints_deg[i])
+        .collect();
     let plan = match plan_goal(cfg, planning, exec, &start, &mean) {
         Ok(p) => p,
         Err(r) => {
@@ -288,7 +301,11 @@ fn fire(
             return Ok(None);
         }
     };
-    let waypoints: Vec<&[f64]> = plan.waypoints.iter().map(|w| w.joints_deg.as_slice()).collect();
+    let waypoints: Vec<&[f64]> = plan
+        .waypoints
+        .iter()
+        .map(|w| w.joints_deg.as_slice())
+        .collect();
     log.line(json!({
         "goal": k,
         "t_s": g.t_s,
@@ -310,7 +327,10 @@ fn fire(
         .collect();
     let mut reached = Vec::new();
     let result = arm.stream(&full, &mut |p: Progress| {
-        if let Progress::Reached { index, position, .. } = p {
+        if let Progress::Reached {
+            index, position, ..
+        } = p
+        {
             reached.push((index, position.joints_deg));
         }
     });

@@ -79,8 +79,13 @@ pub fn goal_angles(
             let mut fe = front_end(model, model_cfg).map_err(|e| bad(format!("{e:#}")))?;
             let p = predict(model, &mut fe, [&gray0, &gray1])
                 .map_err(|e| bad(format!("goal images: {e:#}")))?;
-            let worst = p.sigma.iter().copied().fold(0.0, f64::max);
-            if !(worst <= max_sigma_deg) {
+            // A NaN σ counts as uncertain (f64::max would skip it).
+            let worst = p
+                .sigma
+                .iter()
+                .map(|&s| if s.is_nan() { f64::INFINITY } else { s })
+                .fold(0.0, f64::max);
+            if worst > max_sigma_deg {
                 return Err(Refusal::new(
                     RejectReason::Uncertain,
                     format!(
@@ -136,7 +141,9 @@ pub fn plan_goal(
     planner
         .plan(start, goal, cfg.plan.graph)
         .map_err(|e| match e {
-            PlanError::OutsideLimits { .. } => Refusal::new(RejectReason::OutOfLimits, e.to_string()),
+            PlanError::OutsideLimits { .. } => {
+                Refusal::new(RejectReason::OutOfLimits, e.to_string())
+            }
             _ => Refusal::new(RejectReason::NoPath, e.to_string()),
         })
 }

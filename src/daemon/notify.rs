@@ -119,8 +119,9 @@ impl Notifier {
         };
         let sent = match target {
             Target::Path(p) => sock.send_to(message.as_bytes(), p),
-            Target::Abstract(name) => abstract_addr(name)
-                .and_then(|addr| sock.send_to_addr(message.as_bytes(), &addr)),
+            Target::Abstract(name) => {
+                abstract_addr(name).and_then(|addr| sock.send_to_addr(message.as_bytes(), &addr))
+            }
         };
         if let Err(e) = sent {
             if self.warned.swap(true, Ordering::Relaxed) {
@@ -139,7 +140,9 @@ impl Notifier {
 fn parse_target(raw: &[u8]) -> Option<Target> {
     match raw {
         [b'@', name @ ..] if !name.is_empty() => Some(Target::Abstract(name.to_vec())),
-        [b'/', ..] => Some(Target::Path(PathBuf::from(std::ffi::OsStr::from_bytes(raw)))),
+        [b'/', ..] => Some(Target::Path(PathBuf::from(std::ffi::OsStr::from_bytes(
+            raw,
+        )))),
         [] => None,
         _ => {
             tracing::warn!(
@@ -288,7 +291,10 @@ mod tests {
         let pid_other = Notifier::from_vars(None, os("3000000"), os("41"), 42);
         assert_eq!(pid_other.watchdog_interval(), None);
         let no_pid = Notifier::from_vars(None, os("3000000"), None, 42);
-        assert_eq!(no_pid.watchdog_interval(), Some(Duration::from_millis(1500)));
+        assert_eq!(
+            no_pid.watchdog_interval(),
+            Some(Duration::from_millis(1500))
+        );
         for bad in ["", "0", "-5", "5s", "1e6"] {
             let n = Notifier::from_vars(None, os(bad), None, 42);
             assert_eq!(n.watchdog_interval(), None, "{bad:?}");

@@ -13,7 +13,7 @@ use crate::sim::Renderer;
 use crate::sim::camera::{JointsNow, SimCamera};
 
 /// Frames a capture thread holds for a slow consumer (one second at 30 fps).
-const QUEUE_FRAMES: usize = 30;
+pub const QUEUE_FRAMES: usize = 30;
 
 /// Opens `cfg.cameras[0..2].device` with the `[capture]` settings.
 pub fn open_cameras(cfg: &Config) -> Result<[CaptureThread; 2], FrameError> {
@@ -30,8 +30,13 @@ pub fn open_cameras(cfg: &Config) -> Result<[CaptureThread; 2], FrameError> {
 }
 
 /// The simulator's two views at `sim.fps`, exposing together, of the arm at
-/// whatever `joints` reports at each exposure.
-pub fn sim_cameras(cfg: &Config, joints: JointsNow) -> Result<[CaptureThread; 2], FrameError> {
+/// whatever `joints` reports at each exposure; each capture thread holds at
+/// most `queue` frames for a slow consumer.
+pub fn sim_cameras(
+    cfg: &Config,
+    joints: JointsNow,
+    queue: usize,
+) -> Result<[CaptureThread; 2], FrameError> {
     let renderer = Arc::new(Renderer::new(cfg));
     let start = Instant::now();
     let open = |c: usize| {
@@ -43,7 +48,7 @@ pub fn sim_cameras(cfg: &Config, joints: JointsNow) -> Result<[CaptureThread; 2]
             joints.clone(),
             start,
         );
-        CaptureThread::spawn(&format!("cam{c}"), QUEUE_FRAMES, move || Ok(cam))
+        CaptureThread::spawn(&format!("cam{c}"), queue, move || Ok(cam))
     };
     Ok([open(0)?, open(1)?])
 }
