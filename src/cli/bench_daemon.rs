@@ -12,6 +12,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context as _, bail};
 use clap::Args;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
 use visroad_ipc::{GoalEvent, WireCode as _};
 
 use super::Context;
@@ -100,8 +102,12 @@ pub fn run(ctx: &Context, args: DaemonBenchArgs) -> anyhow::Result<()> {
     let mut goal_ms = Vec::with_capacity(args.goals);
     let progress = bar(args.goals as u64 + 1, "goals", ctx.quiet);
     // The first goal brings the arm near the targets; it is not timed.
+    // Goals arrive at arbitrary moments of the idle polling cycle, as a
+    // client's would, not right after the last one ended.
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seeds.dataset);
     for k in 0..=args.goals {
         let target = &targets[k % 2];
+        std::thread::sleep(Duration::from_secs_f64(rng.random_range(0.2..1.2)));
         let seen = sim.received().len();
         let sent = Instant::now();
         let Some(stream) = client.send_goal(joint_goal(k as u64 + 1, target), &[])? else {
@@ -122,8 +128,15 @@ pub fn run(ctx: &Context, args: DaemonBenchArgs) -> anyhow::Result<()> {
                 _ => {}
             }
         }
-        let first_motion = sim
-            .received()
+        let lines = sim.received();
+        for r in lines.iter().skip(seen).take(8) {
+            tracing::debug!(
+                after_ms = r.at.saturating_duration_since(sent).as_secs_f64() * 1e3,
+                line = %r.line,
+                "goal {k}: the controller received"
+            );
+        }
+        let first_motion = lines
             .into_iter()
             .skip(seen)
             .find(|r| {

@@ -116,6 +116,8 @@ pub struct Control {
     readings: VecDeque<Reading>,
     last_estimate: Option<(Estimate, Instant)>,
     diverged_since: Option<u64>,
+    /// When the last fault or halt happened: readings before it are not fresh.
+    fault_ns: u64,
     next_plan: u64,
     arm_state: ArmState,
     camera_state: CameraState,
@@ -147,6 +149,7 @@ impl Control {
             readings: VecDeque::new(),
             last_estimate: None,
             diverged_since: None,
+            fault_ns: 0,
             next_plan: 1,
             arm_state: ArmState::Idle,
             camera_state: CameraState::Starting,
@@ -328,8 +331,18 @@ impl Control {
         self.active = Some(active);
     }
 
-    /// A `W2` taken now, through the serial thread.
+    /// A fresh position: the latest reading when it was taken after the
+    /// last fault and is younger than `daemon.position_fresh_s` (the serial
+    /// thread reads every `daemon.position_poll_s` while idle), else a `W2`
+    /// taken now.
     async fn fresh_position(&mut self) -> Result<Reading, String> {
+        if let Some(r) = self.readings.back()
+            && r.t_ns > self.fault_ns
+            && Duration::from_nanos(monotonic_ns().saturating_sub(r.t_ns))
+                < self.settings.position_fresh
+        {
+            return Ok(r.clone());
+        }
         let (tx, rx) = oneshot::channel();
         self.links
             .arm
@@ -393,6 +406,7 @@ impl Control {
 
     fn on_halt(&mut self, ticket: Ticket, request_id: u64) {
         let aborted = self.active.is_some();
+        self.fault_ns = monotonic_ns();
         self.links.halt.raise();
         self.stop(AbortReason::Halted);
         let (tx, rx) = oneshot::channel();
@@ -456,6 +470,7 @@ impl Control {
                         self.respond(a.ticket, self.response(GoalEvent::Done, &a), true);
                     }
                     Err(e) => {
+                        self.fault_ns = monotonic_ns();
                         let reason = a.abort.unwrap_or(AbortReason::DriverFault);
                         self.arm_state = if halted && a.abort.is_some() {
                             ArmState::Halted
@@ -471,6 +486,7 @@ impl Control {
                 }
             }
             ArmEvent::Fault(e) => {
+                self.fault_ns = monotonic_ns();
                 self.arm_state = ArmState::Fault;
                 self.last_error = format!("controller: {e}");
                 tracing::error!(error = %e, "controller fault");

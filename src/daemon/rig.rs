@@ -19,7 +19,7 @@ use crate::sim::camera::JointsNow;
 
 /// Frames a camera thread holds for the estimator: few, so a slow
 /// estimator drops frames instead of working on old ones.
-const CAMERA_QUEUE: usize = 2;
+const CAMERA_QUEUE: usize = 1;
 
 /// A driver connected to a controller.
 pub type BoxedArm = Box<dyn Arm + Send>;

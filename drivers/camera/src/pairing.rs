@@ -194,8 +194,13 @@ impl Pairer {
                 self.drop_unmatched(early, gap);
                 continue;
             }
-            if gap > 0 {
-                // The early frame's successor may be nearer to the late frame.
+            // The early frame's successor may be nearer to the late frame, so
+            // waiting for it decides the pair. Under half the tolerance (a
+            // quarter period by default) it cannot be: it would have to follow
+            // the early frame by less than 2 × gap, under half a period, and no
+            // camera delivers faster than its rate. Such pairs are decided at
+            // once, which spares the estimator a frame period of latency.
+            if gap > self.tolerance_ns / 2 {
                 match self.queues[early].get(1) {
                     Some(next) if next.t_ns.abs_diff(tl) < gap => {
                         self.drop_unmatched(early, gap);

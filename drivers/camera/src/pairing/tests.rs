@@ -183,3 +183,21 @@ fn equal_timestamps_pair_without_waiting_for_the_next_frame() {
     drop(paired);
     assert_eq!((a.pulled, b.pulled), (1, 1));
 }
+
+#[test]
+fn close_frames_pair_without_waiting_for_a_successor() {
+    let tol = default_tolerance_ns(30.0);
+    let mut p = Pairer::new(tol, ["cam0".into(), "cam1".into()]);
+    p.push(0, frame(0, 1_000_000_000)).unwrap();
+    p.push(1, frame(0, 1_000_200_000)).unwrap();
+    assert!(p.pop().is_some(), "a 0.2 ms skew pairs at once");
+    // A skew near the tolerance still waits: the next frame may be nearer.
+    p.push(0, frame(1, 2_000_000_000)).unwrap();
+    p.push(1, frame(1, 2_000_000_000 + tol * 3 / 4)).unwrap();
+    assert!(
+        p.pop().is_none(),
+        "decided only once cam0's next frame arrives"
+    );
+    p.push(0, frame(2, 2_000_000_000 + PERIOD_NS)).unwrap();
+    assert!(p.pop().is_some());
+}
