@@ -7,3 +7,4 @@
 
 pub mod health;
 pub mod ipc_server;
+pub mod notify;
