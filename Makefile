@@ -7,16 +7,24 @@ SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO_OUT ?= demo-out
 DEMO_N ?= 600
 APT_PACKAGES := libclang-dev pkg-config
+# make install: PREFIX/DESTDIR as usual; BIN=path installs that binary
+# instead of building the release one (the systemd unit test does this).
+PREFIX ?= /usr
+SYSCONFDIR ?= /etc
+DESTDIR ?=
+BIN ?=
 
-.PHONY: all build demo test deps fmt clippy bench clean
+.PHONY: all build demo test deps fmt clippy bench clean install
 
 all: build
 
-# System packages the V4L2 and iceoryx2 bindings need (bindgen → libclang).
+# System packages the V4L2 and iceoryx2 bindings need (bindgen → libclang),
+# and systemd-analyze for the unit-file test.
 deps:
 	@missing=""; for p in $(APT_PACKAGES); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
 	done; \
+	command -v systemd-analyze >/dev/null || missing="$$missing systemd"; \
 	if [ -n "$$missing" ]; then \
 	  echo "installing:$$missing"; \
 	  $(SUDO) apt-get update -qq && $(SUDO) DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
@@ -30,6 +38,27 @@ build: deps
 
 demo: build
 	./scripts/demo.sh ./target/release/visroad $(DEMO_OUT) $(DEMO_N)
+
+# The binary, the hardened systemd unit, its sysusers.d/tmpfiles.d files and
+# the configuration. An existing /etc/visroad/visroad.toml holds this
+# machine's calibration: it is kept, and the new default lands beside it.
+install: $(if $(BIN),,build)
+	install -Dm0755 $(or $(BIN),target/release/visroad) $(DESTDIR)$(PREFIX)/bin/visroad
+	install -d $(DESTDIR)$(PREFIX)/lib/systemd/system
+	sed 's|/usr/bin/visroad|$(PREFIX)/bin/visroad|; s|file:///usr/share/|file://$(PREFIX)/share/|; s|/etc/visroad/|$(SYSCONFDIR)/visroad/|' \
+	  systemd/visroad.service > $(DESTDIR)$(PREFIX)/lib/systemd/system/visroad.service
+	chmod 0644 $(DESTDIR)$(PREFIX)/lib/systemd/system/visroad.service
+	install -Dm0644 systemd/visroad.conf $(DESTDIR)$(PREFIX)/lib/tmpfiles.d/visroad.conf
+	install -Dm0644 systemd/visroad.sysusers $(DESTDIR)$(PREFIX)/lib/sysusers.d/visroad.conf
+	install -Dm0644 README.md $(DESTDIR)$(PREFIX)/share/doc/visroad/README.md
+	@conf=$(DESTDIR)$(SYSCONFDIR)/visroad/visroad.toml; \
+	if [ -e $$conf ]; then \
+	  install -Dm0644 calibration/sim-a465.toml $$conf.new; \
+	  echo "kept $$conf; the new default is $$conf.new"; \
+	else \
+	  install -Dm0644 calibration/sim-a465.toml $$conf; \
+	fi
+	@[ -n "$(DESTDIR)" ] || echo "next: systemd-sysusers; systemd-tmpfiles --create visroad.conf; systemctl daemon-reload (README: Install (systemd))"
 
 fmt:
 	$(CARGO) fmt --all --check
