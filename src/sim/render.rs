@@ -12,8 +12,9 @@ use super::scene::{StaticView, render_static};
 use crate::config::{ArmConfig, Config, SimConfig};
 use crate::kinematics::{Capsule, forward};
 
-/// Paint brightness per link (base, upper arm, forearm, tool) relative to `sim.arm_albedo`.
-const LINK_TINT: [f32; 4] = [0.82, 1.0, 0.94, 0.55];
+/// Paint brightness per link (base, upper arm, forearm, tool) relative to
+/// `sim.arm_albedo`: off-white links, a greyer base and gripper.
+pub(super) const LINK_TINT: [f32; 4] = [0.82, 1.0, 0.94, 0.7];
 
 /// Both views of one instant, and the arm's silhouettes (0 or 255).
 #[derive(Debug, Clone, PartialEq, Eq)]

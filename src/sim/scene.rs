@@ -2,8 +2,11 @@
 //! obstacle boxes, ray-cast once per camera into an albedo image and a depth
 //! image that every frame reuses.
 //!
-//! The textures are deliberately hard for background subtraction: strong
-//! contrast, and grey levels that span the arm's own.
+//! The scene is a lab with a dark matte backdrop, as the report's setup: the
+//! light grey arm stands out against it, while the panels, their seams,
+//! mottling and the floor's tiles and grain still give background
+//! subtraction texture to model (every background grey lies below 64, the
+//! darkest shade of the arm above 90; `sim.arm_albedo`, `sim.ambient`).
 
 use nalgebra::{Point3, Vector3};
 
@@ -14,7 +17,7 @@ use crate::config::{BoxObstacle, SimConfig};
 const WALL_X: f64 = -1.2;
 const WALL_Y: f64 = 1.2;
 /// What a ray that hits nothing sees.
-const FAR_GREY: f32 = 120.0;
+const FAR_GREY: f32 = 40.0;
 
 /// Background albedo and depth (distance along the unit ray) per pixel.
 pub struct StaticView {
@@ -111,24 +114,27 @@ pub fn ray_box(o: &Point3<f64>, d: &Vector3<f64>, b: &BoxObstacle) -> Option<(f6
     Some((t_near, normal))
 }
 
-/// Floor tiles of 0.25 m in two contrasting greys, with grain.
+/// Dark grey vinyl floor: tiles of 0.25 m in two close shades, with grain.
 fn floor_texture(x: f64, y: f64) -> f32 {
     let tile = ((x / 0.25).floor() as i64 + (y / 0.25).floor() as i64).rem_euclid(2);
-    let base = if tile == 0 { 70.0 } else { 175.0 };
-    (base + 18.0 * value_noise(x * 12.0, y * 12.0, 5)) as f32
+    let base = if tile == 0 { 40.0 } else { 54.0 };
+    (base + 6.0 * value_noise(x * 12.0, y * 12.0, 5)) as f32
 }
 
-/// Walls: blotches from dark to near-white (spanning the arm's grey levels)
-/// and a few light panels of the arm's own brightness.
+/// Walls: a dark matte backdrop of 0.45 x 0.35 m panels, each its own
+/// shade, mottled, with darker seams between them.
 fn wall_texture(s: f64, z: f64, seed: u64) -> f32 {
-    let n =
-        0.6 * value_noise(s * 2.5, z * 2.5, seed) + 0.4 * value_noise(s * 7.0, z * 7.0, seed + 1);
-    let mut g = 130.0 + 95.0 * (2.2 * n).tanh();
-    let panel = ((s / 0.45).floor() as i64 * 3 + (z / 0.35).floor() as i64).rem_euclid(5) == 0;
-    if panel {
-        g = 200.0 + 10.0 * value_noise(s * 20.0, z * 20.0, seed + 2);
+    const PANEL: (f64, f64) = (0.45, 0.35);
+    const SEAM_M: f64 = 0.012;
+    let (ps, pz) = ((s / PANEL.0).floor(), (z / PANEL.1).floor());
+    let (fs, fz) = (s - ps * PANEL.0, z - pz * PANEL.1);
+    if fs.min(PANEL.0 - fs) < SEAM_M || fz.min(PANEL.1 - fz) < SEAM_M {
+        return 22.0;
     }
-    g.clamp(0.0, 255.0) as f32
+    let shade = 40.0 + 7.0 * lattice(ps as i64, pz as i64, seed + 2);
+    let mottle =
+        6.0 * value_noise(s * 6.0, z * 6.0, seed) + 3.0 * value_noise(s * 25.0, z * 25.0, seed + 1);
+    (shade + mottle) as f32
 }
 
 /// Smooth lattice noise in [-1, 1].
@@ -172,13 +178,32 @@ mod tests {
     }
 
     #[test]
-    fn textures_have_strong_contrast() {
-        let samples: Vec<f32> = (0..400)
-            .map(|i| wall_texture(i as f64 * 0.013, (i % 37) as f64 * 0.05, 11))
+    fn backdrop_is_textured_and_darker_than_the_arm() {
+        let walls: Vec<f32> = (0..4000)
+            .flat_map(|i| {
+                let (s, z) = (i as f64 * 0.0013, (i % 97) as f64 * 0.011);
+                [wall_texture(s, z, 11), wall_texture(s, z, 23)]
+            })
             .collect();
-        let lo = samples.iter().cloned().fold(f32::MAX, f32::min);
-        let hi = samples.iter().cloned().fold(f32::MIN, f32::max);
-        assert!(hi - lo > 120.0, "wall contrast {lo}..{hi}");
-        assert!((floor_texture(0.1, 0.1) - floor_texture(0.35, 0.1)).abs() > 60.0);
+        let floor: Vec<f32> = (0..4000)
+            .map(|i| floor_texture(i as f64 * 0.0011 - 2.0, (i % 89) as f64 * 0.02 - 1.0))
+            .collect();
+        let lo = walls.iter().chain(&floor).cloned().fold(f32::MAX, f32::min);
+        let hi = walls.iter().chain(&floor).cloned().fold(f32::MIN, f32::max);
+        // Texture to model: seams, panel shades and tiles span 20+ levels.
+        assert!(hi - lo > 30.0, "background range {lo}..{hi}");
+        assert!(hi < 64.0, "brightest background grey {hi}");
+        // The darkest arm shade (least lit, darkest link) clears it by a
+        // margin above ViBe's R = 20 plus noise.
+        let cfg = crate::config::Config::embedded().unwrap();
+        let tint = super::super::render::LINK_TINT
+            .iter()
+            .fold(f32::MAX, |a, &t| a.min(t)) as f64;
+        let darkest = cfg.sim.arm_albedo * cfg.sim.ambient * tint;
+        assert!(
+            darkest - hi as f64 > 25.0,
+            "arm {darkest} vs background {hi}"
+        );
+        assert!((floor_texture(0.1, 0.1) - floor_texture(0.35, 0.1)).abs() > 6.0);
     }
 }
