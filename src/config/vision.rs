@@ -65,6 +65,9 @@ pub struct VibeConfig {
     /// Time subsampling factor (φ): a background pixel updates its own model
     /// and, independently, a neighbour's with probability 1/φ each.
     pub subsampling: u32,
+    /// Whether background pixels also update a random 8-neighbour's model
+    /// (the paper's spatial propagation; off: only their own model).
+    pub propagation: bool,
 }
 
 /// `[vision.gaussian]`: running Gaussian per pixel.
@@ -177,8 +180,14 @@ mod tests {
         let v = Config::embedded().unwrap().vision;
         let p = v.vibe;
         assert_eq!(
-            (p.samples, p.radius, p.min_matches, p.subsampling),
-            (20, 20, 2, 16)
+            (
+                p.samples,
+                p.radius,
+                p.min_matches,
+                p.subsampling,
+                p.propagation
+            ),
+            (20, 20, 2, 16, true)
         );
         assert_eq!((v.downscale, v.projection_dims), ([220, 165], [7175, 7175]));
         assert_eq!(v.density(36_300), 1.0 / 36_300f64.sqrt());
@@ -214,7 +223,7 @@ mod tests {
         let msg = with("subtractor = \"vibe\"", "subtractor = \"mog2\"");
         assert!(msg.contains("mog2"), "{msg}");
         let msg = with(
-            "post_filter = [\"close3\", \"fill_holes\"]",
+            "post_filter = [\"open3\", \"close3\", \"fill_holes\"]",
             "post_filter = [\"blur\"]",
         );
         assert!(msg.contains("blur"), "{msg}");

@@ -54,12 +54,14 @@ fn frontend(f: &Fixture) -> Frontend {
     Frontend::new(&f.cfg, Some([&f.plates[0], &f.plates[1]])).unwrap()
 }
 
-#[test]
-fn vibe_silhouettes_reach_the_measured_iou_and_stay_under_the_camouflage_bound() {
-    let f = &*SEQUENCE;
-    let mut fe = frontend(f);
-    let radius = f.cfg.vision.vibe.radius as i32;
-    let n = 120;
+/// Mean IoU of `cfg`'s subtractor against the ground truth over frames
+/// WARMUP..n, and the camouflage bound: the best any per-pixel test
+/// |x - b| >= R can do, with b this frame's own arm-free render (same noise
+/// and drift), so that only arm pixels closer than R to the background are
+/// lost.
+fn iou_and_bound(f: &Fixture, cfg: &Config, n: usize) -> ([f64; 2], [f64; 2]) {
+    let mut fe = Frontend::new(cfg, Some([&f.plates[0], &f.plates[1]])).unwrap();
+    let radius = cfg.vision.vibe.radius as i32;
     let (mut got, mut bound) = ([0.0; 2], [0.0; 2]);
     for (k, p) in f.pairs[..n].iter().enumerate() {
         fe.features([&p.frames[0], &p.frames[1]]).unwrap();
@@ -68,9 +70,6 @@ fn vibe_silhouettes_reach_the_measured_iou_and_stay_under_the_camouflage_bound()
         }
         for c in 0..2 {
             got[c] += iou(fe.last_masks()[c], &p.masks[c]);
-            // The best any per-pixel test |x - b| >= R can do: b is this
-            // frame's own arm-free render (same noise and drift), so only
-            // arm pixels closer than R to the background are lost.
             let plate = f.renderer.background(c, k as u64);
             let oracle: Vec<u8> = p.frames[c]
                 .pixels()
@@ -89,21 +88,39 @@ fn vibe_silhouettes_reach_the_measured_iou_and_stay_under_the_camouflage_bound()
         }
     }
     let scored = (n - WARMUP) as f64;
-    let (got, bound) = (got.map(|s| s / scored), bound.map(|s| s / scored));
-    eprintln!(
-        "IoU after {WARMUP} warm-up frames: {got:?}; camouflage bound at R = {radius}: {bound:?}"
-    );
+    (got.map(|s| s / scored), bound.map(|s| s / scored))
+}
+
+#[test]
+fn vibe_silhouettes_match_the_ground_truth() {
+    let f = &*SEQUENCE;
+    let (got, bound) = iou_and_bound(f, &f.cfg, FRAMES);
+    eprintln!("ViBe IoU after {WARMUP} warm-up frames: {got:?}; camouflage bound: {bound:?}");
     for c in 0..2 {
-        // Measured: 0.79 / 0.77 (cam0 / cam1) on this sequence, bound 0.85 / 0.83.
-        assert!(got[c] >= 0.72, "camera {c}: IoU {:.4}", got[c]);
+        // Measured: 0.99993 / 0.99989 (cam0 / cam1) on these 200 frames,
+        // 0.9999 / 0.9999 over 1000 (README); the issue asks for 0.95.
+        assert!(got[c] >= 0.995, "camera {c}: IoU {:.4}", got[c]);
         assert!(
             got[c] <= bound[c] + 0.02,
             "camera {c}: {:.4} above the bound {:.4}",
             got[c],
             bound[c]
         );
-        // Why the issue's 0.95 is out of reach at the paper's R = 20 here.
-        assert!(bound[c] < 0.95, "camera {c}: bound {:.4}", bound[c]);
+        // The scene does not hide the arm from a per-pixel test.
+        assert!(bound[c] > 0.99, "camera {c}: bound {:.4}", bound[c]);
+    }
+}
+
+#[test]
+fn running_gaussian_silhouettes_match_the_ground_truth() {
+    let f = &*SEQUENCE;
+    let mut cfg = f.cfg.clone();
+    cfg.vision.subtractor = crate::config::SubtractorKind::Gaussian;
+    let (got, _) = iou_and_bound(f, &cfg, 120);
+    eprintln!("running Gaussian IoU after {WARMUP} warm-up frames: {got:?}");
+    for (c, v) in got.iter().enumerate() {
+        // Measured: 0.99992 / 0.99990 (cam0 / cam1).
+        assert!(*v >= 0.995, "camera {c}: IoU {v:.4}");
     }
 }
 

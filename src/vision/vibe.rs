@@ -62,6 +62,7 @@ pub struct Vibe {
     /// A sample matches when |x - s| <= this (R - 1, so R = 256 fits a byte).
     max_distance: u8,
     min_matches: u8,
+    propagation: bool,
     /// Gaps between update events, indexed by 16 random bits: the inverse
     /// CDF of the geometric distribution with p = 1/φ at bin centres.
     gaps: Vec<u16>,
@@ -83,6 +84,7 @@ impl Vibe {
             samples,
             max_distance: (params.radius - 1) as u8,
             min_matches: params.min_matches as u8,
+            propagation: params.propagation,
             gaps: gap_table(params.subsampling),
             rng,
         };
@@ -169,10 +171,13 @@ impl Vibe {
 
     /// The conservative update from the raw segmentation: each background
     /// pixel replaces one of its own samples (prob. 1/φ) and, independently,
-    /// one sample of a random 8-neighbour (prob. 1/φ) with its value.
+    /// one sample of a random 8-neighbour (prob. 1/φ) with its value,
+    /// unless propagation is off.
     fn update(&mut self, frame: &[u8], mask: &[u8]) {
         self.update_pass::<false>(frame, mask);
-        self.update_pass::<true>(frame, mask);
+        if self.propagation {
+            self.update_pass::<true>(frame, mask);
+        }
     }
 
     /// One stream of update events, into the pixel's own model or into a
@@ -307,6 +312,7 @@ mod tests {
             radius: 20,
             min_matches: 2,
             subsampling: 16,
+            propagation: true,
         }
     }
 
@@ -413,6 +419,19 @@ mod tests {
         let expected = 2.0 * 20_000.0 / 16.0;
         assert!(
             (changed - expected).abs() < 0.06 * expected,
+            "{changed} vs {expected}"
+        );
+        // Without propagation only the pixel's own event remains.
+        let no_prop = VibeConfig {
+            propagation: false,
+            ..params()
+        };
+        let mut v = Vibe::new(&no_prop, &bg, Xoshiro256PlusPlus::seed_from_u64(2));
+        v.apply(&frame, &mut mask).unwrap();
+        let changed = v.model.iter().filter(|&&s| s == 60).count() as f64;
+        let expected = 20_000.0 / 16.0;
+        assert!(
+            (changed - expected).abs() < 0.08 * expected,
             "{changed} vs {expected}"
         );
         // The first frame's samples come from the frame itself.
