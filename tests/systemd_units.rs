@@ -105,7 +105,6 @@ fn make_install_lays_out_the_tree() {
 
 /// The unit's ExecStart= is a command line the installed binary accepts.
 #[test]
-#[ignore = "needs `visroad daemon` (lead's daemon_cmd): un-ignore on merge"]
 fn exec_start_parses() {
     let root = installed_tree();
     let unit = std::fs::read_to_string(root.path().join(UNIT)).unwrap();
