@@ -19,7 +19,9 @@ use visroad::daemon::run::{Daemon, Signals, load_model};
 use visroad::dataset::Dataset;
 use visroad::sim::Renderer;
 use visroad_crs::sim::{Fault, Trigger};
-use visroad_ipc::{AbortReason, GoalEvent, GoalResponse, ImageDesc, PixelCode, RejectReason};
+use visroad_ipc::{
+    AbortReason, GoalEvent, GoalResponse, ImageDesc, PixelCode, RejectReason, WireCode,
+};
 
 fn visroad(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_visroad"))
@@ -144,8 +146,9 @@ fn an_image_goal_is_reached_within_two_degrees() {
         .expect("a daemon");
     let rs = follow(&stream);
     let ev = events(&rs);
+    let why = AbortReason::describe(rs.last().unwrap().reason);
     assert_eq!(ev.first(), Some(&GoalEvent::Accepted), "{ev:?}");
-    assert_eq!(ev.last(), Some(&GoalEvent::Done), "{ev:?}");
+    assert_eq!(ev.last(), Some(&GoalEvent::Done), "{ev:?} ({why})");
     assert!(ev.contains(&GoalEvent::Progress), "{ev:?}");
     let truth = learned(&cfg, &daemon.sim().unwrap().joints_deg());
     for (j, (t, g)) in truth.iter().zip(&goal).enumerate() {
