@@ -11,8 +11,9 @@ bin=${1:?visroad binary}
 out=${2:?output folder}
 n=${3:-600}
 reducer=pca
-# Goals (waist,shoulder,elbow in degrees) inside the synthesized sequence's range.
-goals=("20,-10,-30" "-15,5,-45" "5,-20,-20" "-30,0,-35")
+# Goals: midway between consecutive samples of the synthesized sequence, so
+# inside what the model has seen but never a training configuration.
+goal_rows=(101 251 401 521)
 started=$(date +%s)
 mkdir -p "$out"
 # A domain of its own, so the demo never talks to another daemon.
@@ -38,6 +39,12 @@ for _ in $(seq 100); do
 done
 
 echo "== 4. send goal image pairs rendered at known configurations"
+goals=()
+for r in "${goal_rows[@]}"; do
+    goals+=("$(awk -F, -v r="$r" 'NR == r + 1 { for (i = 2; i <= NF; i++) a[i] = $i }
+        NR == r + 2 { s = ""; for (i = 2; i <= NF; i++) s = s sprintf("%s%.3f", (i > 2 ? "," : ""), (a[i] + $i) / 2); print s }' \
+        "$out/dataset/joints.csv")")
+done
 field() { sed -n "s/.*\"$1\":\[\([^]]*\)\].*/\1/p" | tail -n 1; }
 printf '\n%-18s %-26s %-24s %5s %-24s %8s\n' "true goal (deg)" "estimated (deg)" "± σ (deg)" "wps" "arm at Done (deg)" "max err"
 for g in "${goals[@]}"; do

@@ -1,17 +1,13 @@
 //! `visroad dataset synth` and `visroad sim render` through the binary:
 //! layouts, limits, byte-identical reruns, and exit codes on bad configs.
 
+mod common;
+
+use common::visroad;
+
 use std::path::Path;
-use std::process::{Command, Output};
 
 use visroad::config::Config;
-
-fn visroad(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_visroad"))
-        .args(args)
-        .output()
-        .expect("run visroad")
-}
 
 fn files(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)

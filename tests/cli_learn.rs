@@ -3,24 +3,11 @@
 //! clear exit-2 error for a corrupt model and for a dataset whose number of
 //! learned joints differs from the model's.
 
+mod common;
+
+use common::{ok, visroad};
+
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn visroad(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_visroad"))
-        .args(args)
-        .output()
-        .expect("run visroad")
-}
-
-fn ok(o: &Output) -> String {
-    assert!(
-        o.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 fn synth(dir: &Path, n: &str, config: Option<&Path>) {
     let mut args = vec!["-q"];

@@ -3,8 +3,11 @@
 //! waypoint limits and steps, obstacles from masks and from frames, plots,
 //! and refusals with exit code 2.
 
+mod common;
+
+use common::{ok, visroad};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::sync::OnceLock;
 
 use visroad::config::Config;
@@ -15,18 +18,6 @@ use visroad::learn::Model;
 use visroad::plan::simulated::{WORKSPACE_BOX, obstacle_silhouettes};
 use visroad::plan::{ROADMAP_TAG, Roadmap};
 use visroad_camera::GrayImage;
-
-fn visroad(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_visroad"))
-        .args(args)
-        .output()
-        .expect("run visroad")
-}
-
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// A model trained on 300 simulated pairs, shared by the tests.
 fn model() -> &'static (tempfile::TempDir, PathBuf) {

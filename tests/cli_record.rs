@@ -2,15 +2,12 @@
 //! binary: device errors name the device and exit 2, and a synthesized
 //! dataset survives import → export byte for byte in frames and labels.
 
-use std::path::Path;
-use std::process::{Command, Output};
+mod common;
 
-fn visroad(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_visroad"))
-        .args(args)
-        .output()
-        .expect("run visroad")
-}
+use common::visroad;
+
+use std::path::Path;
+use std::process::Output;
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

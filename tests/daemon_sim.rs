@@ -4,8 +4,12 @@
 //! One daemon runs at a time (the machine renders, estimates and paces the
 //! serial line for it in real time).
 
+mod common;
+
+use common::{ok, visroad};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::{Mutex, MutexGuard, OnceLock};
 use std::time::{Duration, Instant};
 
@@ -18,22 +22,10 @@ use visroad::daemon::rig::Rig;
 use visroad::daemon::run::{Daemon, Signals, load_model};
 use visroad::dataset::Dataset;
 use visroad::sim::Renderer;
-use visroad_crs::sim::{Fault, Trigger};
+use visroad_crs::sim::{Fault, SimHandle, Trigger};
 use visroad_ipc::{
     AbortReason, GoalEvent, GoalResponse, ImageDesc, PixelCode, RejectReason, WireCode,
 };
-
-fn visroad(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_visroad"))
-        .args(args)
-        .output()
-        .expect("run visroad")
-}
-
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
 
 /// A model trained on a simulated sequence, shared by the tests.
 fn model() -> &'static (tempfile::TempDir, PathBuf) {
@@ -84,6 +76,14 @@ fn config(tag: &str) -> (Config, String) {
         Config::from_toml(&text, ConfigSource::Embedded).unwrap(),
         text,
     )
+}
+
+/// `text` as a config file the binary's `--config` can read.
+fn config_file(text: &str) -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("visroad.toml");
+    std::fs::write(&path, text).unwrap();
+    (tmp, path)
 }
 
 fn start(cfg: &Config) -> Daemon {
@@ -198,6 +198,16 @@ fn bad_goals_are_rejected_with_their_codes() {
     assert_eq!(reason(&follow(&s)), RejectReason::BadRequest);
 }
 
+/// Returns once the simulated arm has left where it stands.
+fn wait_until_moving(sim: &SimHandle) {
+    let start = sim.joints_deg();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while sim.joints_deg() == start {
+        assert!(Instant::now() < deadline, "the arm never moved");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// A joint goal far from the start, so the arm moves for a while.
 fn far_goal(cfg: &Config, daemon: &Daemon) -> Vec<f64> {
     let at = learned(cfg, &daemon.sim().unwrap().joints_deg());
@@ -251,9 +261,7 @@ fn controller_silence_mid_path_halts_and_aborts_with_driver_fault() {
 fn visroad_halt_stops_a_moving_arm() {
     let _one = serial();
     let (cfg, text) = config("halt");
-    let tmp = tempfile::tempdir().unwrap();
-    let cfg_path = tmp.path().join("visroad.toml");
-    std::fs::write(&cfg_path, text).unwrap();
+    let (_tmp, cfg_path) = config_file(&text);
     let daemon = start(&cfg);
     let sim = daemon.sim().unwrap().clone();
     let goal = far_goal(&cfg, &daemon);
@@ -264,13 +272,7 @@ fn visroad_halt_stops_a_moving_arm() {
         .unwrap();
     let accepted = s.next(Duration::from_secs(30)).unwrap().unwrap();
     assert_eq!(GoalEvent::try_from(accepted.event), Ok(GoalEvent::Accepted));
-    // Wait until the arm is under way.
-    let start_q = sim.joints_deg();
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while sim.joints_deg() == start_q {
-        assert!(Instant::now() < deadline, "the arm never moved");
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_until_moving(&sim);
     let out = ok(&visroad(&["--config", cfg_path.to_str().unwrap(), "halt"]));
     assert!(out.contains("halted"), "{out}");
     let rs = follow(&s);
@@ -310,9 +312,7 @@ fn visroad_halt_stops_a_moving_arm() {
 fn a_client_killed_mid_request_does_not_stall_the_daemon() {
     let _one = serial();
     let (cfg, text) = config("kill");
-    let tmp = tempfile::tempdir().unwrap();
-    let cfg_path = tmp.path().join("visroad.toml");
-    std::fs::write(&cfg_path, text).unwrap();
+    let (_tmp, cfg_path) = config_file(&text);
     let daemon = start(&cfg);
     let sim = daemon.sim().unwrap().clone();
     let goal = far_goal(&cfg, &daemon);
@@ -334,15 +334,7 @@ fn a_client_killed_mid_request_does_not_stall_the_daemon() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let start_q = sim.joints_deg();
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while sim.joints_deg() == start_q {
-        assert!(
-            Instant::now() < deadline,
-            "the child's goal never moved the arm"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_until_moving(&sim);
     child.kill().unwrap();
     child.wait().unwrap();
     // The daemon takes the next goal at once (preempting the orphaned one).
