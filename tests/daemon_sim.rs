@@ -18,6 +18,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use visroad::config::{Config, ConfigSource, DEFAULT_TOML};
 use visroad::daemon::client::{GoalStream, IpcClient, image_goal, joint_goal};
 use visroad::daemon::notify::Notifier;
+use visroad::daemon::recorder::Recording;
 use visroad::daemon::rig::Rig;
 use visroad::daemon::run::{Daemon, Signals, load_model};
 use visroad::dataset::Dataset;
@@ -88,8 +89,16 @@ fn config_file(text: &str) -> (tempfile::TempDir, PathBuf) {
 
 fn start(cfg: &Config) -> Daemon {
     let planning = load_model(&model().1).unwrap();
-    let rig = Rig::sim(cfg).unwrap();
-    Daemon::start(cfg, planning, rig, Notifier::from_env(), Signals::Ignore).unwrap()
+    let rig = Rig::sim(cfg, None).unwrap();
+    Daemon::start(
+        cfg,
+        planning,
+        rig,
+        Notifier::from_env(),
+        Signals::Ignore,
+        None,
+    )
+    .unwrap()
 }
 
 fn learned(cfg: &Config, q: &[f64]) -> Vec<f64> {
@@ -433,4 +442,44 @@ fn a_dry_run_gives_a_byte_identical_log() {
         count("\"divergence_deg\"") > 0,
         "divergence from the commanded arm logged"
     );
+}
+
+#[test]
+fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
+    let _one = serial();
+    let (cfg, text) = config("record");
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("session.mcap");
+    let recording = Recording::create(&path, &cfg, &text, "sim", cfg.sim.fps, false).unwrap();
+    let rig = Rig::sim(&cfg, Some(recording.recorder())).unwrap();
+    let planning = load_model(&model().1).unwrap();
+    let daemon = Daemon::start(
+        &cfg,
+        planning,
+        rig,
+        Notifier::from_env(),
+        Signals::Ignore,
+        Some(recording),
+    )
+    .unwrap();
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let goal = unseen_configuration(&cfg, 5);
+    let s = client.send_goal(joint_goal(6, &goal), &[]).unwrap().unwrap();
+    assert_eq!(events(&follow(&s)).last(), Some(&GoalEvent::Done));
+    daemon.shutdown();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut topics = std::collections::BTreeMap::<String, usize>::new();
+    let mut serial = String::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        *topics.entry(m.channel.topic.clone()).or_default() += 1;
+        if m.channel.topic == "/serial" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            serial.push_str(v["text"].as_str().unwrap());
+        }
+    }
+    let n = |t: &str| topics.get(t).copied().unwrap_or(0);
+    assert!(n("/cam0/image") > 10 && n("/cam1/image") > 10, "{topics:?}");
+    assert!(n("/estimate") > 10, "{topics:?}");
+    assert!(serial.contains("POINT") && serial.contains("W2"), "{serial}");
 }

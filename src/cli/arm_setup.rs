@@ -9,7 +9,7 @@ use anyhow::Context as _;
 use visroad_crs::aci::Variant;
 use visroad_crs::serialport::SerialPort as _;
 use visroad_crs::sim::{EstopOutput, PromptMode, SimController, SimSettings, WorldFn};
-use visroad_crs::transport::{FlowControl, Parity, StopBits};
+use visroad_crs::transport::{FlowControl, Parity, StopBits, Transport};
 use visroad_crs::{
     AciMode, ArmModel, Completion, Coupling, CrsArm, DeadlineModel, DriverSettings, JointSpec,
     LineSettings, Percent, PulseTable, SerialTransport,
@@ -152,9 +152,17 @@ pub fn sim_settings(cfg: &Config) -> anyhow::Result<SimSettings> {
 
 /// The driver on the controller at `serial.port` (after any `--port`).
 pub fn open_arm(cfg: &Config) -> anyhow::Result<CrsArm<SerialTransport>> {
+    open_arm_with(cfg, |t| t)
+}
+
+/// [`open_arm`] over `wrap` of the port (e.g. a recording tap).
+pub fn open_arm_with<T: Transport>(
+    cfg: &Config,
+    wrap: impl FnOnce(SerialTransport) -> T,
+) -> anyhow::Result<CrsArm<T>> {
     let transport = SerialTransport::open(&line_settings(cfg, &cfg.serial.port))?;
     Ok(CrsArm::new(
-        transport,
+        wrap(transport),
         arm_model(cfg)?,
         driver_settings(cfg),
     ))
@@ -164,6 +172,14 @@ pub fn open_arm(cfg: &Config) -> anyhow::Result<CrsArm<SerialTransport>> {
 /// homed and powered (ready to move); it runs as long as the returned
 /// controller lives.
 pub fn sim_arm(cfg: &Config) -> anyhow::Result<(CrsArm<SerialTransport>, SimController)> {
+    sim_arm_with(cfg, |t| t)
+}
+
+/// [`sim_arm`] over `wrap` of the pseudo-terminal (e.g. a recording tap).
+pub fn sim_arm_with<T: Transport>(
+    cfg: &Config,
+    wrap: impl FnOnce(SerialTransport) -> T,
+) -> anyhow::Result<(CrsArm<T>, SimController)> {
     let mut sim = sim_settings(cfg)?;
     sim.start_homed = true;
     sim.start_limp = false;
@@ -174,7 +190,7 @@ pub fn sim_arm(cfg: &Config) -> anyhow::Result<(CrsArm<SerialTransport>, SimCont
         "in-process simulated controller"
     );
     let transport = SerialTransport::from_port(slave, line_settings(cfg, "").write_timeout);
-    let arm = CrsArm::new(transport, arm_model(cfg)?, driver_settings(cfg));
+    let arm = CrsArm::new(wrap(transport), arm_model(cfg)?, driver_settings(cfg));
     Ok((arm, controller))
 }
 

@@ -74,9 +74,10 @@ pub fn run(ctx: &Context, args: DaemonBenchArgs) -> anyhow::Result<()> {
     let daemon = Daemon::start(
         &cfg,
         planning,
-        Rig::sim(&cfg)?,
+        Rig::sim(&cfg, None)?,
         Notifier::from_env(),
         Signals::Ignore,
+        None,
     )?;
     let sim = daemon.sim().expect("sim mode").clone();
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix)?;

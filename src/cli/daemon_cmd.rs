@@ -13,6 +13,7 @@ use super::Context;
 use super::devices::DeviceArgs;
 use crate::daemon::dry_run::{self, DryRunOptions};
 use crate::daemon::notify::Notifier;
+use crate::daemon::recorder::Recording;
 use crate::daemon::rig::Rig;
 use crate::daemon::run::{Daemon, Signals, load_model};
 
@@ -42,6 +43,12 @@ pub struct DaemonArgs {
     /// The dry run's log (JSON lines).
     #[arg(long, value_name = "LOG", requires = "dry_run")]
     out: Option<PathBuf>,
+    /// Record the cameras, every estimate and the serial traffic to MCAP.
+    #[arg(long, value_name = "REC.mcap", conflicts_with = "dry_run")]
+    record: Option<PathBuf>,
+    /// Replace an existing --record file.
+    #[arg(long, requires = "record")]
+    force: bool,
     #[command(flatten)]
     devices: DeviceArgs,
 }
@@ -63,13 +70,31 @@ pub fn run(ctx: &Context, args: DaemonArgs) -> anyhow::Result<()> {
         println!("{summary}");
         return Ok(());
     }
-    let rig = if args.sim {
-        Rig::sim(&cfg)?
+    let (source, fps) = if args.sim {
+        ("sim", cfg.sim.fps)
     } else {
-        Rig::live(&cfg)?
+        ("v4l2", cfg.capture.fps)
     };
-    let daemon = Daemon::start(&cfg, planning, rig, Notifier::from_env(), Signals::Handle)
-        .context("starting the daemon")?;
+    let recording = args
+        .record
+        .as_ref()
+        .map(|p| Recording::create(p, &cfg, &ctx.config_text, source, fps, args.force))
+        .transpose()?;
+    let recorder = recording.as_ref().map(Recording::recorder);
+    let rig = if args.sim {
+        Rig::sim(&cfg, recorder)?
+    } else {
+        Rig::live(&cfg, recorder)?
+    };
+    let daemon = Daemon::start(
+        &cfg,
+        planning,
+        rig,
+        Notifier::from_env(),
+        Signals::Handle,
+        recording,
+    )
+    .context("starting the daemon")?;
     eprintln!(
         "visroad daemon running (model {}, IPC domain `{}`); SIGTERM or Ctrl-C stops it",
         model_path.display(),

@@ -17,6 +17,7 @@ use visroad_ipc::{EstimateMsg, MAX_JOINTS};
 
 use super::health::Heartbeat;
 use super::ipc_server::ToIpc;
+use super::recorder::{RecordItem, Recorder};
 use crate::config::Config;
 use crate::learn::{Method, Model, Prediction};
 use crate::vision::{Frontend, to_gray};
@@ -124,6 +125,7 @@ pub fn run(
     tolerance_ns: u64,
     to_control: mpsc::Sender<EstimatorEvent>,
     to_ipc: SyncSender<ToIpc>,
+    recorder: Option<Recorder>,
     stop: Arc<AtomicBool>,
     heartbeat: Heartbeat,
 ) {
@@ -140,7 +142,16 @@ pub fn run(
             Ok(None) => return lost("a camera ended its stream".into()),
             Err(e) => return lost(e.to_string()),
         };
-        match estimator.estimate(&pair) {
+        let estimated = estimator.estimate(&pair);
+        if let Some(r) = &recorder {
+            let [f0, f1] = pair.frames;
+            r.record(RecordItem::Frame { cam: 0, frame: f0 });
+            r.record(RecordItem::Frame { cam: 1, frame: f1 });
+            if let Ok(e) = &estimated {
+                r.record(RecordItem::Estimate(e.clone()));
+            }
+        }
+        match estimated {
             Ok(e) => {
                 let _ = to_ipc.try_send(ToIpc::Estimate(e.to_msg()));
                 // The control plane wants the newest; a full queue drops this one.

@@ -16,6 +16,7 @@ pub mod goal_input;
 pub mod health;
 pub mod ipc_server;
 pub mod notify;
+pub mod recorder;
 pub mod rig;
 pub mod run;
 pub mod serial;

@@ -9,9 +9,11 @@ use std::sync::Arc;
 use anyhow::Context as _;
 use visroad_camera::FrameSource;
 use visroad_crs::sim::{SimController, SimHandle};
+use visroad_crs::transport::Transport;
 use visroad_crs::{Arm, CrsArm, SerialTransport, State};
 use visroad_ipc::Mode;
 
+use super::recorder::{Recorder, Tap};
 use crate::cli::arm_setup;
 use crate::config::Config;
 use crate::record::live::{open_cameras, sim_cameras};
@@ -44,38 +46,47 @@ pub struct Rig {
 }
 
 impl Rig {
-    /// The simulated controller and cameras.
-    pub fn sim(cfg: &Config) -> anyhow::Result<Self> {
-        let (controller, arm) = sim_arm(cfg)?;
+    /// The simulated controller and cameras; with `recorder`, the serial
+    /// traffic is recorded.
+    pub fn sim(cfg: &Config, recorder: Option<Recorder>) -> anyhow::Result<Self> {
+        let (arm, controller): (BoxedArm, SimController) = match recorder {
+            None => {
+                let (controller, arm) = sim_arm(cfg)?;
+                (Box::new(arm), controller)
+            }
+            Some(r) => {
+                let (mut arm, controller) = arm_setup::sim_arm_with(cfg, |t| Tap::new(t, r))?;
+                arm.connect()
+                    .context("connecting to the simulated controller")?;
+                (Box::new(arm), controller)
+            }
+        };
         let handle = controller.handle();
         let joints: JointsNow = Arc::new(move || handle.joints_deg());
         let [c0, c1] = sim_cameras(cfg, joints, CAMERA_QUEUE)?;
         Ok(Self {
             mode: Mode::Sim,
-            arm: Box::new(arm),
+            arm,
             cameras: [Box::new(c0), Box::new(c1)],
             fps: cfg.sim.fps,
             sim: Some(controller),
         })
     }
 
-    /// The configured serial port and cameras.
-    pub fn live(cfg: &Config) -> anyhow::Result<Self> {
-        let mut arm = arm_setup::open_arm(cfg)?;
-        let info = arm
-            .connect()
-            .with_context(|| format!("connecting to the controller on {}", cfg.serial.port))?;
-        if info.state != State::Idle {
-            anyhow::bail!(
-                "the controller on {} is {:?}: home the arm first (`visroad arm home`)",
-                cfg.serial.port,
-                info.state
-            );
-        }
+    /// The configured serial port and cameras; with `recorder`, the serial
+    /// traffic is recorded.
+    pub fn live(cfg: &Config, recorder: Option<Recorder>) -> anyhow::Result<Self> {
+        let arm: BoxedArm = match recorder {
+            None => Box::new(connect_live(cfg, arm_setup::open_arm(cfg)?)?),
+            Some(r) => Box::new(connect_live(
+                cfg,
+                arm_setup::open_arm_with(cfg, |t| Tap::new(t, r))?,
+            )?),
+        };
         let [c0, c1] = open_cameras(cfg)?;
         Ok(Self {
             mode: Mode::Live,
-            arm: Box::new(arm),
+            arm,
             cameras: [Box::new(c0), Box::new(c1)],
             fps: cfg.capture.fps,
             sim: None,
@@ -86,4 +97,19 @@ impl Rig {
     pub fn sim_handle(&self) -> Option<SimHandle> {
         self.sim.as_ref().map(SimController::handle)
     }
+}
+
+/// Connects to a real controller, which must be homed and powered.
+fn connect_live<T: Transport>(cfg: &Config, mut arm: CrsArm<T>) -> anyhow::Result<CrsArm<T>> {
+    let info = arm
+        .connect()
+        .with_context(|| format!("connecting to the controller on {}", cfg.serial.port))?;
+    if info.state != State::Idle {
+        anyhow::bail!(
+            "the controller on {} is {:?}: home the arm first (`visroad arm home`)",
+            cfg.serial.port,
+            info.state
+        );
+    }
+    Ok(arm)
 }

@@ -20,6 +20,7 @@ use super::estimator::{self, Estimator};
 use super::health::Health;
 use super::ipc_server::{self, IpcSettings};
 use super::notify::Notifier;
+use super::recorder::Recording;
 use super::rig::Rig;
 use super::serial::{self, SerialSettings};
 use crate::cli::plan_setup::{Planning, execution_model, load};
@@ -48,6 +49,7 @@ pub struct Daemon {
     sim: Option<SimHandle>,
     /// Kept alive as long as the daemon: the simulated controller's thread.
     _rig_sim: Option<visroad_crs::sim::SimController>,
+    recorder: Option<JoinHandle<()>>,
 }
 
 /// A model file loaded for the daemon: model, stored configuration, roadmap.
@@ -63,6 +65,7 @@ impl Daemon {
         rig: Rig,
         notifier: Notifier,
         signals: Signals,
+        recording: Option<Recording>,
     ) -> anyhow::Result<Self> {
         let planning = Arc::new(planning);
         let model_cfg = &planning.model_cfg;
@@ -126,9 +129,23 @@ impl Daemon {
         let s = stop.clone();
         let tolerance = cfg.capture.pair_tolerance_ns(fps);
         let ipc = to_ipc.clone();
+        let recorder = recording.as_ref().map(Recording::recorder);
         threads.push(spawn("estimator", move || {
-            estimator::run(est, cameras, tolerance, est_tx, ipc, s, hb)
+            estimator::run(est, cameras, tolerance, est_tx, ipc, recorder, s, hb)
         })?);
+        // Joined last: the file is finished once every recording thread has ended.
+        let recorder_thread = recording
+            .map(|r| {
+                spawn("recorder", move || match r.run() {
+                    Ok(c) => tracing::info!(
+                        frames = ?c.frames,
+                        messages = c.json,
+                        "recording finished"
+                    ),
+                    Err(e) => tracing::error!(error = %e, "recording failed"),
+                })
+            })
+            .transpose()?;
 
         let links = Links {
             from_ipc,
@@ -175,6 +192,7 @@ impl Daemon {
             threads,
             sim: sim_handle,
             _rig_sim: sim,
+            recorder: recorder_thread,
         })
     }
 
@@ -207,6 +225,9 @@ impl Drop for Daemon {
         self.stop.store(true, Ordering::SeqCst);
         for t in self.threads.drain(..) {
             let _ = t.join();
+        }
+        if let Some(r) = self.recorder.take() {
+            let _ = r.join();
         }
     }
 }

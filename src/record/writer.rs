@@ -81,6 +81,8 @@ impl RecordingInfo {
 pub struct RecordCounts {
     pub frames: [u64; 2],
     pub joints: u64,
+    /// Messages on JSON topics ([`RecordingWriter::write_json`]).
+    pub json: u64,
 }
 
 struct ImageChannel {
@@ -97,6 +99,8 @@ pub struct RecordingWriter {
     images: [Option<ImageChannel>; 2],
     metas: [u16; 2],
     joints: Option<(u16, Vec<String>)>,
+    /// Schemaless JSON channels by topic, created by their first message.
+    json: BTreeMap<String, (u16, u64)>,
     counts: RecordCounts,
 }
 
@@ -162,6 +166,7 @@ impl RecordingWriter {
             images: [None, None],
             metas,
             joints: None,
+            json: BTreeMap::new(),
             counts: RecordCounts::default(),
         })
     }
@@ -325,6 +330,30 @@ impl RecordingWriter {
         let seq = self.counts.joints;
         self.write(channel, seq, t_ns, &msg.encode_to_vec())?;
         self.counts.joints += 1;
+        Ok(())
+    }
+
+    /// Writes `value` on the schemaless JSON topic `topic` (Foxglove shows
+    /// it as a raw message), stamped `t_ns`.
+    pub fn write_json(
+        &mut self,
+        topic: &str,
+        t_ns: u64,
+        value: &serde_json::Value,
+    ) -> Result<(), RecordError> {
+        let (channel, seq) = match self.json.get(topic) {
+            Some(&c) => c,
+            None => {
+                let id = self
+                    .mcap
+                    .add_channel(0, topic, "json", &BTreeMap::new())
+                    .map_err(|e| self.mcap_err(e))?;
+                (id, 0)
+            }
+        };
+        self.write(channel, seq, t_ns, value.to_string().as_bytes())?;
+        self.json.insert(topic.to_string(), (channel, seq + 1));
+        self.counts.json += 1;
         Ok(())
     }
 

@@ -1,0 +1,183 @@
+//! `visroad daemon --record REC.mcap`: the live session to MCAP on a thread
+//! of its own, so writing never holds up estimation or the serial line.
+//! Both cameras' frames (`/cam0/image`, `/cam1/image`, as `visroad record`
+//! writes them), every estimate (`/estimate`, JSON) and the serial traffic
+//! byte for byte in both directions (`/serial`, JSON, through a [`Tap`] on
+//! the driver's transport). A full queue drops what it cannot hold and
+//! counts it; the file is finished when every sender has gone.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::time::Duration;
+
+use serde_json::json;
+use visroad_camera::Frame;
+use visroad_camera::clock::monotonic_ns;
+use visroad_crs::transport::{Transport, TransportError};
+
+use super::estimator::Estimate;
+use crate::config::Config;
+use crate::record::{RecordCounts, RecordError, RecordingInfo, RecordingWriter};
+
+/// Items the recorder holds for the writer (about two seconds of frames).
+const QUEUE: usize = 256;
+
+/// One thing to record.
+#[derive(Debug)]
+pub enum RecordItem {
+    Frame {
+        cam: usize,
+        frame: Frame,
+    },
+    Estimate(Estimate),
+    Serial {
+        t_ns: u64,
+        sent: bool,
+        bytes: Vec<u8>,
+    },
+}
+
+/// The sending side, cheap to clone into every thread that records.
+#[derive(Clone)]
+pub struct Recorder {
+    tx: SyncSender<RecordItem>,
+    dropped: Arc<AtomicU64>,
+}
+
+impl Recorder {
+    /// Queues `item`; drops it (and counts it) when the writer is behind.
+    pub fn record(&self, item: RecordItem) {
+        if let Err(TrySendError::Full(_)) = self.tx.try_send(item) {
+            let n = self.dropped.fetch_add(1, Ordering::Relaxed) + 1;
+            if n.is_power_of_two() {
+                tracing::warn!(dropped = n, "recording falls behind; items dropped");
+            }
+        }
+    }
+}
+
+/// A recording being made: the file and the queue that feeds it.
+pub struct Recording {
+    writer: RecordingWriter,
+    rx: Receiver<RecordItem>,
+    recorder: Recorder,
+}
+
+impl Recording {
+    /// Creates the file (refusing an existing one unless `overwrite`).
+    pub fn create(
+        path: &Path,
+        cfg: &Config,
+        config_text: &str,
+        source: &str,
+        fps: f64,
+        overwrite: bool,
+    ) -> Result<Self, RecordError> {
+        let info = RecordingInfo::new(
+            config_text,
+            source,
+            fps,
+            [cfg.cameras[0].device.clone(), cfg.cameras[1].device.clone()],
+        );
+        let writer = RecordingWriter::create(path, &cfg.record, &info, overwrite)?;
+        let (tx, rx) = sync_channel(QUEUE);
+        Ok(Self {
+            writer,
+            rx,
+            recorder: Recorder {
+                tx,
+                dropped: Arc::default(),
+            },
+        })
+    }
+
+    /// A sender for a thread that records.
+    pub fn recorder(&self) -> Recorder {
+        self.recorder.clone()
+    }
+
+    /// Writes everything queued until every other [`Recorder`] is dropped,
+    /// then finishes the file.
+    pub fn run(self) -> Result<RecordCounts, RecordError> {
+        let Self {
+            writer,
+            rx,
+            recorder,
+        } = self;
+        drop(recorder);
+        write_all(writer, rx)
+    }
+}
+
+fn write_all(
+    mut writer: RecordingWriter,
+    rx: Receiver<RecordItem>,
+) -> Result<RecordCounts, RecordError> {
+    loop {
+        let item = match rx.recv_timeout(Duration::from_millis(200)) {
+            Ok(item) => item,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => break,
+        };
+        match item {
+            RecordItem::Frame { cam, frame } => writer.write_frame(cam, &frame)?,
+            RecordItem::Estimate(e) => writer.write_json(
+                "/estimate",
+                e.t_ns(),
+                &json!({
+                    "seq": e.seq,
+                    "angles_deg": e.mean,
+                    "sigma_deg": e.sigma,
+                    "t_cam_ns": e.t_cam_ns,
+                    "latency_ns": e.latency_ns,
+                }),
+            )?,
+            RecordItem::Serial { t_ns, sent, bytes } => writer.write_json(
+                "/serial",
+                t_ns,
+                &json!({
+                    "dir": if sent { "tx" } else { "rx" },
+                    "text": String::from_utf8_lossy(&bytes),
+                }),
+            )?,
+        }
+    }
+    writer.finish()
+}
+
+/// A transport that copies every byte written and read to the recorder.
+pub struct Tap<T> {
+    inner: T,
+    recorder: Recorder,
+}
+
+impl<T> Tap<T> {
+    pub fn new(inner: T, recorder: Recorder) -> Self {
+        Self { inner, recorder }
+    }
+}
+
+impl<T: Transport> Transport for Tap<T> {
+    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+        self.recorder.record(RecordItem::Serial {
+            t_ns: monotonic_ns(),
+            sent: true,
+            bytes: bytes.to_vec(),
+        });
+        self.inner.write_all(bytes)
+    }
+
+    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
+        let n = self.inner.read(buf, timeout)?;
+        if n > 0 {
+            self.recorder.record(RecordItem::Serial {
+                t_ns: monotonic_ns(),
+                sent: false,
+                bytes: buf[..n].to_vec(),
+            });
+        }
+        Ok(n)
+    }
+}
