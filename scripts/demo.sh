@@ -46,12 +46,12 @@ for r in "${goal_rows[@]}"; do
         "$out/dataset/joints.csv")")
 done
 field() { sed -n "s/.*\"$1\":\[\([^]]*\)\].*/\1/p" | tail -n 1; }
-printf '\n%-18s %-26s %-24s %5s %-24s %8s\n' "true goal (deg)" "estimated (deg)" "± σ (deg)" "wps" "arm at Done (deg)" "max err"
+printf '\n%-24s %-24s %-18s %4s %-24s %8s\n' "true goal (deg)" "estimated (deg)" "± σ (deg)" "wps" "arm at Done (deg)" "max err"
 for g in "${goals[@]}"; do
     dir="$out/goal_${g//,/_}"
     "$bin" -q --config "$cfg" sim render --joints "$g" --out "$dir" > /dev/null
     if ! "$bin" -q --config "$cfg" goal --images "$dir/cam0.png" "$dir/cam1.png" --wait --json > "$dir/responses.jsonl"; then
-        printf '%-18s %s\n' "$g" "$(tail -n 1 "$dir/responses.jsonl")"
+        printf '%-24s %s\n' "$g" "$(tail -n 1 "$dir/responses.jsonl")"
         continue
     fi
     est=$(grep '"Accepted"' "$dir/responses.jsonl" | field goal_deg)
@@ -61,11 +61,11 @@ for g in "${goals[@]}"; do
     err=$(awk -v a="$at" -v b="$g" 'BEGIN { n = split(a, x, ","); split(b, y, ","); m = 0;
         for (i = 1; i <= n; i++) { d = x[i] - y[i]; if (d < 0) d = -d; if (d > m) m = d } printf "%.2f", m }')
     fmt() { awk -v v="$1" 'BEGIN { n = split(v, x, ","); s = ""; for (i = 1; i <= n; i++) s = s sprintf("%s%.2f", (i > 1 ? "," : ""), x[i]); print s }'; }
-    printf '%-18s %-26s %-24s %5s %-24s %8s\n' "$g" "$(fmt "$est")" "$(fmt "$sig")" "$wps" "$(fmt "$at")" "$err"
+    printf '%-24s %-24s %-18s %4s %-24s %8s\n' "$g" "$(fmt "$est")" "$(fmt "$sig")" "$wps" "$(fmt "$at")" "$err"
 done
 echo
 echo "paths (roadmap nodes per plan, from the daemon's log):"
-grep "goal accepted" "$out/daemon.log" | sed 's/^.*goal accepted/  goal accepted/' || true
+grep "goal accepted" "$out/daemon.log" | sed 's/^.*goal accepted/ /; s/ goal=.*//' || true
 
 kill -TERM "$daemon"
 wait "$daemon" || true

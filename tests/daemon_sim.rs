@@ -464,7 +464,10 @@ fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
     .unwrap();
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
     let goal = unseen_configuration(&cfg, 5);
-    let s = client.send_goal(joint_goal(6, &goal), &[]).unwrap().unwrap();
+    let s = client
+        .send_goal(joint_goal(6, &goal), &[])
+        .unwrap()
+        .unwrap();
     assert_eq!(events(&follow(&s)).last(), Some(&GoalEvent::Done));
     daemon.shutdown();
     let bytes = std::fs::read(&path).unwrap();
@@ -481,5 +484,8 @@ fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
     let n = |t: &str| topics.get(t).copied().unwrap_or(0);
     assert!(n("/cam0/image") > 10 && n("/cam1/image") > 10, "{topics:?}");
     assert!(n("/estimate") > 10, "{topics:?}");
-    assert!(serial.contains("POINT") && serial.contains("W2"), "{serial}");
+    assert!(
+        serial.contains("POINT") && serial.contains("W2"),
+        "{serial}"
+    );
 }

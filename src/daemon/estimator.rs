@@ -118,17 +118,28 @@ pub enum EstimatorEvent {
     CamerasLost(String),
 }
 
+/// Where the estimator thread's results go.
+pub struct Outputs {
+    pub to_control: mpsc::Sender<EstimatorEvent>,
+    pub to_ipc: SyncSender<ToIpc>,
+    /// Frames and estimates, with `--record`.
+    pub recorder: Option<Recorder>,
+}
+
 /// Runs until `stop` is set or the cameras stop.
 pub fn run(
     mut estimator: Estimator,
     mut cams: [Box<dyn FrameSource + Send>; 2],
     tolerance_ns: u64,
-    to_control: mpsc::Sender<EstimatorEvent>,
-    to_ipc: SyncSender<ToIpc>,
-    recorder: Option<Recorder>,
+    out: Outputs,
     stop: Arc<AtomicBool>,
     heartbeat: Heartbeat,
 ) {
+    let Outputs {
+        to_control,
+        to_ipc,
+        recorder,
+    } = out;
     let [c0, c1] = &mut cams;
     let mut pairs = PairedSources::new(c0.as_mut(), c1.as_mut(), tolerance_ns);
     let lost = |why: String| {

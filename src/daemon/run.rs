@@ -128,10 +128,13 @@ impl Daemon {
         let hb = health.register("estimator");
         let s = stop.clone();
         let tolerance = cfg.capture.pair_tolerance_ns(fps);
-        let ipc = to_ipc.clone();
-        let recorder = recording.as_ref().map(Recording::recorder);
+        let outputs = estimator::Outputs {
+            to_control: est_tx,
+            to_ipc: to_ipc.clone(),
+            recorder: recording.as_ref().map(Recording::recorder),
+        };
         threads.push(spawn("estimator", move || {
-            estimator::run(est, cameras, tolerance, est_tx, ipc, recorder, s, hb)
+            estimator::run(est, cameras, tolerance, outputs, s, hb)
         })?);
         // Joined last: the file is finished once every recording thread has ended.
         let recorder_thread = recording
