@@ -65,13 +65,17 @@ fn serial() -> MutexGuard<'static, ()> {
 
 fn config(tag: &str) -> (Config, String) {
     let prefix = format!("vrsim_{tag}_{}_", std::process::id());
-    let text = DEFAULT_TOML.replace(
-        "ipc_prefix = \"visroad_\"",
-        &format!("ipc_prefix = \"{prefix}\""),
-    );
-    assert_ne!(
-        text, DEFAULT_TOML,
-        "the embedded config names its ipc_prefix"
+    // The build machine is shared, so the estimator may be starved for a
+    // moment; staleness is not what these tests check, so it gets slack.
+    let text = DEFAULT_TOML
+        .replace(
+            "ipc_prefix = \"visroad_\"",
+            &format!("ipc_prefix = \"{prefix}\""),
+        )
+        .replace("estimate_stale_s = 0.5", "estimate_stale_s = 2.0");
+    assert!(
+        text.contains(&prefix) && text.contains("estimate_stale_s = 2.0"),
+        "the embedded config names its ipc_prefix and estimate_stale_s"
     );
     (
         Config::from_toml(&text, ConfigSource::Embedded).unwrap(),
