@@ -79,9 +79,16 @@ impl Estimator {
 
     /// Angles of one frame pair; the front end's background models learn from it.
     pub fn estimate(&mut self, pair: &Pair) -> anyhow::Result<Estimate> {
+        let started = monotonic_ns();
         let gray = [to_gray(&pair.frames[0])?, to_gray(&pair.frames[1])?];
         let p = predict(&self.model, &mut self.frontend, [&gray[0], &gray[1]])?;
         let t_cam_ns = [pair.frames[0].t_ns, pair.frames[1].t_ns];
+        tracing::trace!(
+            waited_us = started.saturating_sub(t_cam_ns[0].max(t_cam_ns[1])) / 1000,
+            front_end_us = self.frontend.last_times().total().as_micros() as u64,
+            total_us = (monotonic_ns() - started) / 1000,
+            "pair estimated"
+        );
         let e = Estimate {
             seq: self.seq,
             mean: p.mean,
