@@ -493,3 +493,46 @@ fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
         "{serial}"
     );
 }
+
+#[test]
+fn sigterm_halts_answers_the_goal_flushes_the_recording_and_exits_0() {
+    let _one = serial();
+    let (cfg, text) = config("term");
+    let (tmp, cfg_path) = config_file(&text);
+    let rec = tmp.path().join("term.mcap");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args(["--config", cfg_path.to_str().unwrap(), "daemon", "--sim"])
+        .args(["--model", model().1.to_str().unwrap()])
+        .args(["--record", rec.to_str().unwrap()])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait until it serves: a goal's send reaches a server.
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+    let far = ds.angles(ds.len() - 1).to_vec();
+    let stream = loop {
+        if let Some(s) = client.send_goal(joint_goal(7, &far), &[]).unwrap() {
+            break s;
+        }
+        assert!(Instant::now() < deadline, "the daemon never served goals");
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let first = stream.next(Duration::from_secs(30)).unwrap().unwrap();
+    assert_eq!(GoalEvent::try_from(first.event), Ok(GoalEvent::Accepted));
+    std::thread::sleep(Duration::from_millis(300));
+    // SAFETY: signalling our own child by its pid.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    let status = child.wait().unwrap();
+    assert!(status.success(), "exit status {status:?}");
+    let rs = follow(&stream);
+    let last = rs.last().unwrap();
+    assert_eq!(GoalEvent::try_from(last.event), Ok(GoalEvent::Aborted));
+    assert_eq!(AbortReason::try_from(last.reason), Ok(AbortReason::Halted));
+    let bytes = std::fs::read(&rec).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a finished recording");
+    assert!(summary.stats.unwrap().message_count > 10);
+}
