@@ -36,8 +36,9 @@ pub struct DaemonArgs {
     /// The recording a dry run plays (MCAP, `visroad record`).
     #[arg(long, value_name = "REC.mcap", requires = "dry_run")]
     recording: Option<PathBuf>,
-    /// Goals of a dry run: `t_s` (seconds from the recording's first frame)
-    /// then either the learned joint angles or `cam0=PATH`,`cam1=PATH` image pairs.
+    /// Goals of a dry run, one a line: `t_s,A,B,C` (seconds from the
+    /// recording's first pair, learned joint angles in degrees) or
+    /// `t_s,CAM0.png,CAM1.png` (an image pair, paths relative to the CSV).
     #[arg(long, value_name = "G.csv", requires = "dry_run")]
     goals: Option<PathBuf>,
     /// The dry run's log (JSON lines).
