@@ -351,3 +351,38 @@ fn gray_goal(images: &[GrayImage; 2]) -> ValidGoal<'_> {
         cam1: images[1].pixels(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn goals(text: &str) -> Result<Vec<TimedGoal>, BadInput> {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("g.csv");
+        std::fs::write(&p, text).unwrap();
+        read_goals(&p, 3)
+    }
+
+    #[test]
+    fn goal_lines_are_angles_or_image_pairs() {
+        let g = goals("t_s,goal\n# a comment\n\n0.5,1,2,3\n1.0,a.png,b.png\n").unwrap();
+        assert_eq!(g.len(), 2);
+        assert_eq!(g[0].goal, GoalSpec::Joints(vec![1.0, 2.0, 3.0]));
+        match &g[1].goal {
+            GoalSpec::Images([a, b]) => assert!(a.ends_with("a.png") && b.ends_with("b.png")),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_goal_lines_name_the_line_and_what_was_expected() {
+        let e = goals("0.5,1,2\n").unwrap_err().0;
+        assert!(e.contains("g.csv:1") && e.contains("expected 3"), "{e}");
+        let e = goals("1.0,1,2,3\n0.5,1,2,3\n").unwrap_err().0;
+        assert!(e.contains("g.csv:2") && e.contains("earlier"), "{e}");
+        let e = goals("-1,1,2,3\n").unwrap_err().0;
+        assert!(e.contains("t_s `-1`"), "{e}");
+        let e = goals("0.5,x.png\n").unwrap_err().0;
+        assert!(e.contains("CAM0.png,CAM1.png"), "{e}");
+    }
+}
