@@ -163,3 +163,122 @@ fn read(arm: &mut dyn Arm) -> Result<Reading, ArmError> {
         t_ns: monotonic_ns(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::mpsc::sync_channel;
+    use std::time::Instant;
+
+    use visroad_crs::transport::TransportError;
+    use visroad_crs::{HaltSignal, MockArm, Position, StreamReport};
+
+    use super::*;
+    use crate::daemon::health::Health;
+
+    fn position(q: f64) -> Position {
+        Position {
+            joints_deg: vec![q; 6],
+            pulses: vec![0; 6],
+            at: Instant::now(),
+        }
+    }
+
+    /// Runs the serial thread on `arm`, sends `cmds`, collects events until `until` matches.
+    fn drive(arm: MockArm, cmds: Vec<ArmCmd>, until: impl Fn(&ArmEvent) -> bool) -> Vec<ArmEvent> {
+        let (tx, rx) = sync_channel(8);
+        let (etx, mut erx) = mpsc::channel(64);
+        let stop = Arc::new(AtomicBool::new(false));
+        let hb = Health::new().register("serial");
+        let s = stop.clone();
+        let t = std::thread::spawn(move || {
+            run(
+                Box::new(arm),
+                SerialSettings {
+                    idle_poll: Duration::from_millis(20),
+                },
+                rx,
+                etx,
+                s,
+                hb,
+            )
+        });
+        for c in cmds {
+            tx.send(c).unwrap();
+        }
+        let mut seen = Vec::new();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while Instant::now() < deadline {
+            match erx.try_recv() {
+                Ok(e) => {
+                    let done = until(&e);
+                    seen.push(e);
+                    if done {
+                        break;
+                    }
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(2)),
+            }
+        }
+        stop.store(true, Ordering::SeqCst);
+        t.join().unwrap();
+        seen
+    }
+
+    #[test]
+    fn a_failing_idle_read_is_reported_once_per_fault() {
+        let mut arm = MockArm::new();
+        arm.expect_position()
+            .returning(|| Err(ArmError::Transport(TransportError::Closed)));
+        arm.expect_halt_signal().returning(HaltSignal::new);
+        let events = drive(arm, vec![], |_| false);
+        let faults = events
+            .iter()
+            .filter(|e| matches!(e, ArmEvent::Fault(_)))
+            .count();
+        assert_eq!(faults, 1, "{events:?}");
+    }
+
+    #[test]
+    fn a_stream_that_fails_ends_its_plan_with_the_error() {
+        let mut arm = MockArm::new();
+        arm.expect_position().returning(|| Ok(position(1.0)));
+        arm.expect_halt_signal().returning(HaltSignal::new);
+        arm.expect_stream().returning(|_, sink| {
+            sink.report(Progress::Polled {
+                index: 0,
+                joints_deg: vec![2.0; 6],
+            });
+            Err(ArmError::HaltRequested)
+        });
+        let events = drive(
+            arm,
+            vec![ArmCmd::Execute {
+                plan_id: 7,
+                waypoints: vec![Waypoint::new(vec![3.0; 6])],
+            }],
+            |e| matches!(e, ArmEvent::Finished { .. }),
+        );
+        let end = events.last().unwrap();
+        assert!(
+            matches!(
+                end,
+                ArmEvent::Finished {
+                    plan_id: 7,
+                    result: Err(_),
+                    halted: true
+                }
+            ),
+            "{end:?}"
+        );
+        assert!(
+            events
+                .iter()
+                .any(|e| matches!(e, ArmEvent::Position(r) if r.joints_deg == vec![2.0; 6]))
+        );
+        let _ = StreamReport {
+            reached: 0,
+            max_error_deg: 0.0,
+            per_waypoint: vec![],
+        };
+    }
+}
