@@ -34,7 +34,8 @@ pub struct EvalArgs {
     /// Evaluate a trained model (on the test part of its split of DIR, or on DIR2).
     #[arg(long, value_name = "FILE", conflicts_with = "compare")]
     model: Option<PathBuf>,
-    /// Methods to fit and compare, comma-separated (knn, pca, isomap, lle).
+    /// Methods to fit and compare, comma-separated (knn, pca, isomap, lle,
+    /// gplvm-pca, gplvm-lle, gplvm-isomap).
     #[arg(long, value_delimiter = ',', default_value = "knn,pca,isomap,lle")]
     compare: Vec<String>,
     /// Score on a validation split of the training part (learn.validation_fraction)

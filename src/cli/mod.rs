@@ -20,7 +20,7 @@ mod exit;
 mod learn_data;
 mod plan_cmd;
 mod plan_setup;
-mod progress;
+pub(crate) mod progress;
 mod record_cmd;
 mod silhouettes_cmd;
 mod sim_cmd;

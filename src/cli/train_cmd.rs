@@ -24,7 +24,7 @@ pub struct TrainArgs {
     /// Reducer between the PCA basis and the GP [default: learn.reducer].
     #[arg(long, value_enum)]
     reducer: Option<ReducerKind>,
-    /// Reduced dimension [default: learn.dims].
+    /// Reduced dimension [default: learn.dims; learn.gplvm.dims for the gplvm-* reducers].
     #[arg(long, value_name = "N")]
     dims: Option<usize>,
     /// Training pairs of the seeded split [default: learn.train when the
@@ -53,7 +53,9 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
             ))
             .into());
         }
+        // --dims is the reduced dimension of whichever reducer is trained.
         cfg.learn.dims = d;
+        cfg.learn.gplvm.dims = d;
         overrides.push(format!("dims = {d}"));
     }
     let kind = args.reducer.unwrap_or(cfg.learn.reducer);

@@ -1,4 +1,4 @@
-//! L-BFGS minimisation inside box bounds. The bounds are enforced by a smooth
+//! L-BFGS minimisation, unconstrained or inside box bounds. Bounds are enforced by a smooth
 //! change of variables, `θ = lo + (hi − lo)·sigmoid(u)`, so the unconstrained
 //! two-loop recursion runs on `u` and gradients follow by the chain rule;
 //! a backtracking (Armijo) line search treats a failed evaluation (e.g. a
@@ -86,15 +86,33 @@ pub fn minimize_bounded<E>(
     settings: &LbfgsSettings,
 ) -> Result<Minimum, E> {
     let bx = Box_ { lo, hi };
-    let mut evals = 0;
-    let mut eval_u = |u: &[f64], evals: &mut usize| -> Result<(f64, Vec<f64>), E> {
-        *evals += 1;
+    let eval_u = |u: &[f64]| -> Result<(f64, Vec<f64>), E> {
         let theta = bx.to_theta(u);
         let (v, g) = f(&theta)?;
         let jac = bx.jacobian(&theta);
         Ok((v, g.iter().zip(&jac).map(|(g, j)| g * j).collect()))
     };
-    let mut u = bx.to_u(theta0);
+    let m = minimize(eval_u, &bx.to_u(theta0), settings, &mut |_, _| {})?;
+    Ok(Minimum {
+        x: bx.to_theta(&m.x),
+        ..m
+    })
+}
+
+/// Unconstrained L-BFGS from `x0`; `on_iter(iteration, f)` after each accepted
+/// step. An error of `f` at the start is returned; later ones shorten the step.
+pub fn minimize<E>(
+    mut f: impl FnMut(&[f64]) -> Result<(f64, Vec<f64>), E>,
+    x0: &[f64],
+    settings: &LbfgsSettings,
+    on_iter: &mut dyn FnMut(usize, f64),
+) -> Result<Minimum, E> {
+    let mut evals = 0;
+    let mut eval_u = |u: &[f64], evals: &mut usize| -> Result<(f64, Vec<f64>), E> {
+        *evals += 1;
+        f(u)
+    };
+    let mut u = x0.to_vec();
     let (mut fx, mut g) = eval_u(&u, &mut evals)?;
     let mut s_hist: Vec<Vec<f64>> = Vec::new();
     let mut y_hist: Vec<Vec<f64>> = Vec::new();
@@ -148,12 +166,13 @@ pub fn minimize_bounded<E>(
         u = un;
         fx = fn_;
         g = gn;
+        on_iter(iters, fx);
         if improvement < settings.f_tol * fx.abs().max(1.0) {
             break;
         }
     }
     Ok(Minimum {
-        x: bx.to_theta(&u),
+        x: u,
         f: fx,
         iters,
         evals,

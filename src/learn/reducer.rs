@@ -3,6 +3,7 @@
 //! Inputs are coordinates in the PCA basis of the training features.
 
 use super::error::LearnError;
+use super::gplvm::Gplvm;
 use super::isomap::Isomap;
 use super::lle::Lle;
 use super::pca::Pca;
@@ -62,11 +63,14 @@ impl Reducer for PcaReducer {
 
 /// Which reducer (`[learn] reducer`, `--reducer`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum ReducerKind {
     Pca,
     Isomap,
     Lle,
+    GplvmPca,
+    GplvmLle,
+    GplvmIsomap,
 }
 
 impl ReducerKind {
@@ -75,6 +79,9 @@ impl ReducerKind {
             Self::Pca => "pca",
             Self::Isomap => "isomap",
             Self::Lle => "lle",
+            Self::GplvmPca => "gplvm-pca",
+            Self::GplvmLle => "gplvm-lle",
+            Self::GplvmIsomap => "gplvm-isomap",
         }
     }
 }
@@ -85,6 +92,7 @@ pub enum AnyReducer {
     Pca(PcaReducer),
     Isomap(Isomap),
     Lle(Lle),
+    Gplvm(Box<Gplvm>),
 }
 
 impl AnyReducer {
@@ -93,6 +101,7 @@ impl AnyReducer {
             Self::Pca(_) => ReducerKind::Pca,
             Self::Isomap(_) => ReducerKind::Isomap,
             Self::Lle(_) => ReducerKind::Lle,
+            Self::Gplvm(g) => g.kind(),
         }
     }
 
@@ -101,6 +110,7 @@ impl AnyReducer {
             Self::Pca(r) => r,
             Self::Isomap(r) => r,
             Self::Lle(r) => r,
+            Self::Gplvm(r) => r.as_ref(),
         }
     }
 
@@ -109,6 +119,7 @@ impl AnyReducer {
             Self::Pca(r) => r,
             Self::Isomap(r) => r,
             Self::Lle(r) => r,
+            Self::Gplvm(r) => r.as_mut(),
         }
     }
 }

@@ -7,6 +7,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::error::LearnError;
 use super::gp::GpSettings;
+use super::gplvm::{Gplvm, GplvmSettings};
 use super::hyper::HyperSettings;
 use super::isomap::Isomap;
 use super::knn::Knn;
@@ -18,7 +19,15 @@ use super::reducer::{AnyReducer, PcaReducer, ReducerKind};
 use crate::config::Config;
 
 /// Methods `eval --compare` knows.
-pub const METHODS: &[&str] = &["knn", "pca", "isomap", "lle"];
+pub const METHODS: &[&str] = &[
+    "knn",
+    "pca",
+    "isomap",
+    "lle",
+    "gplvm-pca",
+    "gplvm-lle",
+    "gplvm-isomap",
+];
 
 /// Train/test sizes for a dataset of `n` pairs: the configured sizes (the
 /// report's 3645/675) when it holds their sum, else 84/16.
@@ -72,13 +81,44 @@ pub fn gp_settings(cfg: &Config) -> GpSettings {
     }
 }
 
-/// An unfitted reducer of `kind` with the configured dimension and neighbours.
+/// GPLVM settings from `[learn.gplvm]`.
+pub fn gplvm_settings(cfg: &Config) -> GplvmSettings {
+    let g = &cfg.learn.gplvm;
+    GplvmSettings {
+        dims: g.dims,
+        rank: g.rank,
+        optimizer: g.optimizer,
+        max_iters: g.max_iters,
+        f_tol: g.f_tol,
+        exact_max: g.exact_max,
+        inducing: g.inducing,
+        bc_dims: g.bc_dims,
+        bc_width: g.bc_width,
+        bc_ridge: g.bc_ridge,
+        seed: cfg.seeds.learn_gp,
+    }
+}
+
+/// An unfitted reducer of `kind` with the configured dimension and
+/// neighbours; a GPLVM starts from the same kind of embedding of its own dimension.
 pub fn reducer(cfg: &Config, kind: ReducerKind) -> AnyReducer {
     let l = &cfg.learn;
+    let base = |kind: ReducerKind, dims: usize| match kind {
+        ReducerKind::Isomap => AnyReducer::Isomap(Isomap::new(dims, l.isomap_neighbors)),
+        ReducerKind::Lle => AnyReducer::Lle(Lle::new(dims, l.lle_neighbors, l.lle_reg)),
+        _ => AnyReducer::Pca(PcaReducer::new(dims)),
+    };
+    let gplvm = |init: ReducerKind| {
+        AnyReducer::Gplvm(Box::new(Gplvm::new(
+            gplvm_settings(cfg),
+            base(init, l.gplvm.dims),
+        )))
+    };
     match kind {
-        ReducerKind::Pca => AnyReducer::Pca(PcaReducer::new(l.dims)),
-        ReducerKind::Isomap => AnyReducer::Isomap(Isomap::new(l.dims, l.isomap_neighbors)),
-        ReducerKind::Lle => AnyReducer::Lle(Lle::new(l.dims, l.lle_neighbors, l.lle_reg)),
+        ReducerKind::Pca | ReducerKind::Isomap | ReducerKind::Lle => base(kind, l.dims),
+        ReducerKind::GplvmPca => gplvm(ReducerKind::Pca),
+        ReducerKind::GplvmLle => gplvm(ReducerKind::Lle),
+        ReducerKind::GplvmIsomap => gplvm(ReducerKind::Isomap),
     }
 }
 
@@ -89,6 +129,9 @@ pub fn method(cfg: &Config, name: &str) -> Result<Box<dyn Method>, LearnError> {
         "pca" => ReducerKind::Pca,
         "isomap" => ReducerKind::Isomap,
         "lle" => ReducerKind::Lle,
+        "gplvm-pca" => ReducerKind::GplvmPca,
+        "gplvm-lle" => ReducerKind::GplvmLle,
+        "gplvm-isomap" => ReducerKind::GplvmIsomap,
         other => {
             return Err(LearnError::Invalid(format!(
                 "unknown method `{other}`: expected one of {}",

@@ -5,9 +5,12 @@
 use visroad_camera::GrayImage;
 
 use super::codec::{ReadResult, Reader, Writer};
+use crate::learn::gplvm::backconstraint::BackConstraint;
+use crate::learn::gplvm::kernel::ArdBias;
 use crate::learn::{
-    AnyReducer, Basis, Gp, GpGroup, GpSettings, HyperSettings, Isomap, LbfgsSettings, LengthScales,
-    Lle, Pca, PcaReducer, Pipeline, Points, SeKernel, Silhouettes, Standardiser,
+    AnyReducer, Basis, Gp, GpGroup, GpSettings, Gplvm, GplvmSettings, HyperSettings, Isomap,
+    LbfgsSettings, LengthScales, Lle, Optimizer, Pca, PcaReducer, Pipeline, Points, ReducerKind,
+    SeKernel, Silhouettes, Standardiser,
 };
 
 fn check(ok: bool, what: &str) -> ReadResult<()> {
@@ -181,7 +184,105 @@ fn put_reducer(w: &mut Writer, red: &AnyReducer) {
             put_points(w, &l.train);
             put_points(w, &l.embedding);
         }
+        AnyReducer::Gplvm(g) => {
+            w.u8(3);
+            put_gplvm(w, g);
+        }
     }
+}
+
+fn put_gplvm(w: &mut Writer, g: &Gplvm) {
+    w.u8(match g.init_kind {
+        ReducerKind::Lle => 1,
+        ReducerKind::Isomap => 2,
+        _ => 0,
+    });
+    let s = &g.settings;
+    for v in [
+        s.dims,
+        s.rank,
+        s.max_iters,
+        s.exact_max,
+        s.inducing,
+        s.bc_dims,
+    ] {
+        w.usize(v);
+    }
+    w.u8(match s.optimizer {
+        Optimizer::Scg => 0,
+        Optimizer::Lbfgs => 1,
+    });
+    for v in [s.f_tol, s.bc_width, s.bc_ridge] {
+        w.f64(v);
+    }
+    w.u64(s.seed);
+    w.f64s(&g.kernel.params());
+    put_points(w, &g.mapping.inputs);
+    w.f64(g.mapping.gamma);
+    put_points(w, &g.mapping.weights);
+    w.f64(g.objective.0);
+    w.f64(g.objective.1);
+}
+
+fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
+    let what = "GPLVM";
+    let init_kind = match r.u8(what)? {
+        0 => ReducerKind::Pca,
+        1 => ReducerKind::Lle,
+        2 => ReducerKind::Isomap,
+        k => return Err(format!("{what}: unknown start embedding {k}")),
+    };
+    let mut u = [0usize; 6];
+    for v in &mut u {
+        *v = r.usize(what)?;
+    }
+    let optimizer = match r.u8(what)? {
+        0 => Optimizer::Scg,
+        1 => Optimizer::Lbfgs,
+        k => return Err(format!("{what}: unknown optimizer {k}")),
+    };
+    let (f_tol, bc_width, bc_ridge) = (r.f64(what)?, r.f64(what)?, r.f64(what)?);
+    let settings = GplvmSettings {
+        dims: u[0],
+        rank: u[1],
+        max_iters: u[2],
+        exact_max: u[3],
+        inducing: u[4],
+        bc_dims: u[5],
+        optimizer,
+        f_tol,
+        bc_width,
+        bc_ridge,
+        seed: r.u64(what)?,
+    };
+    let theta = r.f64s("GPLVM kernel")?;
+    let inputs = get_points(r, "GPLVM back-constraint inputs")?;
+    let gamma = r.f64(what)?;
+    let weights = get_points(r, "GPLVM back-constraint weights")?;
+    let objective = (r.f64(what)?, r.f64(what)?);
+    let q = settings.dims;
+    check(
+        q > 0
+            && theta.len() == ArdBias::n_params(q)
+            && weights.dim() == q
+            && weights.len() == inputs.len()
+            && inputs.dim() == settings.bc_dims
+            && gamma.is_finite()
+            && gamma > 0.0,
+        what,
+    )?;
+    Ok(Gplvm {
+        settings,
+        init_kind,
+        init: None,
+        kernel: ArdBias::from_params(&theta),
+        mapping: BackConstraint {
+            inputs,
+            gamma,
+            weights,
+        },
+        objective,
+    })
 }
 
 fn get_reducer(r: &mut Reader<'_>) -> ReadResult<AnyReducer> {
@@ -255,6 +356,7 @@ fn get_reducer(r: &mut Reader<'_>) -> ReadResult<AnyReducer> {
                 embedding,
             }))
         }
+        3 => Ok(AnyReducer::Gplvm(Box::new(get_gplvm(r)?))),
         k => Err(format!("unknown reducer kind {k}")),
     }
 }

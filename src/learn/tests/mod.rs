@@ -1,6 +1,7 @@
 //! Correctness tests of the learning numerics on small problems.
 
 mod gp;
+mod gplvm;
 mod model;
 mod reducers;
 

@@ -1,0 +1,336 @@
+//! The Gaussian process latent variable model (Lawrence 2005) as a reducer:
+//! latent points X (N × Q) and kernel hyperparameters maximise the GP
+//! likelihood of the training inputs Y (basis coordinates, centred). Starts
+//! from a PCA, LLE or Isomap embedding with standardised columns (as GPmat
+//! and GPy initialise), a unit Gaussian prior on X, optimised by SCG or
+//! L-BFGS. The exact objective ([`exact`]) below `exact_max` training points,
+//! the sparse bound ([`sparse`], M inducing points) above. Back-constrained
+//! ([`backconstraint`]): X is a kernel regression of Y, so the out-of-sample
+//! mapping is that regression, evaluated in closed form.
+//!
+//! Y enters through a factor `Ŷ` with `ŶŶᵀ = YYᵀ`: its leading `rank`
+//! columns, which — the inputs being PCA-basis coordinates, ordered by
+//! variance — is the rank-r PCA factor of the features; `D` in the
+//! log-determinant stays the true number of input columns.
+
+pub mod backconstraint;
+pub mod exact;
+pub mod kernel;
+pub mod sparse;
+
+use faer::Mat;
+use faer::linalg::solvers::Llt;
+use rand::SeedableRng;
+use rand::seq::index::sample;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use self::backconstraint::{BackConstraint, BcGram};
+use self::kernel::ArdBias;
+use super::error::LearnError;
+use super::optim::{LbfgsSettings, minimize};
+use super::points::Points;
+use super::reducer::{AnyReducer, Reducer, ReducerKind};
+use super::scg::{ScgSettings, scg};
+use super::standardise::Standardiser;
+
+const LN_2PI: f64 = 1.837_877_066_409_345_5;
+
+/// Which optimiser fits the GPLVM (`[learn.gplvm] optimizer`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Optimizer {
+    Scg,
+    Lbfgs,
+}
+
+/// How a GPLVM is fitted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GplvmSettings {
+    /// Latent dimension Q.
+    pub dims: usize,
+    /// Columns of the target factor Ŷ.
+    pub rank: usize,
+    pub optimizer: Optimizer,
+    pub max_iters: usize,
+    /// Relative objective change that ends the optimisation.
+    pub f_tol: f64,
+    /// Exact objective up to this many training points, sparse above.
+    pub exact_max: usize,
+    /// Inducing points of the sparse bound.
+    pub inducing: usize,
+    /// Leading basis coordinates the back constraint's kernel sees.
+    pub bc_dims: usize,
+    /// Back-constraint kernel width, in median nearest-neighbour distances.
+    pub bc_width: f64,
+    /// Ridge of the back constraint's initial fit to the start embedding.
+    pub bc_ridge: f64,
+    /// Seed of the inducing-point choice.
+    pub seed: u64,
+}
+
+/// The centred targets as a factor `Ŷ` (N × r) and the true column count D.
+pub struct Targets {
+    pub factor: Mat<f64>,
+    pub d: usize,
+    /// `‖Ŷ‖²_F`.
+    pub sq_norm: f64,
+}
+
+impl Targets {
+    /// Centres `y` and keeps its leading `rank` columns.
+    pub fn new(y: &Points, rank: usize) -> Self {
+        let s = Standardiser::fit(y);
+        let r = rank.min(y.dim());
+        let factor = Mat::from_fn(y.len(), r, |i, c| y.row(i)[c] - s.mean[c]);
+        let sq_norm = (0..r)
+            .map(|c| (0..y.len()).map(|i| factor[(i, c)].powi(2)).sum::<f64>())
+            .sum();
+        Self {
+            factor,
+            d: y.dim(),
+            sq_norm,
+        }
+    }
+}
+
+/// Gradient of an objective with respect to X, the inducing inputs Z (sparse
+/// only) and the log hyperparameters.
+pub struct Grad {
+    pub x: Mat<f64>,
+    pub z: Option<Mat<f64>>,
+    pub theta: Vec<f64>,
+}
+
+/// Cholesky that fails instead of adding jitter: inside an optimisation a
+/// non-positive-definite kernel matrix means "step rejected", and a jittered
+/// value would not match its gradient.
+fn strict_cholesky(k: &Mat<f64>, what: &str) -> Result<Llt<f64>, LearnError> {
+    k.llt(faer::Side::Lower)
+        .map_err(|_| LearnError::NotPositiveDefinite {
+            what: what.into(),
+            jitter: 0.0,
+        })
+}
+
+fn add_mat(v: &mut Vec<f64>, m: &Mat<f64>) {
+    for i in 0..m.nrows() {
+        v.extend((0..m.ncols()).map(|c| m[(i, c)]));
+    }
+}
+
+/// The whole objective over one flat parameter vector
+/// `[latent (N·Q: X, or the back-constraint weights A), Z (M·Q, sparse), θ]`:
+/// the (exact or sparse) negative log likelihood plus the prior `½‖X‖²`.
+pub struct Problem<'a> {
+    pub targets: &'a Targets,
+    pub n: usize,
+    pub q: usize,
+    /// Inducing points (0: exact objective).
+    pub m: usize,
+    pub bc: Option<&'a BcGram>,
+    pub jitter: f64,
+}
+
+impl Problem<'_> {
+    pub fn n_params(&self) -> usize {
+        (self.n + self.m) * self.q + ArdBias::n_params(self.q)
+    }
+
+    /// Latent points X of parameters `p`.
+    pub fn latent(&self, p: &[f64]) -> Points {
+        let a = Points::new(self.n, self.q, p[..self.n * self.q].to_vec());
+        match self.bc {
+            Some(bc) => bc.apply(&a),
+            None => a,
+        }
+    }
+
+    /// Objective value and gradient.
+    pub fn eval(&self, p: &[f64]) -> Result<(f64, Vec<f64>), LearnError> {
+        let nq = self.n * self.q;
+        let mq = self.m * self.q;
+        let x = self.latent(p);
+        let kern = ArdBias::from_params(&p[nq + mq..]);
+        let (mut v, g) = if self.m == 0 {
+            exact::objective(self.targets, &x, &kern)?
+        } else {
+            let z = Points::new(self.m, self.q, p[nq..nq + mq].to_vec());
+            sparse::objective(self.targets, &x, &z, &kern, self.jitter)?
+        };
+        v += 0.5 * x.as_slice().iter().map(|v| v * v).sum::<f64>();
+        let gx = Points::new(
+            self.n,
+            self.q,
+            (0..self.n)
+                .flat_map(|i| (0..self.q).map(move |c| (i, c)))
+                .map(|(i, c)| g.x[(i, c)] + x.row(i)[c])
+                .collect(),
+        );
+        let gl = match self.bc {
+            Some(bc) => bc.apply(&gx),
+            None => gx,
+        };
+        let mut out = gl.as_slice().to_vec();
+        if let Some(gz) = &g.z {
+            add_mat(&mut out, gz);
+        }
+        out.extend(g.theta);
+        Ok((v, out))
+    }
+}
+
+/// A fitted (or, before `fit`, configured) back-constrained GPLVM.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gplvm {
+    pub settings: GplvmSettings,
+    /// The embedding it starts from (PCA, LLE or Isomap).
+    pub init_kind: ReducerKind,
+    /// The unfitted start reducer (present only before `fit`).
+    pub init: Option<Box<AnyReducer>>,
+    pub kernel: ArdBias,
+    /// The out-of-sample mapping (empty before `fit`).
+    pub mapping: BackConstraint,
+    /// Negative log likelihood (+ prior) at the start and at the end of the fit.
+    pub objective: (f64, f64),
+}
+
+impl Gplvm {
+    /// A GPLVM that starts from `init`'s embedding (of `settings.dims` dimensions).
+    pub fn new(settings: GplvmSettings, init: AnyReducer) -> Self {
+        Self {
+            settings,
+            init_kind: init.kind(),
+            init: Some(Box::new(init)),
+            kernel: ArdBias::from_params(&vec![0.0; ArdBias::n_params(settings.dims)]),
+            mapping: BackConstraint {
+                inputs: Points::zeros(0, 0),
+                gamma: 1.0,
+                weights: Points::zeros(0, settings.dims),
+            },
+            objective: (f64::NAN, f64::NAN),
+        }
+    }
+
+    /// The reducer kind: `gplvm-` + the start embedding's.
+    pub fn kind(&self) -> ReducerKind {
+        match self.init_kind {
+            ReducerKind::Lle => ReducerKind::GplvmLle,
+            ReducerKind::Isomap => ReducerKind::GplvmIsomap,
+            _ => ReducerKind::GplvmPca,
+        }
+    }
+}
+
+/// Starting hyperparameters for standardised latents and targets `t`.
+pub fn initial_kernel(q: usize, t: &Targets, n: usize) -> ArdBias {
+    let var = (t.sq_norm / (n * t.d) as f64).max(1e-12);
+    ArdBias {
+        log_ell: vec![0.0; q],
+        log_sf2: var.ln(),
+        log_bias: (0.1 * var).ln(),
+        log_white: (0.05 * var).ln(),
+    }
+}
+
+/// Runs the configured optimiser on `problem` from `p0`, with a progress bar
+/// showing the current log likelihood.
+fn optimise(s: &GplvmSettings, problem: &Problem<'_>, p0: &[f64]) -> Result<Vec<f64>, LearnError> {
+    let bar = crate::cli::progress::bar(s.max_iters as u64, "gplvm", false);
+    let mut on_iter = |i: usize, f: f64| {
+        bar.set_position(i as u64);
+        bar.set_message(format!("gplvm L {:.4e}", -f));
+    };
+    let f = |p: &[f64]| problem.eval(p);
+    let m = match s.optimizer {
+        Optimizer::Scg => scg(
+            f,
+            p0,
+            &ScgSettings {
+                max_iters: s.max_iters,
+                x_tol: 1e-8,
+                f_tol: s.f_tol,
+            },
+            &mut on_iter,
+        )?,
+        Optimizer::Lbfgs => minimize(
+            f,
+            p0,
+            &LbfgsSettings {
+                max_iters: s.max_iters,
+                memory: 10,
+                grad_tol: 1e-8,
+                f_tol: s.f_tol,
+            },
+            &mut on_iter,
+        )?,
+    };
+    bar.finish_and_clear();
+    tracing::info!(
+        iters = m.iters,
+        evals = m.evals,
+        objective = m.f,
+        "GPLVM fitted"
+    );
+    Ok(m.x)
+}
+
+impl Reducer for Gplvm {
+    fn fit(&mut self, y: &Points) -> Result<Points, LearnError> {
+        let s = self.settings;
+        let n = y.len();
+        let q = s.dims;
+        let mut init = self.init.take().ok_or_else(|| {
+            LearnError::Invalid("this GPLVM was already fitted: make a new one to refit".into())
+        })?;
+        let x0 = init.fit(y)?;
+        if x0.dim() != q {
+            return Err(LearnError::Invalid(format!(
+                "GPLVM of {q} latent dimensions started from a {}-dimensional embedding",
+                x0.dim()
+            )));
+        }
+        let x0 = Standardiser::fit(&x0).apply_all(&x0);
+        let targets = Targets::new(y, s.rank);
+        let bc = BcGram::new(y, s.bc_dims, s.bc_width)?;
+        let a0 = bc.fit_weights(&x0, s.bc_ridge)?;
+        let m = if n > s.exact_max {
+            s.inducing.min(n)
+        } else {
+            0
+        };
+        let kern0 = initial_kernel(q, &targets, n);
+        let problem = Problem {
+            targets: &targets,
+            n,
+            q,
+            m,
+            bc: Some(&bc),
+            jitter: 1e-6 * (kern0.sf2() + kern0.bias()),
+        };
+        let mut p0 = a0.as_slice().to_vec();
+        if m > 0 {
+            let xs = bc.apply(&a0);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(s.seed);
+            let mut idx = sample(&mut rng, n, m).into_vec();
+            idx.sort_unstable();
+            p0.extend_from_slice(xs.select(&idx).as_slice());
+        }
+        p0.extend(kern0.params());
+        let f0 = problem.eval(&p0)?.0;
+        let p = optimise(&s, &problem, &p0)?;
+        let f1 = problem.eval(&p)?.0;
+        let x = problem.latent(&p);
+        self.kernel = ArdBias::from_params(&p[(n + m) * q..]);
+        self.mapping = bc.finish(Points::new(n, q, p[..n * q].to_vec()));
+        self.objective = (f0, f1);
+        Ok(x)
+    }
+
+    fn transform(&self, y: &[f64]) -> Result<Vec<f64>, LearnError> {
+        self.mapping.map(y)
+    }
+
+    fn dim(&self) -> usize {
+        self.settings.dims
+    }
+}
