@@ -1,8 +1,8 @@
 //! The sparse variational GPLVM bound (Titsias 2009's collapsed bound with
 //! point latents, as GPmat's/GPy's sparse GPLVM): M inducing inputs Z, `Φ =
 //! K(Z, X)`, `Q_nn = Φᵀ K_mm⁻¹ Φ`, noise `σ² = σw²`; minimised is
-//! `f = (ND/2) ln 2πσ² + (D/2) ln|I + σ⁻² L⁻¹ΦΦᵀL⁻ᵀ| + ½ tr((Q_nn + σ²I)⁻¹ŶŶᵀ)
-//! + (D/2σ²) tr(K_nn − Q_nn)`, an upper bound on the exact objective that
+//! `f = (ND/2) ln 2πσ² + (D/2) ln|I + σ⁻² L⁻¹ΦΦᵀL⁻ᵀ| + ½ tr((Q_nn + σ²I)⁻¹ŶŶᵀ) +
+//! (D/2σ²) tr(K_nn − Q_nn)`, an upper bound on the exact objective that
 //! meets it when Z = X. Through `P = K_mm + σ⁻²ΦΦᵀ` (Woodbury) everything is
 //! M×M algebra plus products with Φ: O(NM² + NMr) per evaluation instead of N³.
 //! Gradients: `∂f/∂Φ`, `∂f/∂K_mm`, `∂f/∂σ²` and `∂f/∂ tr K_nn` in closed form,
