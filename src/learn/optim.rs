@@ -206,20 +206,23 @@ fn two_loop(g: &[f64], s_hist: &[Vec<f64>], y_hist: &[Vec<f64>]) -> Vec<f64> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// The Rosenbrock function and its gradient (minimum 0 at (1, 1)).
+    pub fn rosenbrock(x: &[f64]) -> Result<(f64, Vec<f64>), ()> {
+        let (a, b) = (x[0], x[1]);
+        let v = (1.0 - a).powi(2) + 100.0 * (b - a * a).powi(2);
+        let g = vec![
+            -2.0 * (1.0 - a) - 400.0 * a * (b - a * a),
+            200.0 * (b - a * a),
+        ];
+        Ok((v, g))
+    }
 
     #[test]
     fn minimises_rosenbrock_inside_bounds() {
-        let f = |x: &[f64]| -> Result<(f64, Vec<f64>), ()> {
-            let (a, b) = (x[0], x[1]);
-            let v = (1.0 - a).powi(2) + 100.0 * (b - a * a).powi(2);
-            let g = vec![
-                -2.0 * (1.0 - a) - 400.0 * a * (b - a * a),
-                200.0 * (b - a * a),
-            ];
-            Ok((v, g))
-        };
+        let f = rosenbrock;
         let settings = LbfgsSettings {
             max_iters: 500,
             ..Default::default()

@@ -147,15 +147,7 @@ mod tests {
 
     #[test]
     fn minimises_rosenbrock() {
-        let f = |x: &[f64]| -> Result<(f64, Vec<f64>), ()> {
-            let (a, b) = (x[0], x[1]);
-            let v = (1.0 - a).powi(2) + 100.0 * (b - a * a).powi(2);
-            let g = vec![
-                -2.0 * (1.0 - a) - 400.0 * a * (b - a * a),
-                200.0 * (b - a * a),
-            ];
-            Ok((v, g))
-        };
+        let f = crate::learn::optim::tests::rosenbrock;
         let s = ScgSettings {
             max_iters: 5000,
             x_tol: 1e-10,

@@ -1,10 +1,13 @@
 //! The back constraint (Lawrence & Quiñonero-Candela 2006): the latent points
-//! are a kernel-based regression of the inputs, `X = K_bc A` with
-//! `K_bc[i, j] = exp(−|y_i − y_j|² / 2ℓ²)` over the leading `bc_dims` basis
-//! coordinates, so the optimiser moves the weights A (through the chain rule,
-//! `∂f/∂A = K_bc ∂f/∂X`) and a new input maps in closed form,
-//! `x* = Σ_j k(y*, y_j) A_j`: N kernel values over a few dozen coordinates per
-//! frame. The width ℓ is a multiple of the median nearest-neighbour distance.
+//! are a regression of the inputs, kernel-based plus linear,
+//! `X = K_bc A + Y_bc B` with `K_bc[i, j] = exp(−|y_i − y_j|² / 2ℓ²)` over the
+//! leading `bc_dims` basis coordinates `Y_bc`, so the optimiser moves the
+//! weights A and B (through the chain rule, `∂f/∂A = K_bc ∂f/∂X`,
+//! `∂f/∂B = Y_bcᵀ ∂f/∂X`) and a new input maps in closed form,
+//! `x* = Σ_j k(y*, y_j) A_j + Bᵀ y*`: N kernel values over a few dozen
+//! coordinates per frame. The linear part carries the mapping between and
+//! beyond the training inputs, where a kernel regression alone falls back to
+//! zero. The width ℓ is a multiple of the median nearest-neighbour distance.
 
 use faer::Mat;
 use faer::linalg::solvers::Solve;
@@ -20,8 +23,10 @@ pub struct BackConstraint {
     pub inputs: Points,
     /// `1/(2ℓ²)`.
     pub gamma: f64,
-    /// Regression weights (N × Q).
+    /// Kernel regression weights A (N × Q).
     pub weights: Points,
+    /// Linear weights B (bc_dims × Q).
+    pub linear: Points,
 }
 
 /// The mapping being fitted: the N×N kernel matrix of the inputs.
@@ -70,28 +75,55 @@ impl BcGram {
         })
     }
 
-    /// Weights whose mapping reproduces `x0` at the training inputs (kernel
-    /// ridge regression, ridge `ridge`).
-    pub fn fit_weights(&self, x0: &Points, ridge: f64) -> Result<Points, LearnError> {
+    /// Weights (A, B) whose mapping reproduces `x0` at the training inputs:
+    /// least squares for the linear part, kernel ridge regression (ridge
+    /// `ridge`) of the rest.
+    pub fn fit_weights(&self, x0: &Points, ridge: f64) -> Result<(Points, Points), LearnError> {
+        let yb = self.inputs.to_mat();
+        let d = yb.ncols();
+        let mut gram_y = yb.transpose() * &yb;
+        let scale = (0..d).map(|c| gram_y[(c, c)]).sum::<f64>() / d.max(1) as f64;
+        for c in 0..d {
+            gram_y[(c, c)] += 1e-9 * scale.max(1e-300);
+        }
+        let ly = strict_cholesky(&gram_y, "GPLVM back-constraint linear part")?;
+        let x0m = x0.to_mat();
+        let b: Mat<f64> = ly.solve(yb.transpose() * &x0m);
+        let resid = &x0m - &yb * &b;
         let n = self.gram.nrows();
         let k = Mat::from_fn(n, n, |i, j| {
             self.gram[(i, j)] + if i == j { ridge } else { 0.0 }
         });
         let l = strict_cholesky(&k, "GPLVM back-constraint kernel")?;
-        let a: Mat<f64> = l.solve(x0.to_mat());
-        Ok(Points::from_mat(a.as_ref()))
+        let a: Mat<f64> = l.solve(&resid);
+        Ok((Points::from_mat(a.as_ref()), Points::from_mat(b.as_ref())))
     }
 
-    /// `K_bc A` (also the pull-back `K_bc ∂f/∂X`, the matrix being symmetric).
-    pub fn apply(&self, a: &Points) -> Points {
-        Points::from_mat((&self.gram * a.to_mat()).as_ref())
+    /// `X = K_bc A + Y_bc B`.
+    pub fn apply(&self, a: &Points, b: &Points) -> Points {
+        let x = &self.gram * a.to_mat() + self.inputs.to_mat() * b.to_mat();
+        Points::from_mat(x.as_ref())
     }
 
-    pub fn finish(self, weights: Points) -> BackConstraint {
+    /// `(∂f/∂A, ∂f/∂B) = (K_bc G, Y_bcᵀ G)` for `G = ∂f/∂X`.
+    pub fn pull_back(&self, g: &Points) -> (Points, Points) {
+        let gm = g.to_mat();
+        let ga = &self.gram * &gm;
+        let gb = self.inputs.to_mat().transpose() * &gm;
+        (Points::from_mat(ga.as_ref()), Points::from_mat(gb.as_ref()))
+    }
+
+    /// Number of linear weights per latent dimension.
+    pub fn dims(&self) -> usize {
+        self.inputs.dim()
+    }
+
+    pub fn finish(self, weights: Points, linear: Points) -> BackConstraint {
         BackConstraint {
             inputs: self.inputs,
             gamma: self.gamma,
             weights,
+            linear,
         }
     }
 }
@@ -104,7 +136,13 @@ impl BackConstraint {
             check_dim("GPLVM input", d, y.len())?;
         }
         let y = &y[..d];
-        let mut out = vec![0.0; self.weights.dim()];
+        let q = self.weights.dim();
+        let mut out = vec![0.0; q];
+        for (v, row) in y.iter().zip(self.linear.rows()) {
+            for (o, b) in out.iter_mut().zip(row) {
+                *o += v * b;
+            }
+        }
         for (row, w) in self.inputs.rows().zip(self.weights.rows()) {
             let k = (-self.gamma * sq_dist(row, y)).exp();
             // Far neighbours contribute nothing measurable: skip the multiply-adds.

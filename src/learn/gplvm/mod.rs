@@ -118,8 +118,8 @@ fn add_mat(v: &mut Vec<f64>, m: &Mat<f64>) {
     }
 }
 
-/// The whole objective over one flat parameter vector
-/// `[latent (N·Q: X, or the back-constraint weights A), Z (M·Q, sparse), θ]`:
+/// The whole objective over one flat parameter vector `[latent (N·Q: X, or
+/// the back-constraint weights A then B), Z (M·Q, sparse), θ]`:
 /// the (exact or sparse) negative log likelihood plus the prior `½‖X‖²`.
 pub struct Problem<'a> {
     pub targets: &'a Targets,
@@ -132,22 +132,27 @@ pub struct Problem<'a> {
 }
 
 impl Problem<'_> {
-    pub fn n_params(&self) -> usize {
-        (self.n + self.m) * self.q + ArdBias::n_params(self.q)
+    /// Parameters before Z: X, or A and B.
+    pub fn n_latent_params(&self) -> usize {
+        (self.n + self.bc.map_or(0, BcGram::dims)) * self.q
     }
 
     /// Latent points X of parameters `p`.
     pub fn latent(&self, p: &[f64]) -> Points {
-        let a = Points::new(self.n, self.q, p[..self.n * self.q].to_vec());
+        let nq = self.n * self.q;
+        let a = Points::new(self.n, self.q, p[..nq].to_vec());
         match self.bc {
-            Some(bc) => bc.apply(&a),
+            Some(bc) => {
+                let b = Points::new(bc.dims(), self.q, p[nq..self.n_latent_params()].to_vec());
+                bc.apply(&a, &b)
+            }
             None => a,
         }
     }
 
     /// Objective value and gradient.
     pub fn eval(&self, p: &[f64]) -> Result<(f64, Vec<f64>), LearnError> {
-        let nq = self.n * self.q;
+        let nq = self.n_latent_params();
         let mq = self.m * self.q;
         let x = self.latent(p);
         let kern = ArdBias::from_params(&p[nq + mq..]);
@@ -166,11 +171,15 @@ impl Problem<'_> {
                 .map(|(i, c)| g.x[(i, c)] + x.row(i)[c])
                 .collect(),
         );
-        let gl = match self.bc {
-            Some(bc) => bc.apply(&gx),
-            None => gx,
+        let mut out = match self.bc {
+            Some(bc) => {
+                let (ga, gb) = bc.pull_back(&gx);
+                let mut v = ga.as_slice().to_vec();
+                v.extend_from_slice(gb.as_slice());
+                v
+            }
+            None => gx.as_slice().to_vec(),
         };
-        let mut out = gl.as_slice().to_vec();
         if let Some(gz) = &g.z {
             add_mat(&mut out, gz);
         }
@@ -206,6 +215,7 @@ impl Gplvm {
                 inputs: Points::zeros(0, 0),
                 gamma: 1.0,
                 weights: Points::zeros(0, settings.dims),
+                linear: Points::zeros(0, settings.dims),
             },
             objective: (f64::NAN, f64::NAN),
         }
@@ -292,7 +302,7 @@ impl Reducer for Gplvm {
         let x0 = Standardiser::fit(&x0).apply_all(&x0);
         let targets = Targets::new(y, s.rank);
         let bc = BcGram::new(y, s.bc_dims, s.bc_width)?;
-        let a0 = bc.fit_weights(&x0, s.bc_ridge)?;
+        let (a0, b0) = bc.fit_weights(&x0, s.bc_ridge)?;
         let m = if n > s.exact_max {
             s.inducing.min(n)
         } else {
@@ -308,8 +318,9 @@ impl Reducer for Gplvm {
             jitter: 1e-6 * (kern0.sf2() + kern0.bias()),
         };
         let mut p0 = a0.as_slice().to_vec();
+        p0.extend_from_slice(b0.as_slice());
         if m > 0 {
-            let xs = bc.apply(&a0);
+            let xs = bc.apply(&a0, &b0);
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(s.seed);
             let mut idx = sample(&mut rng, n, m).into_vec();
             idx.sort_unstable();
@@ -320,8 +331,11 @@ impl Reducer for Gplvm {
         let p = optimise(&s, &problem, &p0)?;
         let f1 = problem.eval(&p)?.0;
         let x = problem.latent(&p);
-        self.kernel = ArdBias::from_params(&p[(n + m) * q..]);
-        self.mapping = bc.finish(Points::new(n, q, p[..n * q].to_vec()));
+        let nl = problem.n_latent_params();
+        self.kernel = ArdBias::from_params(&p[nl + m * q..]);
+        let a = Points::new(n, q, p[..n * q].to_vec());
+        let b = Points::new(bc.dims(), q, p[n * q..nl].to_vec());
+        self.mapping = bc.finish(a, b);
         self.objective = (f0, f1);
         Ok(x)
     }

@@ -220,6 +220,7 @@ fn put_gplvm(w: &mut Writer, g: &Gplvm) {
     put_points(w, &g.mapping.inputs);
     w.f64(g.mapping.gamma);
     put_points(w, &g.mapping.weights);
+    put_points(w, &g.mapping.linear);
     w.f64(g.objective.0);
     w.f64(g.objective.1);
 }
@@ -259,6 +260,7 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
     let inputs = get_points(r, "GPLVM back-constraint inputs")?;
     let gamma = r.f64(what)?;
     let weights = get_points(r, "GPLVM back-constraint weights")?;
+    let linear = get_points(r, "GPLVM back-constraint linear weights")?;
     let objective = (r.f64(what)?, r.f64(what)?);
     let q = settings.dims;
     check(
@@ -267,6 +269,8 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
             && weights.dim() == q
             && weights.len() == inputs.len()
             && inputs.dim() == settings.bc_dims
+            && linear.len() == inputs.dim()
+            && linear.dim() == q
             && gamma.is_finite()
             && gamma > 0.0,
         what,
@@ -280,6 +284,7 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
             inputs,
             gamma,
             weights,
+            linear,
         },
         objective,
     })

@@ -80,7 +80,8 @@ fn back_constrained_gradients_match_finite_differences() {
     let y = random_points(n, 6, 6);
     let t = Targets::new(&y, 6);
     let bc = BcGram::new(&y, 4, 2.0).unwrap();
-    let a = random_points(n, q, 7);
+    // A (N × Q) then B (bc_dims × Q), as one block of latent parameters.
+    let a = random_points(n + 4, q, 7);
     let z = random_points(4, q, 8);
     for (m, z) in [(0, None), (4, Some(&z))] {
         let problem = Problem {
