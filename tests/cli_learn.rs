@@ -115,11 +115,13 @@ fn train_eval_estimate_and_bench_a_model() {
     ])));
     assert!(b["load_ms"].as_f64().unwrap() > 0.0);
 
-    // 76 training pairs: a reduced dimension below the default 80.
+    // 76 training pairs: reduced dimensions below the defaults 80 (and 30, GPLVM).
     let small = tmp.path().join("small.toml");
     std::fs::write(
         &small,
-        visroad::config::DEFAULT_TOML.replace("\ndims = 80 ", "\ndims = 6 "),
+        visroad::config::DEFAULT_TOML
+            .replace("\ndims = 80 ", "\ndims = 6 ")
+            .replace("\ndims = 30 ", "\ndims = 3 "),
     )
     .unwrap();
     let plots = tmp.path().join("plots");
@@ -131,7 +133,7 @@ fn train_eval_estimate_and_bench_a_model() {
         "--dataset",
         d,
         "--compare",
-        "knn,pca,lle",
+        "knn,pca,lle,gplvm-lle",
         "--masks",
         "--json",
         "--plots",
@@ -143,7 +145,13 @@ fn train_eval_estimate_and_bench_a_model() {
         .iter()
         .map(|m| m["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["knn", "pca", "lle"]);
+    assert_eq!(names, ["knn", "pca", "lle", "gplvm-lle"]);
+    assert!(
+        cmp["methods"][3]["transform_us_per_sample"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
     assert!(cmp["methods"][1]["fit_s"].as_f64().unwrap() > 0.0);
     for f in [
         "pred_vs_truth_knn.png",
