@@ -5,7 +5,7 @@
 use serde::Deserialize;
 
 use super::validate::{Violation, fail};
-use crate::learn::{LengthScales, Optimizer, ReducerKind};
+use crate::learn::{GplvmSettings, LengthScales, ReducerKind};
 
 /// `[learn]`
 #[derive(Debug, Clone, Deserialize)]
@@ -47,70 +47,44 @@ pub struct LearnConfig {
     /// A downscaled cell is part of a stored silhouette when the arm fills at least this share of it.
     pub silhouette_min_fill: f32,
     /// `[learn.gplvm]`
-    pub gplvm: GplvmConfig,
+    pub gplvm: GplvmSettings,
 }
 
-/// `[learn.gplvm]`: the GPLVM reducers (`gplvm-pca`, `gplvm-lle`, `gplvm-isomap`).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GplvmConfig {
-    /// Latent dimension (also of the start embedding).
-    pub dims: usize,
-    /// Leading basis coordinates the likelihood models (the rank of Ŷ).
-    pub rank: usize,
-    /// `scg` (Møller, as GPmat) or `lbfgs`.
-    pub optimizer: Optimizer,
-    /// Iteration cap and relative objective change that ends the fit.
-    pub max_iters: usize,
-    pub f_tol: f64,
-    /// Exact likelihood up to this many training points, the sparse bound above.
-    pub exact_max: usize,
-    /// Inducing points of the sparse bound.
-    pub inducing: usize,
-    /// Leading basis coordinates the back constraint's kernel sees.
-    pub bc_dims: usize,
-    /// Back-constraint kernel width in median nearest-neighbour distances.
-    pub bc_width: f64,
-    /// Ridge of the back constraint's fit to the start embedding.
-    pub bc_ridge: f64,
-}
-
-impl GplvmConfig {
-    fn validate(&self, basis_dims: usize) -> Result<(), Violation> {
-        for (key, v) in [
-            ("learn.gplvm.dims", self.dims),
-            ("learn.gplvm.rank", self.rank),
-            ("learn.gplvm.max_iters", self.max_iters),
-            ("learn.gplvm.inducing", self.inducing),
-            ("learn.gplvm.bc_dims", self.bc_dims),
-        ] {
-            if v == 0 {
-                return fail(key, "must be at least 1");
-            }
+/// Checks `[learn.gplvm]` against the basis it reduces.
+fn validate_gplvm(g: &GplvmSettings, basis_dims: usize) -> Result<(), Violation> {
+    for (key, v) in [
+        ("learn.gplvm.dims", g.dims),
+        ("learn.gplvm.rank", g.rank),
+        ("learn.gplvm.max_iters", g.max_iters),
+        ("learn.gplvm.inducing", g.inducing),
+        ("learn.gplvm.bc_dims", g.bc_dims),
+    ] {
+        if v == 0 {
+            return fail(key, "must be at least 1");
         }
-        for (key, v) in [
-            ("learn.gplvm.dims", self.dims),
-            ("learn.gplvm.rank", self.rank),
-            ("learn.gplvm.bc_dims", self.bc_dims),
-        ] {
-            if v > basis_dims {
-                return fail(
-                    key,
-                    format!("must be at most learn.basis_dims ({basis_dims}), got {v}"),
-                );
-            }
-        }
-        for (key, v) in [
-            ("learn.gplvm.f_tol", self.f_tol),
-            ("learn.gplvm.bc_width", self.bc_width),
-            ("learn.gplvm.bc_ridge", self.bc_ridge),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return fail(key, format!("must be a positive number, got {v}"));
-            }
-        }
-        Ok(())
     }
+    for (key, v) in [
+        ("learn.gplvm.dims", g.dims),
+        ("learn.gplvm.rank", g.rank),
+        ("learn.gplvm.bc_dims", g.bc_dims),
+    ] {
+        if v > basis_dims {
+            return fail(
+                key,
+                format!("must be at most learn.basis_dims ({basis_dims}), got {v}"),
+            );
+        }
+    }
+    for (key, v) in [
+        ("learn.gplvm.f_tol", g.f_tol),
+        ("learn.gplvm.bc_width", g.bc_width),
+        ("learn.gplvm.bc_ridge", g.bc_ridge),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return fail(key, format!("must be a positive number, got {v}"));
+        }
+    }
+    Ok(())
 }
 
 impl LearnConfig {
@@ -168,6 +142,6 @@ impl LearnConfig {
                 format!("must be in (0, 1], got {}", self.silhouette_min_fill),
             );
         }
-        self.gplvm.validate(self.basis_dims)
+        validate_gplvm(&self.gplvm, self.basis_dims)
     }
 }

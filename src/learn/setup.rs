@@ -7,7 +7,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::error::LearnError;
 use super::gp::GpSettings;
-use super::gplvm::{Gplvm, GplvmSettings};
+use super::gplvm::Gplvm;
 use super::hyper::HyperSettings;
 use super::isomap::Isomap;
 use super::knn::Knn;
@@ -81,24 +81,6 @@ pub fn gp_settings(cfg: &Config) -> GpSettings {
     }
 }
 
-/// GPLVM settings from `[learn.gplvm]`.
-pub fn gplvm_settings(cfg: &Config) -> GplvmSettings {
-    let g = &cfg.learn.gplvm;
-    GplvmSettings {
-        dims: g.dims,
-        rank: g.rank,
-        optimizer: g.optimizer,
-        max_iters: g.max_iters,
-        f_tol: g.f_tol,
-        exact_max: g.exact_max,
-        inducing: g.inducing,
-        bc_dims: g.bc_dims,
-        bc_width: g.bc_width,
-        bc_ridge: g.bc_ridge,
-        seed: cfg.seeds.learn_gp,
-    }
-}
-
 /// An unfitted reducer of `kind` with the configured dimension and
 /// neighbours; a GPLVM starts from the same kind of embedding of its own dimension.
 pub fn reducer(cfg: &Config, kind: ReducerKind) -> AnyReducer {
@@ -110,8 +92,9 @@ pub fn reducer(cfg: &Config, kind: ReducerKind) -> AnyReducer {
     };
     let gplvm = |init: ReducerKind| {
         AnyReducer::Gplvm(Box::new(Gplvm::new(
-            gplvm_settings(cfg),
+            l.gplvm,
             base(init, l.gplvm.dims),
+            cfg.seeds.learn_gp,
         )))
     };
     match kind {

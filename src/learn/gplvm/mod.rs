@@ -43,8 +43,9 @@ pub enum Optimizer {
     Lbfgs,
 }
 
-/// How a GPLVM is fitted.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// How a GPLVM is fitted (`[learn.gplvm]`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GplvmSettings {
     /// Latent dimension Q.
     pub dims: usize,
@@ -64,8 +65,6 @@ pub struct GplvmSettings {
     pub bc_width: f64,
     /// Ridge of the back constraint's initial fit to the start embedding.
     pub bc_ridge: f64,
-    /// Seed of the inducing-point choice.
-    pub seed: u64,
 }
 
 /// The centred targets as a factor `Ŷ` (N × r) and the true column count D.
@@ -192,6 +191,8 @@ impl Problem<'_> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Gplvm {
     pub settings: GplvmSettings,
+    /// Seed of the inducing-point choice.
+    pub seed: u64,
     /// The embedding it starts from (PCA, LLE or Isomap).
     pub init_kind: ReducerKind,
     /// The unfitted start reducer (present only before `fit`).
@@ -204,10 +205,12 @@ pub struct Gplvm {
 }
 
 impl Gplvm {
-    /// A GPLVM that starts from `init`'s embedding (of `settings.dims` dimensions).
-    pub fn new(settings: GplvmSettings, init: AnyReducer) -> Self {
+    /// A GPLVM that starts from `init`'s embedding (of `settings.dims`
+    /// dimensions), drawing its inducing points with `seed`.
+    pub fn new(settings: GplvmSettings, init: AnyReducer, seed: u64) -> Self {
         Self {
             settings,
+            seed,
             init_kind: init.kind(),
             init: Some(Box::new(init)),
             kernel: ArdBias::from_params(&vec![0.0; ArdBias::n_params(settings.dims)]),
@@ -321,7 +324,7 @@ impl Reducer for Gplvm {
         p0.extend_from_slice(b0.as_slice());
         if m > 0 {
             let xs = bc.apply(&a0, &b0);
-            let mut rng = Xoshiro256PlusPlus::seed_from_u64(s.seed);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
             let mut idx = sample(&mut rng, n, m).into_vec();
             idx.sort_unstable();
             p0.extend_from_slice(xs.select(&idx).as_slice());

@@ -215,7 +215,7 @@ fn put_gplvm(w: &mut Writer, g: &Gplvm) {
     for v in [s.f_tol, s.bc_width, s.bc_ridge] {
         w.f64(v);
     }
-    w.u64(s.seed);
+    w.u64(g.seed);
     w.f64s(&g.kernel.params());
     put_points(w, &g.mapping.inputs);
     w.f64(g.mapping.gamma);
@@ -254,8 +254,8 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
         f_tol,
         bc_width,
         bc_ridge,
-        seed: r.u64(what)?,
     };
+    let seed = r.u64(what)?;
     let theta = r.f64s("GPLVM kernel")?;
     let inputs = get_points(r, "GPLVM back-constraint inputs")?;
     let gamma = r.f64(what)?;
@@ -277,6 +277,7 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
     )?;
     Ok(Gplvm {
         settings,
+        seed,
         init_kind,
         init: None,
         kernel: ArdBias::from_params(&theta),

@@ -3,17 +3,15 @@
 //! against central differences; the sparse bound against the exact
 //! likelihood; SCG against L-BFGS; recovery of a 1-D curve; the model file.
 
-use std::path::Path;
-
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use super::model::small_model;
+use super::model::assert_round_trip;
 use super::{fd_gradient, max_rel_err, random_points};
 use crate::learn::gplvm::backconstraint::BcGram;
 use crate::learn::gplvm::{Gplvm, GplvmSettings, Optimizer, Problem, Targets};
 use crate::learn::{
-    AnyReducer, LbfgsSettings, Lle, Model, PcaReducer, Points, Reducer, ScgSettings, minimize, scg,
+    AnyReducer, LbfgsSettings, Lle, PcaReducer, Points, Reducer, ScgSettings, minimize, scg,
 };
 
 fn theta(q: usize) -> Vec<f64> {
@@ -261,7 +259,6 @@ fn settings(dims: usize) -> GplvmSettings {
         bc_dims: 50,
         bc_width: 3.0,
         bc_ridge: 1e-3,
-        seed: 1,
     }
 }
 
@@ -275,6 +272,7 @@ fn a_curve_in_50_d_is_recovered() {
                 ..settings(1)
             },
             AnyReducer::Lle(Lle::new(1, 8, 1e-3)),
+            1,
         );
         let x = g.fit(&y).unwrap();
         assert!(g.objective.1 < g.objective.0, "{:?}", g.objective);
@@ -298,15 +296,7 @@ fn a_gplvm_model_round_trips() {
             ..settings(2)
         },
         AnyReducer::Pca(PcaReducer::new(2)),
+        1,
     );
-    let model = small_model(AnyReducer::Gplvm(Box::new(g)));
-    let back = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm")).unwrap();
-    assert_eq!(back, model);
-    use crate::learn::Method;
-    let q = vec![0.1; 6];
-    assert_eq!(
-        back.pipeline.predict(&q).unwrap(),
-        model.pipeline.predict(&q).unwrap()
-    );
-    assert_eq!(back.pipeline.name(), "gplvm-pca");
+    assert_round_trip(AnyReducer::Gplvm(Box::new(g)));
 }

@@ -78,15 +78,20 @@ fn every_reducer_round_trips_and_predicts_the_same() {
         AnyReducer::Isomap(Isomap::new(3, 8)),
         AnyReducer::Lle(Lle::new(3, 8, 1e-3)),
     ] {
-        let model = small_model(reducer);
-        let back = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm")).unwrap();
-        assert_eq!(back, model);
-        let q = vec![0.1; 6];
-        assert_eq!(
-            back.pipeline.predict(&q).unwrap(),
-            model.pipeline.predict(&q).unwrap()
-        );
+        assert_round_trip(reducer);
     }
+}
+
+/// A small model with `reducer` decodes to itself and predicts the same.
+pub fn assert_round_trip(reducer: AnyReducer) {
+    let model = small_model(reducer);
+    let back = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm")).unwrap();
+    assert_eq!(back, model);
+    let q = vec![0.1; 6];
+    assert_eq!(
+        back.pipeline.predict(&q).unwrap(),
+        model.pipeline.predict(&q).unwrap()
+    );
 }
 
 #[test]
