@@ -141,7 +141,7 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         "trained {} (dims {}) on {n_train} of {} pairs of {} ({n_test} held out for `visroad eval --model`); \
          GP log-likelihood {:.1} on a {}-point subset ({} evaluations)",
         kind.name(),
-        cfg.learn.dims,
+        model.pipeline.reducer.dim(),
         ds.len(),
         args.dataset.display(),
         report.log_likelihoods.iter().sum::<f64>(),
