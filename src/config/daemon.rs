@@ -24,4 +24,6 @@ pub struct DaemonConfig {
     pub position_fresh_s: f64,
     /// The systemd watchdog is fed only while every thread beat within this time.
     pub heartbeat_max_age_s: f64,
+    /// The idle arm's position is read this often (supervision, fresh readings).
+    pub position_poll_s: f64,
 }
