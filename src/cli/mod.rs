@@ -24,7 +24,7 @@ mod halt_cmd;
 mod learn_data;
 mod plan_cmd;
 pub mod plan_setup;
-mod progress;
+pub(crate) mod progress;
 mod record_cmd;
 mod silhouettes_cmd;
 mod sim_cmd;

@@ -24,7 +24,7 @@ pub struct TrainArgs {
     /// Reducer between the PCA basis and the GP [default: learn.reducer].
     #[arg(long, value_enum)]
     reducer: Option<ReducerKind>,
-    /// Reduced dimension [default: learn.dims].
+    /// Reduced dimension [default: learn.dims; learn.gplvm.dims for the gplvm-* reducers].
     #[arg(long, value_name = "N")]
     dims: Option<usize>,
     /// Training pairs of the seeded split [default: learn.train when the
@@ -53,7 +53,9 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
             ))
             .into());
         }
+        // --dims is the reduced dimension of whichever reducer is trained.
         cfg.learn.dims = d;
+        cfg.learn.gplvm.dims = d;
         overrides.push(format!("dims = {d}"));
     }
     let kind = args.reducer.unwrap_or(cfg.learn.reducer);
@@ -139,7 +141,7 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         "trained {} (dims {}) on {n_train} of {} pairs of {} ({n_test} held out for `visroad eval --model`); \
          GP log-likelihood {:.1} on a {}-point subset ({} evaluations)",
         kind.name(),
-        cfg.learn.dims,
+        model.pipeline.reducer.dim(),
         ds.len(),
         args.dataset.display(),
         report.log_likelihoods.iter().sum::<f64>(),

@@ -5,7 +5,7 @@
 use serde::Deserialize;
 
 use super::validate::{Violation, fail};
-use crate::learn::{LengthScales, ReducerKind};
+use crate::learn::{GplvmSettings, LengthScales, ReducerKind};
 
 /// `[learn]`
 #[derive(Debug, Clone, Deserialize)]
@@ -46,6 +46,45 @@ pub struct LearnConfig {
     pub validation_fraction: f64,
     /// A downscaled cell is part of a stored silhouette when the arm fills at least this share of it.
     pub silhouette_min_fill: f32,
+    /// `[learn.gplvm]`
+    pub gplvm: GplvmSettings,
+}
+
+/// Checks `[learn.gplvm]` against the basis it reduces.
+fn validate_gplvm(g: &GplvmSettings, basis_dims: usize) -> Result<(), Violation> {
+    for (key, v) in [
+        ("learn.gplvm.dims", g.dims),
+        ("learn.gplvm.rank", g.rank),
+        ("learn.gplvm.max_iters", g.max_iters),
+        ("learn.gplvm.inducing", g.inducing),
+        ("learn.gplvm.bc_dims", g.bc_dims),
+    ] {
+        if v == 0 {
+            return fail(key, "must be at least 1");
+        }
+    }
+    for (key, v) in [
+        ("learn.gplvm.dims", g.dims),
+        ("learn.gplvm.rank", g.rank),
+        ("learn.gplvm.bc_dims", g.bc_dims),
+    ] {
+        if v > basis_dims {
+            return fail(
+                key,
+                format!("must be at most learn.basis_dims ({basis_dims}), got {v}"),
+            );
+        }
+    }
+    for (key, v) in [
+        ("learn.gplvm.f_tol", g.f_tol),
+        ("learn.gplvm.bc_width", g.bc_width),
+        ("learn.gplvm.bc_ridge", g.bc_ridge),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return fail(key, format!("must be a positive number, got {v}"));
+        }
+    }
+    Ok(())
 }
 
 impl LearnConfig {
@@ -103,6 +142,6 @@ impl LearnConfig {
                 format!("must be in (0, 1], got {}", self.silhouette_min_fill),
             );
         }
-        Ok(())
+        validate_gplvm(&self.gplvm, self.basis_dims)
     }
 }
