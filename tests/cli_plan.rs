@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{ok, visroad};
+use common::{ok, trained_model, visroad};
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -23,28 +23,7 @@ use visroad_camera::GrayImage;
 fn model() -> &'static (tempfile::TempDir, PathBuf) {
     static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     MODEL.get_or_init(|| {
-        let tmp = tempfile::tempdir().unwrap();
-        let ds = tmp.path().join("ds");
-        let m = tmp.path().join("m.vrm");
-        let s = |p: &Path| p.to_str().unwrap().to_string();
-        ok(&visroad(&[
-            "-q",
-            "dataset",
-            "synth",
-            "--out",
-            &s(&ds),
-            "--n",
-            "300",
-        ]));
-        let out = ok(&visroad(&[
-            "-q",
-            "train",
-            "--dataset",
-            &s(&ds),
-            "--masks",
-            "--out",
-            &s(&m),
-        ]));
+        let (tmp, m, out) = trained_model(300, &["--masks"]);
         assert!(out.contains("roadmap: "), "{out}");
         (tmp, m)
     })

@@ -6,9 +6,9 @@
 
 mod common;
 
-use common::{ok, visroad};
+use common::{ok, trained_model, visroad};
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 use std::sync::{Mutex, MutexGuard, OnceLock};
 use std::time::{Duration, Instant};
@@ -32,27 +32,7 @@ use visroad_ipc::{
 fn model() -> &'static (tempfile::TempDir, PathBuf) {
     static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     MODEL.get_or_init(|| {
-        let tmp = tempfile::tempdir().unwrap();
-        let ds = tmp.path().join("ds");
-        let m = tmp.path().join("m.vrm");
-        let s = |p: &Path| p.to_str().unwrap().to_string();
-        ok(&visroad(&[
-            "-q",
-            "dataset",
-            "synth",
-            "--out",
-            &s(&ds),
-            "--n",
-            "600",
-        ]));
-        ok(&visroad(&[
-            "-q",
-            "train",
-            "--dataset",
-            &s(&ds),
-            "--out",
-            &s(&m),
-        ]));
+        let (tmp, m, _) = trained_model(600, &[]);
         (tmp, m)
     })
 }

@@ -20,3 +20,23 @@ pub fn ok(o: &Output) -> String {
     );
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
+
+/// A dataset of `n` simulated pairs in `tmp/ds` and a model trained on it
+/// (`train` with `train_args` added) in `tmp/m.vrm`; returns the folder, the
+/// model's path and what `train` printed.
+pub fn trained_model(
+    n: usize,
+    train_args: &[&str],
+) -> (tempfile::TempDir, std::path::PathBuf, String) {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = tmp.path().join("ds");
+    let m = tmp.path().join("m.vrm");
+    let (ds_s, m_s, n_s) = (ds.to_str().unwrap(), m.to_str().unwrap(), n.to_string());
+    ok(&visroad(&[
+        "-q", "dataset", "synth", "--out", ds_s, "--n", &n_s,
+    ]));
+    let mut args = vec!["-q", "train", "--dataset", ds_s, "--out", m_s];
+    args.extend_from_slice(train_args);
+    let printed = ok(&visroad(&args));
+    (tmp, m, printed)
+}
