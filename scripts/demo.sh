@@ -38,6 +38,8 @@ for _ in $(seq 100); do
     sleep 0.1
 done
 
+# Goals are refused until the cameras stream: wait for the first estimate.
+"$bin" -q --config "$cfg" watch --count 1 > /dev/null
 echo "== 4. send goal image pairs rendered at known configurations"
 goals=()
 for r in "${goal_rows[@]}"; do

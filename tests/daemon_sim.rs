@@ -74,7 +74,7 @@ fn config_file(text: &str) -> (tempfile::TempDir, PathBuf) {
 fn start(cfg: &Config) -> Daemon {
     let planning = load_model(&model().1).unwrap();
     let rig = Rig::sim(cfg, None).unwrap();
-    Daemon::start(
+    let d = Daemon::start(
         cfg,
         planning,
         rig,
@@ -82,7 +82,26 @@ fn start(cfg: &Config) -> Daemon {
         Signals::Ignore,
         None,
     )
-    .unwrap()
+    .unwrap();
+    wait_streaming(cfg);
+    d
+}
+
+/// Returns once the daemon in `cfg`'s domain reports its cameras streaming
+/// (it refuses goals before that).
+fn wait_streaming(cfg: &Config) {
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let status = client.status().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        while let Some(s) = status.receive().unwrap() {
+            if s.camera_state == visroad_ipc::CameraState::Streaming as u32 {
+                return;
+            }
+        }
+        assert!(Instant::now() < deadline, "the cameras never streamed");
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 fn learned(cfg: &Config, q: &[f64]) -> Vec<f64> {
@@ -446,6 +465,7 @@ fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
         Some(recording),
     )
     .unwrap();
+    wait_streaming(&cfg);
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
     let goal = unseen_configuration(&cfg, 5);
     let s = client
@@ -487,18 +507,14 @@ fn sigterm_halts_answers_the_goal_flushes_the_recording_and_exits_0() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    // Wait until it serves: a goal's send reaches a server.
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
     let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
     let far = ds.angles(ds.len() - 1).to_vec();
-    let stream = loop {
-        if let Some(s) = client.send_goal(joint_goal(7, &far), &[]).unwrap() {
-            break s;
-        }
-        assert!(Instant::now() < deadline, "the daemon never served goals");
-        std::thread::sleep(Duration::from_millis(200));
-    };
+    wait_streaming(&cfg);
+    let stream = client
+        .send_goal(joint_goal(7, &far), &[])
+        .unwrap()
+        .expect("a daemon");
     let first = stream.next(Duration::from_secs(30)).unwrap().unwrap();
     assert_eq!(GoalEvent::try_from(first.event), Ok(GoalEvent::Accepted));
     std::thread::sleep(Duration::from_millis(300));

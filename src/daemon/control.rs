@@ -254,6 +254,13 @@ impl Control {
 
     async fn on_goal(&mut self, g: IncomingGoal) {
         let _span = tracing::info_span!("goal", request_id = g.header.request_id).entered();
+        if !self.ready {
+            // Never move an arm the cameras cannot watch yet.
+            return self.reject(
+                &g,
+                &Refusal::new(RejectReason::Busy, "the cameras are not streaming yet"),
+            );
+        }
         let valid = match validate_goal(&g.header, &g.payload, &self.settings.limits) {
             Ok(v) => v,
             Err((reason, why)) => return self.reject(&g, &Refusal::new(reason, why)),
