@@ -8,16 +8,18 @@
 //! exact posterior, equals it when M = N, and costs O(M³/6 + N) per sample
 //! instead of the exact O(N²) (13 M multiply-adds at N = 3645).
 
-use faer::Mat;
+use faer::linalg::matmul::matmul;
 use faer::linalg::solvers::Solve;
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::{Accum, Mat, Par};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::error::{LearnError, check_dim};
 use super::hyper::{HyperSettings, fit_kernel};
-use super::kernel::SeKernel;
-use super::linalg::cholesky;
-use super::points::{Points, sq_dist};
+use super::kernel::{SeKernel, exp_neg};
+use super::linalg::{cholesky, cholesky_seq};
+use super::points::{Points, clear_upper_simd_state};
 use super::standardise::Standardiser;
 
 /// How a GP is fitted.
@@ -47,6 +49,21 @@ pub struct GpGroup {
     pub x: Points,
     /// `K⁻¹ y` per output of the group (N × |outputs|).
     pub alpha: Points,
+    /// `|x_i|²` of every row of `x` (derived, for the distance product).
+    sq_norms: Vec<f64>,
+}
+
+impl GpGroup {
+    /// A group over scaled inputs `x` with weights `alpha`.
+    pub fn new(outputs: Vec<usize>, kernel: SeKernel, x: Points, alpha: Points) -> Self {
+        Self {
+            sq_norms: x.sq_norms(),
+            outputs,
+            kernel,
+            x,
+            alpha,
+        }
+    }
 }
 
 /// A fitted GP regression.
@@ -127,12 +144,13 @@ impl Gp {
             let (l, _) = cholesky(k.as_ref(), "GP kernel matrix (all training points)")?;
             drop(k);
             let alpha: Mat<f64> = l.solve(yg.to_mat());
-            groups.push(GpGroup {
-                outputs: outputs.clone(),
-                x: kernel.scale(xs),
-                alpha: Points::from_mat(alpha.as_ref()),
+            let x = kernel.scale(xs);
+            groups.push(GpGroup::new(
+                outputs.clone(),
                 kernel,
-            });
+                x,
+                Points::from_mat(alpha.as_ref()),
+            ));
         }
         Ok(Self {
             input,
@@ -161,8 +179,8 @@ impl Gp {
         for g in &self.groups {
             let xt = g.kernel.scale_one(&xs);
             let sf2 = g.kernel.sf2();
-            kx.clear();
-            kx.extend(g.x.rows().map(|r| sf2 * (-0.5 * sq_dist(r, &xt)).exp()));
+            g.x.sq_dists_to(&g.sq_norms, &xt, &mut kx);
+            kx.iter_mut().for_each(|d2| *d2 = sf2 * exp_neg(0.5 * *d2));
             let mut acc = vec![0.0; g.outputs.len()];
             for (k, a) in kx.iter().zip(g.alpha.rows()) {
                 for (s, a) in acc.iter_mut().zip(a) {
@@ -189,15 +207,34 @@ fn local_variance(g: &GpGroup, kx: &[f64], m: usize) -> Result<f64, LearnError> 
         idx.truncate(m);
     }
     let sn2 = g.kernel.sn2();
-    let mut k = Mat::from_fn(m, m, |i, j| {
-        g.kernel.se_scaled(g.x.row(idx[i]), g.x.row(idx[j]))
-    });
+    let sf2 = g.kernel.sf2();
+    // Distances among the neighbours from their Gram matrix (one SIMD GEMM).
+    let near = g.x.select(&idx);
+    let mut gram = Mat::zeros(m, m);
+    matmul(
+        gram.as_mut(),
+        Accum::Replace,
+        near.as_mat(),
+        near.as_mat().transpose(),
+        1.0,
+        Par::Seq,
+    );
+    clear_upper_simd_state();
+    let mut k = Mat::zeros(m, m);
     for i in 0..m {
-        k[(i, i)] += sn2;
+        let ni = g.sq_norms[idx[i]];
+        for j in 0..i {
+            let d2 = (ni + g.sq_norms[idx[j]] - 2.0 * gram[(i, j)]).max(0.0);
+            let v = sf2 * exp_neg(0.5 * d2);
+            k[(i, j)] = v;
+            k[(j, i)] = v;
+        }
+        k[(i, i)] = sf2 + sn2;
     }
-    let (l, _) = cholesky(k.as_ref(), "GP variance neighbourhood")?;
+    let (l, _) = cholesky_seq(k.as_ref(), "GP variance neighbourhood")?;
     let mut v = Mat::from_fn(m, 1, |i, _| kx[idx[i]]);
-    l.L().solve_lower_triangular_in_place(v.as_mut());
+    solve_lower_triangular_in_place(l.as_ref(), v.as_mut(), Par::Seq);
+    clear_upper_simd_state();
     let quad: f64 = (0..m).map(|i| v[(i, 0)] * v[(i, 0)]).sum();
     Ok((g.kernel.sf2() - quad).max(0.0) + sn2)
 }

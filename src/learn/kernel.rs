@@ -8,6 +8,15 @@ use faer::{Mat, MatRef};
 
 use super::points::{Points, sq_dist};
 
+/// `e^{−x}` for `x ≥ 0`, exactly 0 past `x = 512` (`e^{−512}` ≈ 1e−222, far
+/// below anything it is added to): libm's `exp` takes a slow special-case
+/// path from |x| ≥ 512, and the kernel terms of far-away training points
+/// land there on every prediction.
+#[inline]
+pub fn exp_neg(x: f64) -> f64 {
+    if x > 512.0 { 0.0 } else { (-x).exp() }
+}
+
 /// One length scale for all inputs, or one per input (automatic relevance
 /// determination).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
@@ -108,7 +117,7 @@ impl SeKernel {
 
     /// Noise-free covariance between two already scaled inputs.
     pub fn se_scaled(&self, a: &[f64], b: &[f64]) -> f64 {
-        self.sf2() * (-0.5 * sq_dist(a, b)).exp()
+        self.sf2() * exp_neg(0.5 * sq_dist(a, b))
     }
 
     /// `K(X, X) + σn² I`.
@@ -144,7 +153,7 @@ impl SeKernel {
             let si = s.row(i);
             for j in 0..i {
                 let sj = s.row(j);
-                let wk = 2.0 * w[(i, j)] * sf2 * (-0.5 * sq_dist(si, sj)).exp();
+                let wk = 2.0 * w[(i, j)] * sf2 * exp_neg(0.5 * sq_dist(si, sj));
                 g[n_ell] += wk;
                 if n_ell == 1 {
                     g[0] += wk * sq_dist(si, sj);

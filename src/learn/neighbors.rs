@@ -30,10 +30,7 @@ pub fn nearest(points: &Points, q: &[f64], k: usize, exclude: Option<usize>) -> 
 pub fn knn_graph(points: &Points, k: usize) -> Vec<Vec<Neighbor>> {
     let n = points.len();
     let k = k.min(n.saturating_sub(1));
-    let norms: Vec<f64> = points
-        .rows()
-        .map(|r| r.iter().map(|v| v * v).sum())
-        .collect();
+    let norms = points.sq_norms();
     let all = points.as_mat();
     let mut out = Vec::with_capacity(n);
     const BLOCK: usize = 512;

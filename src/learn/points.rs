@@ -2,7 +2,8 @@
 //! per-sample loops (kernels, neighbours) read rows directly, and faer sees
 //! the same memory as an N×D matrix without a copy.
 
-use faer::{Mat, MatRef};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, ColMut, ColRef, Mat, MatRef, Par};
 
 /// N samples of dimension D, row-major.
 #[derive(Debug, Clone, PartialEq)]
@@ -102,13 +103,85 @@ impl Points {
         Self::new(self.n, d, data)
     }
 
+    /// The squared norm of every row, for [`sq_dists_to`](Self::sq_dists_to).
+    pub fn sq_norms(&self) -> Vec<f64> {
+        self.rows().map(sq_norm).collect()
+    }
+
+    /// Squared distances from every row to `q` into `out`, as
+    /// `|a|² + |q|² − 2 a·q` with one matrix-vector product (faer picks
+    /// AVX2/AVX-512 at run time: several times a per-row loop on one thread).
+    /// `norms` are [`sq_norms`](Self::sq_norms). The form cancels: absolute
+    /// error ~1e-16 |a|², harmless inside a kernel; a neighbour search that
+    /// needs exact small distances recomputes its chosen few with [`sq_dist`].
+    pub fn sq_dists_to(&self, norms: &[f64], q: &[f64], out: &mut Vec<f64>) {
+        assert_eq!(q.len(), self.dim, "Points::sq_dists_to: query dimension");
+        assert_eq!(norms.len(), self.n, "Points::sq_dists_to: one norm per row");
+        out.clear();
+        out.resize(self.n, 0.0);
+        matmul(
+            ColMut::from_slice_mut(out).as_mat_mut(),
+            Accum::Replace,
+            self.as_mat(),
+            ColRef::from_slice(q).as_mat(),
+            -2.0,
+            Par::Seq,
+        );
+        clear_upper_simd_state();
+        let qq = sq_norm(q);
+        for (d, n) in out.iter_mut().zip(norms) {
+            *d = (*d + n + qq).max(0.0);
+        }
+    }
+
     /// Column `j` as a vector.
     pub fn column(&self, j: usize) -> Vec<f64> {
         self.rows().map(|r| r[j]).collect()
     }
 }
 
-/// Squared Euclidean distance.
+/// Squared Euclidean norm.
+pub fn sq_norm(a: &[f64]) -> f64 {
+    a.iter().map(|v| v * v).sum()
+}
+
+/// Squared Euclidean distance. Eight independent partial sums: a single
+/// running sum is one long dependency chain the compiler may not reorder, so
+/// it runs scalar; split, it vectorises (4-6x faster at 30-80 dimensions, the
+/// inner loop of every kernel and neighbour search).
 pub fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+    debug_assert_eq!(a.len(), b.len());
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0f64; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            let d = x[k] - y[k];
+            acc[k] += d * d;
+        }
+    }
+    let tail: f64 = ra.iter().zip(rb).map(|(x, y)| (x - y) * (x - y)).sum();
+    acc.iter().sum::<f64>() + tail
+}
+
+/// Clears the upper halves of the vector registers. faer's kernels run
+/// AVX-512 on the calling thread under `Par::Seq` and can leave them dirty;
+/// the scalar SSE code after them (libm's `exp` above all) then pays a
+/// state-transition penalty per instruction: measured 4x slower GP
+/// predictions until cleared.
+#[inline]
+pub fn clear_upper_simd_state() {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: AVX is present (checked above).
+        unsafe { zero_upper() }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn zero_upper() {
+    std::arch::x86_64::_mm256_zeroupper();
 }

@@ -14,6 +14,7 @@ use faer::linalg::solvers::Solve;
 
 use super::strict_cholesky;
 use crate::learn::error::{LearnError, check_dim};
+use crate::learn::kernel::exp_neg;
 use crate::learn::points::{Points, sq_dist};
 
 /// A fitted back-constraint mapping.
@@ -67,7 +68,7 @@ impl BcGram {
         }
         let ell = width * med;
         let gamma = 0.5 / (ell * ell);
-        let gram = Mat::from_fn(n, n, |i, j| (-gamma * d2[(i, j)]).exp());
+        let gram = Mat::from_fn(n, n, |i, j| exp_neg(gamma * d2[(i, j)]));
         Ok(Self {
             inputs,
             gamma,
@@ -144,7 +145,7 @@ impl BackConstraint {
             }
         }
         for (row, w) in self.inputs.rows().zip(self.weights.rows()) {
-            let k = (-self.gamma * sq_dist(row, y)).exp();
+            let k = exp_neg(self.gamma * sq_dist(row, y));
             // Far neighbours contribute nothing measurable: skip the multiply-adds.
             if k > 1e-12 {
                 for (o, w) in out.iter_mut().zip(w) {

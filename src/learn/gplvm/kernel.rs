@@ -9,6 +9,7 @@
 
 use faer::{Mat, MatRef};
 
+use crate::learn::kernel::exp_neg;
 use crate::learn::points::Points;
 
 /// SE-ARD + bias + white, log hyperparameters.
@@ -80,7 +81,7 @@ impl ArdBias {
                 .zip(&w)
                 .map(|((x, y), w)| w * (x - y) * (x - y))
                 .sum();
-            sf2 * (-0.5 * d2).exp()
+            sf2 * exp_neg(0.5 * d2)
         })
     }
 

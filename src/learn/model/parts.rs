@@ -99,12 +99,7 @@ fn get_gp(r: &mut Reader<'_>) -> ReadResult<Gp> {
                 && (kernel.log_ell.len() == 1 || kernel.log_ell.len() == q),
             "GP group",
         )?;
-        groups.push(GpGroup {
-            outputs,
-            kernel,
-            x,
-            alpha,
-        });
+        groups.push(GpGroup::new(outputs, kernel, x, alpha));
     }
     let variance_neighbors = r.usize("GP variance neighbours")?;
     check(variance_neighbors >= 1, "GP variance neighbours")?;
