@@ -50,7 +50,9 @@ pub fn run(_ctx: &Context, args: ModelBenchArgs) -> anyhow::Result<()> {
             .map(|i| model.basis.mean[i] + scale * model.basis.components[c * d + i])
             .collect();
         let t0 = Instant::now();
-        let z = model.basis.project(&y)?;
+        let z = model
+            .basis
+            .project_first(&y, model.pipeline.inputs_used())?;
         let t1 = Instant::now();
         let x = model.pipeline.transform(&z)?;
         let t2 = Instant::now();

@@ -1,6 +1,6 @@
 //! `visroad bench vision`: the whole front end over a rendered sequence with
-//! the arm moving in view, one thread: per-stage and total time per frame
-//! pair (both cameras).
+//! the arm moving in view (the cameras on one thread or two, as
+//! `vision.parallel_cameras` says): per-stage and total time per frame pair.
 
 use std::time::Instant;
 
@@ -24,6 +24,11 @@ pub struct VisionBenchArgs {
     /// Background subtractor [default: vision.subtractor from the config].
     #[arg(long, value_enum)]
     subtractor: Option<SubtractorKind>,
+    /// Pause between pairs, like a camera's frame interval (0: back to back).
+    /// Paced, the front end starts each pair with caches other work has
+    /// evicted, as it does in the daemon.
+    #[arg(long, value_name = "MS", default_value_t = 0.0)]
+    interval_ms: f64,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -69,7 +74,16 @@ pub fn run(ctx: &Context, args: VisionBenchArgs) -> anyhow::Result<()> {
     let mut total = Vec::with_capacity(n);
     let mut cpu = Vec::with_capacity(n);
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    if !(0.0..=1000.0).contains(&args.interval_ms) {
+        return Err(BadInput(format!(
+            "--interval-ms {}: expected 0 to 1000",
+            args.interval_ms
+        ))
+        .into());
+    }
+    let interval = std::time::Duration::from_secs_f64(args.interval_ms / 1e3);
     for pair in &frames {
+        std::thread::sleep(interval);
         let (t, c) = (Instant::now(), thread_cpu_time());
         std::hint::black_box(frontend.features([&pair[0], &pair[1]])?);
         total.push(ms(t.elapsed()));
@@ -88,13 +102,17 @@ pub fn run(ctx: &Context, args: VisionBenchArgs) -> anyhow::Result<()> {
     let (cpu50, cpu95) = p50_p95(&mut cpu);
     let (w, h) = (cfg.cameras[0].width, cfg.cameras[0].height);
     let name = format!("{:?}", cfg.vision.subtractor).to_lowercase();
+    let threads = if cfg.vision.parallel_cameras { 2 } else { 1 };
     if args.json {
         println!(
-            "{{\"pairs\":{n},\"width\":{w},\"height\":{h},\"subtractor\":\"{name}\",\"vibe_ms_p50\":{sub50:.3},\"vibe_ms_p95\":{sub95:.3},\"postfilter_ms_p50\":{post50:.3},\"downscale_ms_p50\":{down50:.3},\"projection_ms_p50\":{proj50:.3},\"total_ms_p50\":{tot50:.3},\"total_ms_p95\":{tot95:.3},\"cpu_ms_p50\":{cpu50:.3},\"cpu_ms_p95\":{cpu95:.3},\"threads\":1}}"
+            "{{\"pairs\":{n},\"width\":{w},\"height\":{h},\"subtractor\":\"{name}\",\"vibe_ms_p50\":{sub50:.3},\"vibe_ms_p95\":{sub95:.3},\"postfilter_ms_p50\":{post50:.3},\"downscale_ms_p50\":{down50:.3},\"projection_ms_p50\":{proj50:.3},\"total_ms_p50\":{tot50:.3},\"total_ms_p95\":{tot95:.3},\"cpu_ms_p50\":{cpu50:.3},\"cpu_ms_p95\":{cpu95:.3},\"threads\":{threads},\"interval_ms\":{}}}",
+            args.interval_ms
         );
     } else {
-        println!("vision front end: {n} frame pairs of {w}x{h}, arm moving, one thread ({name})");
-        println!("  per frame pair (both cameras)     p50 ms    p95 ms");
+        println!(
+            "vision front end: {n} frame pairs of {w}x{h}, arm moving, {threads} thread(s) ({name})"
+        );
+        println!("  per frame pair (stages: both cameras added)  p50 ms    p95 ms");
         for (stage, p50, p95) in [
             ("background subtraction", sub50, sub95),
             ("post-filter", post50, post95),
@@ -106,7 +124,7 @@ pub fn run(ctx: &Context, args: VisionBenchArgs) -> anyhow::Result<()> {
         }
         println!(
             "  {:<32} {cpu50:>7.3}   {cpu95:>7.3}",
-            "total, thread CPU time"
+            "total, this thread's CPU time"
         );
     }
     Ok(())

@@ -62,7 +62,7 @@ pub(super) fn estimate_pair(
     images: [&Path; 2],
 ) -> anyhow::Result<Prediction> {
     let (y, _) = front_end_pair(model, cfg, model_path, images)?;
-    Ok(model.pipeline.predict(&model.basis.project(&y)?)?)
+    Ok(model.predict(&y)?)
 }
 
 pub fn run(_ctx: &Context, args: EstimateArgs) -> anyhow::Result<()> {

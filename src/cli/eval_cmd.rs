@@ -150,7 +150,7 @@ fn score(
     let mut sigma = Vec::with_capacity(idx.len());
     for &k in idx {
         let t0 = Instant::now();
-        let x = m.transform(&basis.project(set.row(k))?)?;
+        let x = m.transform(&basis.project_first(set.row(k), m.inputs_used())?)?;
         let t1 = Instant::now();
         let p = m.predict_latent(&x)?;
         t_transform += (t1 - t0).as_secs_f64();

@@ -24,8 +24,15 @@ pub struct VisionConfig {
     /// per stage (Li, Hastie and Church's "very sparse" choice).
     #[serde(default)]
     pub projection_density: Option<f64>,
+    /// Run the two cameras' halves of the front end on two threads.
+    #[serde(default = "parallel_by_default")]
+    pub parallel_cameras: bool,
     pub vibe: VibeConfig,
     pub gaussian: GaussianConfig,
+}
+
+fn parallel_by_default() -> bool {
+    true
 }
 
 /// Background subtractors behind the `Subtractor` trait.

@@ -19,7 +19,7 @@ use super::health::Heartbeat;
 use super::ipc_server::ToIpc;
 use super::recorder::{RecordItem, Recorder};
 use crate::config::Config;
-use crate::learn::{Method, Model, Prediction};
+use crate::learn::{Model, Prediction};
 use crate::vision::{Frontend, to_gray};
 
 /// One estimate of the learned joints.
@@ -81,11 +81,15 @@ impl Estimator {
     pub fn estimate(&mut self, pair: &Pair) -> anyhow::Result<Estimate> {
         let started = monotonic_ns();
         let gray = [to_gray(&pair.frames[0])?, to_gray(&pair.frames[1])?];
-        let p = predict(&self.model, &mut self.frontend, [&gray[0], &gray[1]])?;
+        let y = self.frontend.features([&gray[0], &gray[1]])?;
+        let featured = monotonic_ns();
+        let p = self.model.predict(&y)?;
         let t_cam_ns = [pair.frames[0].t_ns, pair.frames[1].t_ns];
         tracing::trace!(
             waited_us = started.saturating_sub(t_cam_ns[0].max(t_cam_ns[1])) / 1000,
-            front_end_us = self.frontend.last_times().total().as_micros() as u64,
+            front_end_us = (featured - started) / 1000,
+            front_end_cpu_us = self.frontend.last_times().total().as_micros() as u64,
+            model_us = (monotonic_ns() - featured) / 1000,
             total_us = (monotonic_ns() - started) / 1000,
             "pair estimated"
         );
@@ -113,8 +117,7 @@ pub fn predict(
     frontend: &mut Frontend,
     pair: [&GrayImage; 2],
 ) -> anyhow::Result<Prediction> {
-    let y = frontend.features(pair)?;
-    Ok(model.pipeline.predict(&model.basis.project(&y)?)?)
+    Ok(model.predict(&frontend.features(pair)?)?)
 }
 
 /// What the estimator thread tells the control plane.

@@ -63,12 +63,20 @@ impl Basis {
 
     /// Basis coordinates of one feature vector.
     pub fn project(&self, y: &[f32]) -> Result<Vec<f64>, LearnError> {
+        self.project_first(y, None)
+    }
+
+    /// The first `k` basis coordinates of one feature vector (`None` or a
+    /// `k` beyond the basis: all), as a method's `inputs_used` asks.
+    pub fn project_first(&self, y: &[f32], k: Option<usize>) -> Result<Vec<f64>, LearnError> {
         let d = self.input_dim();
         check_dim("feature vector", d, y.len())?;
+        let k = k.unwrap_or(usize::MAX).min(self.dim());
         let centred: Vec<f32> = y.iter().zip(&self.mean).map(|(v, m)| v - m).collect();
         Ok(self
             .components
             .chunks_exact(d)
+            .take(k)
             .map(|c| dot_f32(c, &centred))
             .collect())
     }

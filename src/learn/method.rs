@@ -19,6 +19,10 @@ pub trait Method {
     fn transform(&self, y: &[f64]) -> Result<Vec<f64>, LearnError>;
     /// Angles ± σ (degrees) from a latent point.
     fn predict_latent(&self, x: &[f64]) -> Result<Prediction, LearnError>;
+    /// How many leading basis coordinates `transform` reads (`None`: all).
+    fn inputs_used(&self) -> Option<usize> {
+        None
+    }
     /// Both steps.
     fn predict(&self, y: &[f64]) -> Result<Prediction, LearnError> {
         self.predict_latent(&self.transform(y)?)
@@ -75,5 +79,9 @@ impl Method for Pipeline {
 
     fn predict_latent(&self, x: &[f64]) -> Result<Prediction, LearnError> {
         self.gp()?.predict(x)
+    }
+
+    fn inputs_used(&self) -> Option<usize> {
+        self.reducer.inputs_used()
     }
 }

@@ -17,6 +17,12 @@ pub trait Reducer {
     fn transform(&self, y: &[f64]) -> Result<Vec<f64>, LearnError>;
     /// Dimension of the embedding.
     fn dim(&self) -> usize;
+    /// How many leading input coordinates `transform` reads (`None`: all),
+    /// so the basis projection can skip the rest: per frame it is the
+    /// largest read of the online path (300 × 7175 f32 = 8.6 MB).
+    fn inputs_used(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// PCA to `dims` components as a reducer.
@@ -135,5 +141,9 @@ impl Reducer for AnyReducer {
 
     fn dim(&self) -> usize {
         self.inner().dim()
+    }
+
+    fn inputs_used(&self) -> Option<usize> {
+        self.inner().inputs_used()
     }
 }

@@ -79,6 +79,11 @@ impl FrameSource for SimCamera {
             &mut mask,
             &mut self.scratch,
         );
+        tracing::trace!(
+            camera = self.cam,
+            render_us = (monotonic_ns() - t_ns) / 1000,
+            "frame rendered"
+        );
         let frame = Frame {
             seq: self.seq,
             t_ns,

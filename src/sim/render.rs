@@ -168,7 +168,9 @@ impl Renderer {
             let arm = depth[i] < bg_depth[i];
             let g = if arm { shade[i] } else { bg[i] };
             mask[i] = if arm { 255 } else { 0 };
-            out[i] = (g * gain + noise.sample()).round().clamp(0.0, 255.0) as u8;
+            // Rounds half up like `round()` on the clamped, non-negative
+            // value, without the libm call `round()` costs without SSE4.1.
+            out[i] = ((g * gain + noise.sample()).clamp(0.0, 255.0) + 0.5) as u8;
         }
     }
 

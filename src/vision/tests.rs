@@ -182,7 +182,7 @@ fn projections_preserve_distances_of_near_and_random_pairs() {
 }
 
 #[test]
-fn same_seed_and_frames_give_bit_identical_features() {
+fn same_seed_and_frames_give_bit_identical_features_on_one_thread_or_two() {
     let f = &*SEQUENCE;
     let run = |cfg: &Config| -> Vec<Vec<u32>> {
         let mut fe = Frontend::new(cfg, Some([&f.plates[0], &f.plates[1]])).unwrap();
@@ -198,6 +198,10 @@ fn same_seed_and_frames_give_bit_identical_features() {
     let a = run(&f.cfg);
     assert_eq!(a, run(&f.cfg));
     assert_eq!(a[0].len(), 7175);
+    // The cameras on one thread or two: the same bits.
+    let mut sequential = f.cfg.clone();
+    sequential.vision.parallel_cameras = !f.cfg.vision.parallel_cameras;
+    assert_eq!(a, run(&sequential));
     let mut other = f.cfg.clone();
     other.seeds.projection += 1;
     assert_ne!(a, run(&other));

@@ -347,6 +347,10 @@ impl Reducer for Gplvm {
         self.mapping.map(y)
     }
 
+    fn inputs_used(&self) -> Option<usize> {
+        Some(self.mapping.inputs.dim())
+    }
+
     fn dim(&self) -> usize {
         self.settings.dims
     }

@@ -28,7 +28,9 @@ use visroad_camera::GrayImage;
 pub use codec::{ReadResult, Reader, Writer};
 
 use super::basis::Basis;
-use super::method::Pipeline;
+use super::error::LearnError;
+use super::gp::Prediction;
+use super::method::{Method, Pipeline};
 use super::points::Points;
 use super::silhouette::Silhouettes;
 
@@ -109,6 +111,13 @@ impl Model {
     /// Number of learned joints.
     pub fn n_joints(&self) -> usize {
         self.nodes.dim()
+    }
+
+    /// Angles ± σ from front-end features: the basis coordinates the method
+    /// reads, then the method.
+    pub fn predict(&self, y: &[f32]) -> Result<Prediction, LearnError> {
+        let z = self.basis.project_first(y, self.pipeline.inputs_used())?;
+        self.pipeline.predict(&z)
     }
 
     /// The file's bytes.
