@@ -40,8 +40,10 @@ impl StageTimes {
     }
 }
 
-/// One camera's half: its subtractor, silhouette, downscale and stage-1
-/// projection. The two halves share nothing, so they can run at once.
+/// One camera's half: its subtractor, silhouette, downscale, stage-1
+/// projection, and its columns of stage 2 (stage 2 is linear, so y is the
+/// sum of the two halves' parts). The halves share nothing, so they can
+/// run at once.
 struct CameraPath {
     camera: usize,
     /// Built from the background frame, or from the first frame seen.
@@ -51,17 +53,16 @@ struct CameraPath {
     downscaler: Downscaler,
     downscaled: Vec<f32>,
     stage1: SparseProjection,
+    stage1_out: Vec<f32>,
+    stage2: SparseProjection,
+    /// This camera's part of y.
+    part: Vec<f32>,
     times: StageTimes,
 }
 
 impl CameraPath {
     /// Subtraction and post-filter of `frame`, then [`project`](Self::project).
-    fn features(
-        &mut self,
-        cfg: &Config,
-        frame: &GrayImage,
-        out: &mut [f32],
-    ) -> Result<(), VisionError> {
+    fn features(&mut self, cfg: &Config, frame: &GrayImage) -> Result<(), VisionError> {
         let t0 = Instant::now();
         let c = self.camera;
         self.subtractor
@@ -71,15 +72,16 @@ impl CameraPath {
         self.post.apply(&mut self.mask);
         self.times.subtraction = t1 - t0;
         self.times.post_filter = t1.elapsed();
-        self.project(out)
+        self.project()
     }
 
-    /// Downscale of the silhouette, then stage 1 into `out`.
-    fn project(&mut self, out: &mut [f32]) -> Result<(), VisionError> {
+    /// Downscale of the silhouette, then stage 1 and this camera's part of stage 2.
+    fn project(&mut self) -> Result<(), VisionError> {
         let t0 = Instant::now();
         self.downscaler.apply(&self.mask, &mut self.downscaled)?;
         let t1 = Instant::now();
-        self.stage1.project(&self.downscaled, out);
+        self.stage1.project(&self.downscaled, &mut self.stage1_out);
+        self.stage2.project(&self.stage1_out, &mut self.part);
         self.times.downscale = t1 - t0;
         self.times.projection = t1.elapsed();
         Ok(())
@@ -93,9 +95,6 @@ pub struct Frontend {
     width: u32,
     height: u32,
     paths: [CameraPath; 2],
-    stage2: SparseProjection,
-    /// Both stage-1 outputs, camera 0 first: the input of stage 2.
-    concat: Vec<f32>,
     times: StageTimes,
 }
 
@@ -131,36 +130,40 @@ impl Frontend {
         };
         // Silhouettes are mostly zero: stage 1 walks the non-zero inputs.
         // Stage 2's input is dense: it gathers per output where indices fit.
-        let paths = [0, 1].map(|c| CameraPath {
-            camera: c,
-            subtractor: backgrounds.map(|bg| subtractor::build(cfg, c, bg[c])),
-            post: PostFilter::new(&v.post_filter),
-            mask: GrayImage::new(width, height),
-            downscaler: downscaler(),
-            downscaled: vec![0.0; d1],
-            stage1: SparseProjection::generate(
-                d1,
-                k1,
-                v.density(d1),
-                Layout::ByInput,
-                &mut next_stream(),
-            ),
-            times: StageTimes::default(),
+        let stage1 = [0, 1].map(|_| {
+            SparseProjection::generate(d1, k1, v.density(d1), Layout::ByInput, &mut next_stream())
         });
         let layout2 = if 2 * k1 <= 1 << 16 {
             Layout::ByOutput
         } else {
             Layout::ByInput
         };
+        // Its input is camera 0's stage-1 output, then camera 1's.
         let stage2 =
-            SparseProjection::generate(2 * k1, k2, v.density(2 * k1), layout2, &mut next_stream());
+            SparseProjection::generate(2 * k1, k2, v.density(2 * k1), layout2, &mut next_stream())
+                .split_inputs(k1);
+        let mut halves = stage1.into_iter().zip(stage2);
+        let paths = [0, 1].map(|c| {
+            let (stage1, stage2) = halves.next().expect("one per camera");
+            CameraPath {
+                camera: c,
+                subtractor: backgrounds.map(|bg| subtractor::build(cfg, c, bg[c])),
+                post: PostFilter::new(&v.post_filter),
+                mask: GrayImage::new(width, height),
+                downscaler: downscaler(),
+                downscaled: vec![0.0; d1],
+                stage1,
+                stage1_out: vec![0.0; k1],
+                stage2,
+                part: vec![0.0; k2],
+                times: StageTimes::default(),
+            }
+        });
         Ok(Self {
             cfg: cfg.clone(),
             width,
             height,
             paths,
-            stage2,
-            concat: vec![0.0; 2 * k1],
             times: StageTimes::default(),
         })
     }
@@ -172,22 +175,21 @@ impl Frontend {
     pub fn features(&mut self, pair: [&GrayImage; 2]) -> Result<Vec<f32>, VisionError> {
         self.check_pair(pair, "frame")?;
         let cfg = &self.cfg;
-        let (a, b) = self.concat.split_at_mut(self.paths[0].stage1.output_dim());
         let [p0, p1] = &mut self.paths;
         if cfg.vision.parallel_cameras {
             std::thread::scope(|s| {
-                let second = s.spawn(|| p1.features(cfg, pair[1], b));
-                let first = p0.features(cfg, pair[0], a);
+                let second = s.spawn(|| p1.features(cfg, pair[1]));
+                let first = p0.features(cfg, pair[0]);
                 let second = second
                     .join()
                     .unwrap_or_else(|e| std::panic::resume_unwind(e));
                 first.and(second)
             })?;
         } else {
-            p0.features(cfg, pair[0], a)?;
-            p1.features(cfg, pair[1], b)?;
+            p0.features(cfg, pair[0])?;
+            p1.features(cfg, pair[1])?;
         }
-        Ok(self.stage2_features())
+        Ok(self.collect())
     }
 
     /// The same pipeline from given silhouettes (0/255 masks), skipping
@@ -195,14 +197,13 @@ impl Frontend {
     /// the post-filter does not run on given masks.
     pub fn features_from_masks(&mut self, masks: [&GrayImage; 2]) -> Result<Vec<f32>, VisionError> {
         self.check_pair(masks, "mask")?;
-        let (a, b) = self.concat.split_at_mut(self.paths[0].stage1.output_dim());
-        for ((path, given), out) in self.paths.iter_mut().zip(masks).zip([a, b]) {
+        for (path, given) in self.paths.iter_mut().zip(masks) {
             path.mask.pixels_mut().copy_from_slice(given.pixels());
             path.times.subtraction = Duration::ZERO;
             path.times.post_filter = Duration::ZERO;
-            path.project(out)?;
+            path.project()?;
         }
-        Ok(self.stage2_features())
+        Ok(self.collect())
     }
 
     /// The last computed full-size silhouettes (for `visroad silhouettes`,
@@ -218,7 +219,7 @@ impl Frontend {
 
     /// Length of y.
     pub fn dim(&self) -> usize {
-        self.stage2.output_dim()
+        self.paths[0].part.len()
     }
 
     /// Per-stage time of the last `features` / `features_from_masks` call.
@@ -226,18 +227,13 @@ impl Frontend {
         self.times
     }
 
-    /// Stage 2 over both stage-1 outputs; collects the stage times.
-    fn stage2_features(&mut self) -> Vec<f32> {
-        let t0 = Instant::now();
-        let mut y = vec![0.0; self.dim()];
-        self.stage2.project(&self.concat, &mut y);
-        let mut times = StageTimes::default();
-        for p in &self.paths {
-            times.add(&p.times);
-        }
-        times.projection += t0.elapsed();
+    /// y from the two cameras' parts; collects the stage times.
+    fn collect(&mut self) -> Vec<f32> {
+        let [a, b] = &self.paths;
+        let mut times = a.times;
+        times.add(&b.times);
         self.times = times;
-        y
+        a.part.iter().zip(&b.part).map(|(x, y)| x + y).collect()
     }
 
     /// Both images the same size, and that size the configured capture size.

@@ -76,6 +76,22 @@ impl Lines {
     }
 
     /// Line `l`'s +1 and -1 indices.
+    /// Lines from their (positive, negative) index lists.
+    fn from_lines(lines: impl Iterator<Item = (Vec<u16>, Vec<u16>)>) -> Self {
+        let mut out = Self {
+            start: vec![0],
+            plus: Vec::new(),
+            idx: Vec::new(),
+        };
+        for (pos, neg) in lines {
+            out.plus.push(pos.len() as u32);
+            out.idx.extend(pos);
+            out.idx.extend(neg);
+            out.start.push(out.idx.len() as u32);
+        }
+        out
+    }
+
     #[inline(always)]
     fn line(&self, l: usize) -> (&[u16], &[u16]) {
         let (a, b) = (self.start[l] as usize, self.start[l + 1] as usize);
@@ -137,6 +153,51 @@ impl SparseProjection {
 
     /// `y = R x / sqrt(k)`. Panics unless `x.len() == input_dim` and
     /// `y.len() == output_dim`.
+    /// The same matrix cut between inputs `at − 1` and `at`: the halves'
+    /// projections of the two parts of `x`, added, equal the projection of
+    /// `x` (up to float rounding), so two threads can share the work.
+    pub fn split_inputs(&self, at: usize) -> [SparseProjection; 2] {
+        assert!(at <= self.input_dim, "split point beyond the input");
+        let dims = [at, self.input_dim - at];
+        let lines: [Lines; 2] = match self.layout {
+            // One line per input: each half takes its inputs' lines.
+            Layout::ByInput => {
+                let take = |range: std::ops::Range<usize>| {
+                    Lines::from_lines(range.map(|i| {
+                        let (p, n) = self.lines.line(i);
+                        (p.to_vec(), n.to_vec())
+                    }))
+                };
+                [take(0..at), take(at..self.input_dim)]
+            }
+            // One line per output: each half keeps its share of every line.
+            Layout::ByOutput => [0, 1].map(|h| {
+                let part = |v: &[u16]| -> Vec<u16> {
+                    v.iter()
+                        .filter(|&&i| (i as usize >= at) == (h == 1))
+                        .map(|&i| if h == 1 { i - at as u16 } else { i })
+                        .collect()
+                };
+                Lines::from_lines((0..self.output_dim).map(|l| {
+                    let (p, n) = self.lines.line(l);
+                    (part(p), part(n))
+                }))
+            }),
+        };
+        let [a, b] = lines;
+        [(dims[0], a), (dims[1], b)].map(|(input_dim, lines)| SparseProjection {
+            layout: self.layout,
+            input_dim,
+            output_dim: self.output_dim,
+            scale: self.scale,
+            lines,
+            buf: vec![0.0; MAX_INDEX]
+                .into_boxed_slice()
+                .try_into()
+                .expect("exact length"),
+        })
+    }
+
     pub fn project(&mut self, x: &[f32], y: &mut [f32]) {
         assert_eq!(x.len(), self.input_dim, "projection input length");
         assert_eq!(y.len(), self.output_dim, "projection output length");
@@ -243,6 +304,26 @@ mod tests {
             let mut again = vec![0.0; 70];
             p.project(&x, &mut again);
             assert_eq!(y, again);
+        }
+    }
+
+    #[test]
+    fn the_halves_of_a_split_add_up_to_the_whole_in_both_layouts() {
+        let mut r = rng(4);
+        let x: Vec<f32> = (0..300).map(|_| r.random::<f32>()).collect();
+        for layout in [Layout::ByInput, Layout::ByOutput] {
+            let mut p = SparseProjection::generate(300, 70, 0.1, layout, &mut rng(5));
+            let mut whole = vec![0.0; 70];
+            p.project(&x, &mut whole);
+            let [mut a, mut b] = p.split_inputs(120);
+            assert_eq!((a.input_dim(), b.input_dim()), (120, 180));
+            assert_eq!(a.nnz() + b.nnz(), p.nnz());
+            let (mut ya, mut yb) = (vec![0.0; 70], vec![0.0; 70]);
+            a.project(&x[..120], &mut ya);
+            b.project(&x[120..], &mut yb);
+            for j in 0..70 {
+                assert!((ya[j] + yb[j] - whole[j]).abs() < 1e-4, "{layout:?} y[{j}]");
+            }
         }
     }
 
