@@ -17,7 +17,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::error::{LearnError, check_dim};
 use super::hyper::{HyperSettings, fit_kernel};
-use super::kernel::{SeKernel, exp_neg};
+use super::kernel::{SeKernel, exp_neg, exp_neg_all};
 use super::linalg::{cholesky, cholesky_seq};
 use super::points::{Points, clear_upper_simd_state};
 use super::standardise::Standardiser;
@@ -180,7 +180,9 @@ impl Gp {
             let xt = g.kernel.scale_one(&xs);
             let sf2 = g.kernel.sf2();
             g.x.sq_dists_to(&g.sq_norms, &xt, &mut kx);
-            kx.iter_mut().for_each(|d2| *d2 = sf2 * exp_neg(0.5 * *d2));
+            kx.iter_mut().for_each(|d2| *d2 *= 0.5);
+            exp_neg_all(&mut kx);
+            kx.iter_mut().for_each(|k| *k *= sf2);
             let mut acc = vec![0.0; g.outputs.len()];
             for (k, a) in kx.iter().zip(g.alpha.rows()) {
                 for (s, a) in acc.iter_mut().zip(a) {

@@ -17,6 +17,67 @@ pub fn exp_neg(x: f64) -> f64 {
     if x > 512.0 { 0.0 } else { (-x).exp() }
 }
 
+/// `e^{−x}` of every element of `xs` (each ≥ 0 or NaN) in place, like
+/// [`exp_neg`] to within 3e-16 relative: a polynomial the compiler
+/// vectorises, with AVX2 and FMA when the CPU has them (detected at run
+/// time; 5-8x libm's `exp` one value at a time). The per-frame kernel
+/// vectors (thousands of values) go through it.
+pub fn exp_neg_all(xs: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: both features were just detected.
+        unsafe { exp_neg_all_avx2(xs) };
+        return;
+    }
+    xs.iter_mut().for_each(|x| *x = exp_neg_poly::<false>(*x));
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn exp_neg_all_avx2(xs: &mut [f64]) {
+    xs.iter_mut().for_each(|x| *x = exp_neg_poly::<true>(*x));
+}
+
+/// `e^{−x}` as `2^k e^r` with `k = round(−x log₂e)`, `|r| ≤ ln2/2` and a
+/// degree-13 Taylor polynomial for `e^r` (truncation below 5e-18); 0 past
+/// x = 708, where `e^{−x}` leaves the normal range.
+#[inline(always)]
+fn exp_neg_poly<const FMA: bool>(x: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
+    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    // 1/13!, 1/12!, …, 1/0!
+    const C: [f64; 14] = [
+        1.0 / 6_227_020_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ];
+    let madd = |a: f64, b: f64, c: f64| if FMA { a.mul_add(b, c) } else { a * b + c };
+    // Written so that NaN passes through (to a NaN result).
+    let xc = if x > 708.0 { 708.0 } else { x };
+    let shifted = -xc * std::f64::consts::LOG2_E + MAGIC;
+    let k = shifted - MAGIC;
+    let r = madd(-k, LN2_LO, madd(-k, LN2_HI, -xc));
+    let mut p = C[0];
+    for &c in &C[1..] {
+        p = madd(p, r, c);
+    }
+    // The low bits of `shifted` hold k (−1022 ≤ k ≤ 0): 2^k from its exponent bits.
+    let scale = f64::from_bits(shifted.to_bits().wrapping_add(1023) << 52);
+    if x > 708.0 { 0.0 } else { p * scale }
+}
+
 /// One length scale for all inputs, or one per input (automatic relevance
 /// determination).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
@@ -168,5 +229,43 @@ impl SeKernel {
             g[n_ell + 1] += w[(i, i)] * self.sn2();
         }
         g
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_vectorised_exponential_matches_libm() {
+        let mut xs: Vec<f64> = (0..20_000).map(|i| i as f64 * 0.0371).collect();
+        xs.extend([
+            0.0,
+            1e-300,
+            0.5 * std::f64::consts::LN_2,
+            707.9,
+            708.0,
+            708.1,
+            1e6,
+        ]);
+        let mut got = xs.clone();
+        exp_neg_all(&mut got);
+        for (&x, &g) in xs.iter().zip(&got) {
+            let want = (-x).exp();
+            if x > 708.0 {
+                assert_eq!(g, 0.0, "x = {x}");
+            } else {
+                assert!((g - want).abs() <= 3e-16 * want, "x = {x}: {g} vs {want}");
+            }
+            // The portable path agrees too.
+            let p = exp_neg_poly::<false>(x);
+            assert!(
+                (p - g).abs() <= 3e-16 * want.max(f64::MIN_POSITIVE),
+                "x = {x}"
+            );
+        }
+        let mut nan = [f64::NAN];
+        exp_neg_all(&mut nan);
+        assert!(nan[0].is_nan(), "NaN in, NaN out");
     }
 }

@@ -14,7 +14,7 @@ use faer::linalg::solvers::Solve;
 
 use super::strict_cholesky;
 use crate::learn::error::{LearnError, check_dim};
-use crate::learn::kernel::exp_neg;
+use crate::learn::kernel::{exp_neg, exp_neg_all};
 use crate::learn::points::{Points, sq_dist};
 
 /// A fitted back-constraint mapping.
@@ -144,8 +144,13 @@ impl BackConstraint {
                 *o += v * b;
             }
         }
-        for (row, w) in self.inputs.rows().zip(self.weights.rows()) {
-            let k = exp_neg(self.gamma * sq_dist(row, y));
+        let mut ks: Vec<f64> = self
+            .inputs
+            .rows()
+            .map(|row| self.gamma * sq_dist(row, y))
+            .collect();
+        exp_neg_all(&mut ks);
+        for (&k, w) in ks.iter().zip(self.weights.rows()) {
             // Far neighbours contribute nothing measurable: skip the multiply-adds.
             if k > 1e-12 {
                 for (o, w) in out.iter_mut().zip(w) {
