@@ -20,7 +20,8 @@ use crate::learn::features::{FeatureSet, Source};
 use crate::learn::metrics::{MethodReport, summarize};
 use crate::learn::plots;
 use crate::learn::setup::{METHODS, basis_sketch, method, split, split_sizes};
-use crate::learn::{Basis, Method, Model};
+use crate::learn::{Basis, Method, Model, Points};
+use crate::plan::kmeans::kmeans;
 
 #[derive(Debug, Args)]
 pub struct EvalArgs {
@@ -35,7 +36,7 @@ pub struct EvalArgs {
     #[arg(long, value_name = "FILE", conflicts_with = "compare")]
     model: Option<PathBuf>,
     /// Methods to fit and compare, comma-separated (knn, pca, isomap, lle,
-    /// gplvm-pca, gplvm-lle, gplvm-isomap).
+    /// gplvm-pca, gplvm-lle, gplvm-isomap, sgplvm).
     #[arg(long, value_delimiter = ',', default_value = "knn,pca,isomap,lle")]
     compare: Vec<String>,
     /// Score on a validation split of the training part (learn.validation_fraction)
@@ -48,9 +49,15 @@ pub struct EvalArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
-    /// Write PNG plots into this folder (predicted vs true per joint, error comparison).
+    /// Write PNG plots into this folder: predicted vs true per joint, error
+    /// comparison, and per method with a latent space a 3-D scatter of its
+    /// training embedding's first three dimensions coloured by k-means
+    /// cluster of the training angles.
     #[arg(long, value_name = "DIR")]
     plots: Option<PathBuf>,
+    /// k-means clusters of the training angles colouring the latent scatter plots.
+    #[arg(long, value_name = "K", default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
+    plot_clusters: u32,
 }
 
 #[derive(Serialize)]
@@ -175,7 +182,14 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
     let mut stages = Stages::default();
     let mut reports = Vec::new();
     let mut predictions = Vec::new();
-    let (split, n_train) = if let Some(path) = &args.model {
+    // Training embeddings (method, latent points) and the training angles, for the scatter plots.
+    let mut latents: Vec<(String, Points)> = Vec::new();
+    let keep_latent = |latents: &mut Vec<(String, Points)>, m: &dyn Method| {
+        if let (Some(_), Some(x)) = (&args.plots, m.training_latent()) {
+            latents.push((m.name(), x.clone()));
+        }
+    };
+    let (split, n_train, train_angles) = if let Some(path) = &args.model {
         let model = stages.run("load", || Model::load(path).map_err(Into::into))?;
         let cfg = Config::from_stored_toml(&model.config_toml, ConfigSource::File(path.clone()))
             .with_context(|| format!("the configuration stored in model {}", path.display()))?;
@@ -203,7 +217,8 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
         )?;
         reports.push(r);
         predictions.push(pred);
-        (split, model.nodes.len())
+        keep_latent(&mut latents, &model.pipeline);
+        (split, model.nodes.len(), model.nodes)
     } else {
         for name in &args.compare {
             if !METHODS.contains(&name.as_str()) {
@@ -244,8 +259,9 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
             }
             reports.push(r);
             predictions.push(pred);
+            keep_latent(&mut latents, m.as_ref());
         }
-        (split, n)
+        (split, n, target)
     };
     let n_test = split.test.2.len();
     if let Some(dir) = &args.plots {
@@ -277,6 +293,19 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
             )?;
         }
         plots::error_comparison(&dir.join("errors.png"), &reports, &names)?;
+        if !latents.is_empty() {
+            let clusters = kmeans(
+                train_angles.as_slice(),
+                train_angles.dim(),
+                args.plot_clusters as usize,
+                ctx.config.plan.kmeans_max_iterations,
+                ctx.config.seeds.kmeans,
+            )
+            .assignment;
+            for (name, x) in &latents {
+                plots::latent_scatter(&dir.join(format!("latent_{name}.png")), name, x, &clusters)?;
+            }
+        }
     }
     if args.json {
         let out = EvalJson {

@@ -12,8 +12,8 @@ use super::exit::BadInput;
 use super::learn_data::{Stages, angles, dataset_features, project};
 use super::plan_setup::{build_roadmap, describe};
 use crate::learn::features::Source;
-use crate::learn::setup::{basis_sketch, gp_settings, reducer, split, split_sizes};
-use crate::learn::{Basis, Gp, Model, Pipeline, Reducer, ReducerKind};
+use crate::learn::setup::{basis_sketch, split, split_sizes, stored_method};
+use crate::learn::{AnyMethod, Basis, Gp, Method, Model, Reducer, ReducerKind};
 use crate::plan::ROADMAP_TAG;
 
 #[derive(Debug, Args)]
@@ -21,7 +21,8 @@ pub struct TrainArgs {
     /// Labelled dataset (image-folder format).
     #[arg(long, value_name = "DIR")]
     dataset: PathBuf,
-    /// Reducer between the PCA basis and the GP [default: learn.reducer].
+    /// Reducer between the PCA basis and the GP, or `sgplvm` (the shared
+    /// GPLVM, which predicts the angles itself) [default: learn.reducer].
     #[arg(long, value_enum)]
     reducer: Option<ReducerKind>,
     /// Reduced dimension [default: learn.dims; learn.gplvm.dims for the gplvm-* reducers].
@@ -94,15 +95,43 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
     })?;
     let y = stages.run("projection", || project(&basis, &set, &train_idx))?;
     let target = angles(&ds, &train_idx);
-    let mut red = reducer(&cfg, kind);
-    let x = stages.run(kind.name(), || {
-        red.fit(&y)
-            .with_context(|| format!("fitting the {} reducer", kind.name()))
-    })?;
-    let settings = gp_settings(&cfg);
-    let (gp, report) = stages.run("GP", || {
-        Gp::fit(&x, &target, &settings).context("fitting the GP")
-    })?;
+    let mut method = stored_method(&cfg, kind);
+    let fitted = match &mut method {
+        AnyMethod::Pipeline(p) => {
+            let x = stages.run(kind.name(), || {
+                p.reducer
+                    .fit(&y)
+                    .with_context(|| format!("fitting the {} reducer", kind.name()))
+            })?;
+            let (gp, report) = stages.run("GP", || {
+                Gp::fit(&x, &target, &p.settings).context("fitting the GP")
+            })?;
+            p.gp = Some(gp);
+            format!(
+                "{} (dims {}); GP log-likelihood {:.1} on a {}-point subset ({} evaluations)",
+                kind.name(),
+                p.reducer.dim(),
+                report.log_likelihoods.iter().sum::<f64>(),
+                report.subset,
+                report.evaluations
+            )
+        }
+        AnyMethod::Shared(s) => {
+            stages.run(kind.name(), || {
+                s.fit(&y, &target)
+                    .context("fitting the shared GPLVM (sgplvm)")
+            })?;
+            format!(
+                "sgplvm (latent {} = {} shared + {} image + {} angle); log likelihood {:.1} → {:.1}",
+                s.settings.layout().q(),
+                s.settings.shared,
+                s.settings.private_image,
+                s.settings.private_angles,
+                -s.objective.0,
+                -s.objective.1
+            )
+        }
+    };
     let (roadmap, built) = stages.run("roadmap", || {
         build_roadmap(&cfg, &target)
             .context("building the roadmap over the training configurations")
@@ -125,12 +154,7 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         config_toml,
         backgrounds,
         basis,
-        pipeline: Pipeline {
-            reducer: red,
-            gp: Some(gp),
-            settings,
-            report: None,
-        },
+        pipeline: method,
         nodes: target,
         silhouettes: set.silhouettes.select(&train_idx),
         extra: [(ROADMAP_TAG, roadmap.to_bytes())].into(),
@@ -138,15 +162,9 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
     stages.run("write", || model.save(&args.out).map_err(Into::into))?;
     let size = std::fs::metadata(&args.out).map(|m| m.len()).unwrap_or(0);
     println!(
-        "trained {} (dims {}) on {n_train} of {} pairs of {} ({n_test} held out for `visroad eval --model`); \
-         GP log-likelihood {:.1} on a {}-point subset ({} evaluations)",
-        kind.name(),
-        model.pipeline.reducer.dim(),
+        "trained {fitted} on {n_train} of {} pairs of {} ({n_test} held out for `visroad eval --model`)",
         ds.len(),
         args.dataset.display(),
-        report.log_likelihoods.iter().sum::<f64>(),
-        report.subset,
-        report.evaluations
     );
     println!("roadmap: {}", describe(&built));
     println!("wrote {} ({:.1} MB)", args.out.display(), size as f64 / 1e6);

@@ -5,7 +5,7 @@
 use serde::Deserialize;
 
 use super::validate::{Violation, fail};
-use crate::learn::{GplvmSettings, LengthScales, ReducerKind};
+use crate::learn::{GplvmSettings, LengthScales, ReducerKind, SgplvmSettings};
 
 /// `[learn]`
 #[derive(Debug, Clone, Deserialize)]
@@ -48,6 +48,8 @@ pub struct LearnConfig {
     pub silhouette_min_fill: f32,
     /// `[learn.gplvm]`
     pub gplvm: GplvmSettings,
+    /// `[learn.sgplvm]`
+    pub sgplvm: SgplvmSettings,
 }
 
 /// Checks `[learn.gplvm]` against the basis it reduces.
@@ -79,6 +81,42 @@ fn validate_gplvm(g: &GplvmSettings, basis_dims: usize) -> Result<(), Violation>
         ("learn.gplvm.f_tol", g.f_tol),
         ("learn.gplvm.bc_width", g.bc_width),
         ("learn.gplvm.bc_ridge", g.bc_ridge),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return fail(key, format!("must be a positive number, got {v}"));
+        }
+    }
+    Ok(())
+}
+
+/// Checks `[learn.sgplvm]` against the basis its image view and back constraint read.
+fn validate_sgplvm(g: &SgplvmSettings, basis_dims: usize) -> Result<(), Violation> {
+    for (key, v) in [
+        ("learn.sgplvm.shared", g.shared),
+        ("learn.sgplvm.image_dims", g.image_dims),
+        ("learn.sgplvm.max_iters", g.max_iters),
+        ("learn.sgplvm.inducing", g.inducing),
+        ("learn.sgplvm.bc_dims", g.bc_dims),
+    ] {
+        if v == 0 {
+            return fail(key, "must be at least 1");
+        }
+    }
+    for (key, v) in [
+        ("learn.sgplvm.image_dims", g.image_dims),
+        ("learn.sgplvm.bc_dims", g.bc_dims),
+    ] {
+        if v > basis_dims {
+            return fail(
+                key,
+                format!("must be at most learn.basis_dims ({basis_dims}), got {v}"),
+            );
+        }
+    }
+    for (key, v) in [
+        ("learn.sgplvm.f_tol", g.f_tol),
+        ("learn.sgplvm.bc_width", g.bc_width),
+        ("learn.sgplvm.bc_ridge", g.bc_ridge),
     ] {
         if !(v.is_finite() && v > 0.0) {
             return fail(key, format!("must be a positive number, got {v}"));
@@ -142,6 +180,7 @@ impl LearnConfig {
                 format!("must be in (0, 1], got {}", self.silhouette_min_fill),
             );
         }
-        validate_gplvm(&self.gplvm, self.basis_dims)
+        validate_gplvm(&self.gplvm, self.basis_dims)?;
+        validate_sgplvm(&self.sgplvm, self.basis_dims)
     }
 }

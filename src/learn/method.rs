@@ -2,10 +2,12 @@
 //! (PCA-basis coordinates) and angles, applied to one input at a time in two
 //! timed steps, `transform` (input → latent) and `predict_latent` (latent →
 //! angles ± σ). Reducer + GP pipelines are methods; so is the kNN baseline,
-//! and so are models that predict angles themselves (the shared GPLVM).
+//! and so is the shared GPLVM, which predicts angles itself. A model file
+//! holds an [`AnyMethod`].
 
 use super::error::LearnError;
 use super::gp::{Gp, GpFitReport, GpSettings, Prediction};
+use super::gplvm::shared::Sgplvm;
 use super::points::Points;
 use super::reducer::{AnyReducer, Reducer};
 
@@ -23,6 +25,11 @@ pub trait Method {
     fn predict(&self, y: &[f64]) -> Result<Prediction, LearnError> {
         self.predict_latent(&self.transform(y)?)
     }
+    /// The latent points of the training inputs from the last fit (in
+    /// training order), for methods that have a latent space.
+    fn training_latent(&self) -> Option<&Points> {
+        None
+    }
 }
 
 /// A reducer followed by GP regression on its embedding.
@@ -33,6 +40,8 @@ pub struct Pipeline {
     pub settings: GpSettings,
     /// What the last fit did (not stored in model files).
     pub report: Option<GpFitReport>,
+    /// The reducer's training embedding from the last fit (not stored in model files).
+    pub embedding: Option<Points>,
 }
 
 impl Pipeline {
@@ -43,6 +52,7 @@ impl Pipeline {
             gp: None,
             settings,
             report: None,
+            embedding: None,
         }
     }
 
@@ -66,6 +76,7 @@ impl Method for Pipeline {
         let (gp, report) = Gp::fit(&x, angles, &self.settings)?;
         self.gp = Some(gp);
         self.report = Some(report);
+        self.embedding = Some(x);
         Ok(())
     }
 
@@ -75,5 +86,50 @@ impl Method for Pipeline {
 
     fn predict_latent(&self, x: &[f64]) -> Result<Prediction, LearnError> {
         self.gp()?.predict(x)
+    }
+
+    fn training_latent(&self) -> Option<&Points> {
+        self.embedding.as_ref()
+    }
+}
+
+/// A method a model file can hold.
+#[derive(Debug, Clone, PartialEq)]
+pub enum AnyMethod {
+    Pipeline(Pipeline),
+    Shared(Sgplvm),
+}
+
+impl AnyMethod {
+    fn inner(&self) -> &dyn Method {
+        match self {
+            Self::Pipeline(p) => p,
+            Self::Shared(s) => s,
+        }
+    }
+}
+
+impl Method for AnyMethod {
+    fn name(&self) -> String {
+        self.inner().name()
+    }
+
+    fn fit(&mut self, y: &Points, angles: &Points) -> Result<(), LearnError> {
+        match self {
+            Self::Pipeline(p) => p.fit(y, angles),
+            Self::Shared(s) => s.fit(y, angles),
+        }
+    }
+
+    fn transform(&self, y: &[f64]) -> Result<Vec<f64>, LearnError> {
+        self.inner().transform(y)
+    }
+
+    fn predict_latent(&self, x: &[f64]) -> Result<Prediction, LearnError> {
+        self.inner().predict_latent(x)
+    }
+
+    fn training_latent(&self) -> Option<&Points> {
+        self.inner().training_latent()
     }
 }

@@ -6,8 +6,8 @@
 //! frame. A [`Reducer`] (PCA, Isomap, LLE) maps basis coordinates to a
 //! low-dimensional embedding with an out-of-sample `transform`; GP regression
 //! ([`Gp`]) maps the embedding to angles ± σ. Methods compared by `eval`
-//! (reducer + GP pipelines, the kNN baseline, and later ones that predict
-//! angles themselves) share the [`Method`] trait.
+//! (reducer + GP pipelines, the kNN baseline, and the shared GPLVM, which
+//! predicts angles itself) share the [`Method`] trait.
 
 mod basis;
 mod error;
@@ -40,6 +40,7 @@ pub mod synthetic;
 pub use basis::Basis;
 pub use error::LearnError;
 pub use gp::{Gp, GpFitReport, GpGroup, GpSettings, Prediction};
+pub use gplvm::shared::{Sgplvm, SgplvmSettings};
 pub use gplvm::{Gplvm, GplvmSettings, Optimizer};
 pub use hyper::{HyperFit, HyperSettings, fit_kernel};
 pub use isomap::Isomap;
@@ -47,7 +48,7 @@ pub use kernel::{LengthScales, SeKernel};
 pub use knn::Knn;
 pub use likelihood::log_marginal;
 pub use lle::Lle;
-pub use method::{Method, Pipeline};
+pub use method::{AnyMethod, Method, Pipeline};
 pub use model::{Model, ModelError};
 pub use neighbors::{Neighbor, knn_graph, nearest};
 pub use optim::{LbfgsSettings, Minimum, minimize, minimize_bounded};

@@ -1,6 +1,7 @@
 //! PNG plots of an evaluation (plotters, bitmap backend): predicted against
 //! true angles per joint over the test points (the report's Fig. 3.6–3.8)
-//! and the mean error of every method per joint (Fig. 3.9). Text uses an
+//! and the mean error of every method per joint (Fig. 3.9), and a 3-D
+//! scatter of a method's training embedding (Fig. 3.4/3.5). Text uses an
 //! embedded DejaVu Sans Mono (see `assets/fonts/`), so no system font
 //! library is needed.
 
@@ -11,6 +12,7 @@ use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
 use super::metrics::MethodReport;
+use super::points::Points;
 
 static FONT: Once = Once::new();
 
@@ -167,6 +169,64 @@ pub fn error_comparison(
         .background_style(WHITE)
         .border_style(BLACK)
         .draw()
+        .map_err(|e| err(path, e))?;
+    root.present().map_err(|e| err(path, e))
+}
+
+/// The first three dimensions of a training embedding (zero past its
+/// dimension), each point coloured by its cluster (`clusters[i]`, e.g. a
+/// k-means cluster of the training angles).
+pub fn latent_scatter(
+    path: &Path,
+    method: &str,
+    latent: &Points,
+    clusters: &[u32],
+) -> Result<(), PlotError> {
+    font();
+    if clusters.len() != latent.len() {
+        return Err(err(
+            path,
+            format!(
+                "{} cluster labels for {} latent points",
+                clusters.len(),
+                latent.len()
+            ),
+        ));
+    }
+    let coord = |i: usize, c: usize| latent.row(i).get(c).copied().unwrap_or(0.0);
+    let range = |c: usize| {
+        let (lo, hi) = (0..latent.len()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), i| {
+            (a.min(coord(i, c)), b.max(coord(i, c)))
+        });
+        if lo < hi {
+            let pad = 0.05 * (hi - lo);
+            (lo - pad)..(hi + pad)
+        } else {
+            -1.0..1.0
+        }
+    };
+    let root = BitMapBackend::new(path, (900, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{method}: latent dimensions 1-3, colour = k-means cluster of the angles"),
+            ("sans-serif", 18),
+        )
+        .margin(20)
+        .build_cartesian_3d(range(0), range(1), range(2))
+        .map_err(|e| err(path, e))?;
+    chart.with_projection(|mut p| {
+        p.pitch = 0.45;
+        p.yaw = 0.7;
+        p.scale = 0.85;
+        p.into_matrix()
+    });
+    chart.configure_axes().draw().map_err(|e| err(path, e))?;
+    chart
+        .draw_series((0..latent.len()).map(|i| {
+            let colour = Palette99::pick(clusters[i] as usize).to_rgba();
+            Circle::new((coord(i, 0), coord(i, 1), coord(i, 2)), 2, colour.filled())
+        }))
         .map_err(|e| err(path, e))?;
     root.present().map_err(|e| err(path, e))
 }

@@ -102,6 +102,15 @@ impl Points {
         Self::new(self.n, d, data)
     }
 
+    /// Columns `cols` of every sample, in that order.
+    pub fn columns(&self, cols: &[usize]) -> Self {
+        let data = self
+            .rows()
+            .flat_map(|r| cols.iter().map(|&c| r[c]))
+            .collect();
+        Self::new(self.n, cols.len(), data)
+    }
+
     /// Column `j` as a vector.
     pub fn column(&self, j: usize) -> Vec<f64> {
         self.rows().map(|r| r[j]).collect()

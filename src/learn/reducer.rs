@@ -61,7 +61,8 @@ impl Reducer for PcaReducer {
     }
 }
 
-/// Which reducer (`[learn] reducer`, `--reducer`).
+/// Which reducer (`[learn] reducer`, `--reducer`); `sgplvm`, the shared
+/// GPLVM, is a method of its own rather than a reducer + GP pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum ReducerKind {
@@ -71,6 +72,7 @@ pub enum ReducerKind {
     GplvmPca,
     GplvmLle,
     GplvmIsomap,
+    Sgplvm,
 }
 
 impl ReducerKind {
@@ -82,6 +84,7 @@ impl ReducerKind {
             Self::GplvmPca => "gplvm-pca",
             Self::GplvmLle => "gplvm-lle",
             Self::GplvmIsomap => "gplvm-isomap",
+            Self::Sgplvm => "sgplvm",
         }
     }
 }

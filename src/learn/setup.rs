@@ -1,6 +1,7 @@
 //! From the configuration to runnable experiments: the seeded train/test
 //! (and validation) split, and each named method with its settings.
 
+use clap::ValueEnum as _;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -8,11 +9,12 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use super::error::LearnError;
 use super::gp::GpSettings;
 use super::gplvm::Gplvm;
+use super::gplvm::shared::Sgplvm;
 use super::hyper::HyperSettings;
 use super::isomap::Isomap;
 use super::knn::Knn;
 use super::lle::Lle;
-use super::method::{Method, Pipeline};
+use super::method::{AnyMethod, Method, Pipeline};
 use super::optim::LbfgsSettings;
 use super::pca::Randomized;
 use super::reducer::{AnyReducer, PcaReducer, ReducerKind};
@@ -27,6 +29,7 @@ pub const METHODS: &[&str] = &[
     "gplvm-pca",
     "gplvm-lle",
     "gplvm-isomap",
+    "sgplvm",
 ];
 
 /// Train/test sizes for a dataset of `n` pairs: the configured sizes (the
@@ -81,9 +84,10 @@ pub fn gp_settings(cfg: &Config) -> GpSettings {
     }
 }
 
-/// An unfitted reducer of `kind` with the configured dimension and
-/// neighbours; a GPLVM starts from the same kind of embedding of its own dimension.
-pub fn reducer(cfg: &Config, kind: ReducerKind) -> AnyReducer {
+/// An unfitted method of `kind`: the shared GPLVM, or a reducer with the
+/// configured dimension and neighbours followed by GP regression (a GPLVM
+/// starts from the same kind of embedding of its own dimension).
+pub fn stored_method(cfg: &Config, kind: ReducerKind) -> AnyMethod {
     let l = &cfg.learn;
     let base = |kind: ReducerKind, dims: usize| match kind {
         ReducerKind::Isomap => AnyReducer::Isomap(Isomap::new(dims, l.isomap_neighbors)),
@@ -97,35 +101,33 @@ pub fn reducer(cfg: &Config, kind: ReducerKind) -> AnyReducer {
             cfg.seeds.learn_gp,
         )))
     };
-    match kind {
+    let reducer = match kind {
         ReducerKind::Pca | ReducerKind::Isomap | ReducerKind::Lle => base(kind, l.dims),
         ReducerKind::GplvmPca => gplvm(ReducerKind::Pca),
         ReducerKind::GplvmLle => gplvm(ReducerKind::Lle),
         ReducerKind::GplvmIsomap => gplvm(ReducerKind::Isomap),
-    }
+        ReducerKind::Sgplvm => {
+            return AnyMethod::Shared(Sgplvm::new(l.sgplvm, cfg.seeds.learn_gp));
+        }
+    };
+    AnyMethod::Pipeline(Pipeline::new(reducer, gp_settings(cfg)))
 }
 
 /// An unfitted method by name (one of [`METHODS`]).
 pub fn method(cfg: &Config, name: &str) -> Result<Box<dyn Method>, LearnError> {
-    let kind = match name {
-        "knn" => return Ok(Box::new(Knn::new(cfg.learn.knn_neighbors))),
-        "pca" => ReducerKind::Pca,
-        "isomap" => ReducerKind::Isomap,
-        "lle" => ReducerKind::Lle,
-        "gplvm-pca" => ReducerKind::GplvmPca,
-        "gplvm-lle" => ReducerKind::GplvmLle,
-        "gplvm-isomap" => ReducerKind::GplvmIsomap,
-        other => {
-            return Err(LearnError::Invalid(format!(
-                "unknown method `{other}`: expected one of {}",
+    if name == "knn" {
+        return Ok(Box::new(Knn::new(cfg.learn.knn_neighbors)));
+    }
+    let kind = ReducerKind::value_variants()
+        .iter()
+        .find(|k| k.name() == name)
+        .ok_or_else(|| {
+            LearnError::Invalid(format!(
+                "unknown method `{name}`: expected one of {}",
                 METHODS.join(", ")
-            )));
-        }
-    };
-    Ok(Box::new(Pipeline::new(
-        reducer(cfg, kind),
-        gp_settings(cfg),
-    )))
+            ))
+        })?;
+    Ok(Box::new(stored_method(cfg, *kind)))
 }
 
 #[cfg(test)]

@@ -12,10 +12,16 @@
 //! columns, which — the inputs being PCA-basis coordinates, ordered by
 //! variance — is the rank-r PCA factor of the features; `D` in the
 //! log-determinant stays the true number of input columns.
+//!
+//! The shared GPLVM ([`shared`]) fits one latent space to two views, the
+//! image features and the joint angles, through the same objectives.
 
 pub mod backconstraint;
 pub mod exact;
 pub mod kernel;
+pub mod posterior;
+pub mod shared;
+pub mod shared_objective;
 pub mod sparse;
 
 use faer::Mat;
@@ -111,10 +117,30 @@ fn strict_cholesky(k: &Mat<f64>, what: &str) -> Result<Llt<f64>, LearnError> {
         })
 }
 
-fn add_mat(v: &mut Vec<f64>, m: &Mat<f64>) {
+pub(super) fn add_mat(v: &mut Vec<f64>, m: &Mat<f64>) {
     for i in 0..m.nrows() {
         v.extend((0..m.ncols()).map(|c| m[(i, c)]));
     }
+}
+
+/// The negative log likelihood of one view's targets at latent points `x`:
+/// exact without inducing inputs `z`, the sparse bound with them.
+pub fn view_objective(
+    t: &Targets,
+    x: &Points,
+    z: Option<&Points>,
+    kern: &ArdBias,
+    jitter: f64,
+) -> Result<(f64, Grad), LearnError> {
+    match z {
+        None => exact::objective(t, x, kern),
+        Some(z) => sparse::objective(t, x, z, kern, jitter),
+    }
+}
+
+/// The unit Gaussian prior on the latent points, `½‖X‖²` (its gradient is X).
+pub fn prior(x: &Points) -> f64 {
+    0.5 * x.as_slice().iter().map(|v| v * v).sum::<f64>()
 }
 
 /// The whole objective over one flat parameter vector `[latent (N·Q: X, or
@@ -155,13 +181,9 @@ impl Problem<'_> {
         let mq = self.m * self.q;
         let x = self.latent(p);
         let kern = ArdBias::from_params(&p[nq + mq..]);
-        let (mut v, g) = if self.m == 0 {
-            exact::objective(self.targets, &x, &kern)?
-        } else {
-            let z = Points::new(self.m, self.q, p[nq..nq + mq].to_vec());
-            sparse::objective(self.targets, &x, &z, &kern, self.jitter)?
-        };
-        v += 0.5 * x.as_slice().iter().map(|v| v * v).sum::<f64>();
+        let z = (self.m > 0).then(|| Points::new(self.m, self.q, p[nq..nq + mq].to_vec()));
+        let (mut v, g) = view_objective(self.targets, &x, z.as_ref(), &kern, self.jitter)?;
+        v += prior(&x);
         let gx = Points::new(
             self.n,
             self.q,
@@ -245,23 +267,30 @@ pub fn initial_kernel(q: usize, t: &Targets, n: usize) -> ArdBias {
     }
 }
 
-/// Runs the configured optimiser on `problem` from `p0`, with a progress bar
-/// showing the current log likelihood.
-fn optimise(s: &GplvmSettings, problem: &Problem<'_>, p0: &[f64]) -> Result<Vec<f64>, LearnError> {
-    let bar = crate::cli::progress::bar(s.max_iters as u64, "gplvm", false);
+/// Minimises `f` from `p0` with `optimizer` (at most `max_iters` iterations,
+/// relative tolerance `f_tol`), with a progress bar labelled `label` showing
+/// the current log likelihood.
+pub fn optimise(
+    label: &str,
+    optimizer: Optimizer,
+    max_iters: usize,
+    f_tol: f64,
+    f: impl Fn(&[f64]) -> Result<(f64, Vec<f64>), LearnError>,
+    p0: &[f64],
+) -> Result<Vec<f64>, LearnError> {
+    let bar = crate::cli::progress::bar(max_iters as u64, label, false);
     let mut on_iter = |i: usize, f: f64| {
         bar.set_position(i as u64);
-        bar.set_message(format!("gplvm L {:.4e}", -f));
+        bar.set_message(format!("{label} L {:.4e}", -f));
     };
-    let f = |p: &[f64]| problem.eval(p);
-    let m = match s.optimizer {
+    let m = match optimizer {
         Optimizer::Scg => scg(
             f,
             p0,
             &ScgSettings {
-                max_iters: s.max_iters,
+                max_iters,
                 x_tol: 1e-8,
-                f_tol: s.f_tol,
+                f_tol,
             },
             &mut on_iter,
         )?,
@@ -269,16 +298,17 @@ fn optimise(s: &GplvmSettings, problem: &Problem<'_>, p0: &[f64]) -> Result<Vec<
             f,
             p0,
             &LbfgsSettings {
-                max_iters: s.max_iters,
+                max_iters,
                 memory: 10,
                 grad_tol: 1e-8,
-                f_tol: s.f_tol,
+                f_tol,
             },
             &mut on_iter,
         )?,
     };
     bar.finish_and_clear();
     tracing::info!(
+        label,
         iters = m.iters,
         evals = m.evals,
         objective = m.f,
@@ -331,7 +361,14 @@ impl Reducer for Gplvm {
         }
         p0.extend(kern0.params());
         let f0 = problem.eval(&p0)?.0;
-        let p = optimise(&s, &problem, &p0)?;
+        let p = optimise(
+            "gplvm",
+            s.optimizer,
+            s.max_iters,
+            s.f_tol,
+            |p| problem.eval(p),
+            &p0,
+        )?;
         let f1 = problem.eval(&p)?.0;
         let x = problem.latent(&p);
         let nl = problem.n_latent_params();

@@ -11,7 +11,9 @@
 //! ```
 //! Sections: `CONF` the configuration's TOML text (front-end parameters and
 //! seeds included), `BKG0`/`BKG1` a background frame per camera (optional,
-//! together), `BASE` the PCA basis, `METH` the reducer + GP pipeline, `NODE`
+//! together), `BASE` the PCA basis, `METH` the method (version 2: a kind
+//! byte, 0 reducer + GP pipeline or 1 shared GPLVM, then its parts; version 1
+//! files, still read, hold a pipeline without the kind byte), `NODE`
 //! the training joint configurations (degrees), `SILH` their bit-packed
 //! downscaled silhouettes. Other tags (the roadmap's graph) are kept as raw
 //! [`Model::extra`] sections for the stage that owns them. Loading checks
@@ -28,12 +30,14 @@ use visroad_camera::GrayImage;
 pub use codec::{ReadResult, Reader, Writer};
 
 use super::basis::Basis;
-use super::method::Pipeline;
+use super::method::AnyMethod;
 use super::points::Points;
 use super::silhouette::Silhouettes;
 
 pub const MAGIC: &[u8; 8] = b"VISROADM";
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest format version this build reads.
+pub const MIN_FORMAT_VERSION: u32 = 1;
 const HEADER: usize = 24;
 
 /// A section tag.
@@ -55,7 +59,8 @@ pub enum ModelError {
     #[error("{path} is not a visroad model file (expected magic \"VISROADM\" at its start)")]
     NotAModel { path: PathBuf },
     #[error(
-        "{path} is a model of format version {found}; this visroad reads version {supported}: retrain it with `visroad train`"
+        "{path} is a model of format version {found}; this visroad reads versions {min} to {supported}: retrain it with `visroad train`",
+        min = MIN_FORMAT_VERSION
     )]
     Version {
         path: PathBuf,
@@ -92,7 +97,8 @@ pub struct Model {
     /// One arm-free frame per camera, when the dataset had them.
     pub backgrounds: Option<[GrayImage; 2]>,
     pub basis: Basis,
-    pub pipeline: Pipeline,
+    /// The method: a reducer + GP pipeline or the shared GPLVM.
+    pub pipeline: AnyMethod,
     /// Training joint configurations (N × learned joints, degrees): the roadmap's nodes.
     pub nodes: Points,
     /// Downscaled silhouettes of the training pairs, in node order.
@@ -125,7 +131,7 @@ impl Model {
         }
         parts::put_basis(&mut w, &self.basis);
         sections.push((*b"BASE", std::mem::take(&mut w.buf)));
-        parts::put_pipeline(&mut w, &self.pipeline);
+        parts::put_method(&mut w, &self.pipeline);
         sections.push((*b"METH", std::mem::take(&mut w.buf)));
         parts::put_points(&mut w, &self.nodes);
         sections.push((*b"NODE", std::mem::take(&mut w.buf)));
@@ -184,7 +190,7 @@ impl Model {
             });
         }
         let version = u32::from_le_bytes(bytes[8..12].try_into().expect("4 bytes"));
-        if version != FORMAT_VERSION {
+        if !(MIN_FORMAT_VERSION..=FORMAT_VERSION).contains(&version) {
             return Err(ModelError::Version {
                 path: path_buf(),
                 found: version,
@@ -251,7 +257,12 @@ impl Model {
             &bad,
         )?;
         let basis = decode(b"BASE", take(b"BASE")?, parts::get_basis, &bad)?;
-        let pipeline = decode(b"METH", take(b"METH")?, parts::get_pipeline, &bad)?;
+        let pipeline = decode(
+            b"METH",
+            take(b"METH")?,
+            |r| parts::get_method(r, version),
+            &bad,
+        )?;
         let nodes = decode(
             b"NODE",
             take(b"NODE")?,
@@ -281,9 +292,6 @@ impl Model {
                     nodes.len()
                 ),
             ));
-        }
-        if crate::learn::Reducer::dim(&pipeline.reducer) == 0 {
-            return Err(bad("METH", "reducer of dimension 0".into()));
         }
         let extra = sections.into_iter().map(|(t, b)| (t, b.to_vec())).collect();
         Ok(Self {

@@ -7,10 +7,11 @@ use visroad_camera::GrayImage;
 use super::codec::{ReadResult, Reader, Writer};
 use crate::learn::gplvm::backconstraint::BackConstraint;
 use crate::learn::gplvm::kernel::ArdBias;
+use crate::learn::gplvm::posterior::ViewPosterior;
 use crate::learn::{
-    AnyReducer, Basis, Gp, GpGroup, GpSettings, Gplvm, GplvmSettings, HyperSettings, Isomap,
-    LbfgsSettings, LengthScales, Lle, Optimizer, Pca, PcaReducer, Pipeline, Points, ReducerKind,
-    SeKernel, Silhouettes, Standardiser,
+    AnyMethod, AnyReducer, Basis, Gp, GpGroup, GpSettings, Gplvm, GplvmSettings, HyperSettings,
+    Isomap, LbfgsSettings, LengthScales, Lle, Optimizer, Pca, PcaReducer, Pipeline, Points,
+    ReducerKind, SeKernel, Sgplvm, SgplvmSettings, Silhouettes, Standardiser,
 };
 
 fn check(ok: bool, what: &str) -> ReadResult<()> {
@@ -208,21 +209,46 @@ fn put_gplvm(w: &mut Writer, g: &Gplvm) {
     ] {
         w.usize(v);
     }
-    w.u8(match s.optimizer {
-        Optimizer::Scg => 0,
-        Optimizer::Lbfgs => 1,
-    });
+    put_optimizer(w, s.optimizer);
     for v in [s.f_tol, s.bc_width, s.bc_ridge] {
         w.f64(v);
     }
     w.u64(g.seed);
     w.f64s(&g.kernel.params());
-    put_points(w, &g.mapping.inputs);
-    w.f64(g.mapping.gamma);
-    put_points(w, &g.mapping.weights);
-    put_points(w, &g.mapping.linear);
+    put_back_constraint(w, &g.mapping);
     w.f64(g.objective.0);
     w.f64(g.objective.1);
+}
+
+fn put_back_constraint(w: &mut Writer, m: &BackConstraint) {
+    put_points(w, &m.inputs);
+    w.f64(m.gamma);
+    put_points(w, &m.weights);
+    put_points(w, &m.linear);
+}
+
+/// A back constraint to `q` latent columns over `dims` input coordinates.
+fn get_back_constraint(r: &mut Reader<'_>, dims: usize, q: usize) -> ReadResult<BackConstraint> {
+    let inputs = get_points(r, "GPLVM back-constraint inputs")?;
+    let gamma = r.f64("GPLVM back-constraint width")?;
+    let weights = get_points(r, "GPLVM back-constraint weights")?;
+    let linear = get_points(r, "GPLVM back-constraint linear weights")?;
+    check(
+        weights.dim() == q
+            && weights.len() == inputs.len()
+            && inputs.dim() == dims
+            && linear.len() == inputs.dim()
+            && linear.dim() == q
+            && gamma.is_finite()
+            && gamma > 0.0,
+        "GPLVM back constraint",
+    )?;
+    Ok(BackConstraint {
+        inputs,
+        gamma,
+        weights,
+        linear,
+    })
 }
 
 fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
@@ -237,11 +263,7 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
     for v in &mut u {
         *v = r.usize(what)?;
     }
-    let optimizer = match r.u8(what)? {
-        0 => Optimizer::Scg,
-        1 => Optimizer::Lbfgs,
-        k => return Err(format!("{what}: unknown optimizer {k}")),
-    };
+    let optimizer = get_optimizer(r, what)?;
     let (f_tol, bc_width, bc_ridge) = (r.f64(what)?, r.f64(what)?, r.f64(what)?);
     let settings = GplvmSettings {
         dims: u[0],
@@ -257,35 +279,123 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
     };
     let seed = r.u64(what)?;
     let theta = r.f64s("GPLVM kernel")?;
-    let inputs = get_points(r, "GPLVM back-constraint inputs")?;
-    let gamma = r.f64(what)?;
-    let weights = get_points(r, "GPLVM back-constraint weights")?;
-    let linear = get_points(r, "GPLVM back-constraint linear weights")?;
-    let objective = (r.f64(what)?, r.f64(what)?);
     let q = settings.dims;
-    check(
-        q > 0
-            && theta.len() == ArdBias::n_params(q)
-            && weights.dim() == q
-            && weights.len() == inputs.len()
-            && inputs.dim() == settings.bc_dims
-            && linear.len() == inputs.dim()
-            && linear.dim() == q
-            && gamma.is_finite()
-            && gamma > 0.0,
-        what,
-    )?;
+    check(q > 0 && theta.len() == ArdBias::n_params(q), what)?;
+    let mapping = get_back_constraint(r, settings.bc_dims, q)?;
+    let objective = (r.f64(what)?, r.f64(what)?);
     Ok(Gplvm {
         settings,
         seed,
         init_kind,
         init: None,
         kernel: ArdBias::from_params(&theta),
-        mapping: BackConstraint {
+        mapping,
+        objective,
+    })
+}
+
+fn put_optimizer(w: &mut Writer, o: Optimizer) {
+    w.u8(match o {
+        Optimizer::Scg => 0,
+        Optimizer::Lbfgs => 1,
+    });
+}
+
+fn get_optimizer(r: &mut Reader<'_>, what: &str) -> ReadResult<Optimizer> {
+    match r.u8(what)? {
+        0 => Ok(Optimizer::Scg),
+        1 => Ok(Optimizer::Lbfgs),
+        k => Err(format!("{what}: unknown optimizer {k}")),
+    }
+}
+
+fn put_sgplvm(w: &mut Writer, g: &Sgplvm) {
+    let s = &g.settings;
+    for v in [
+        s.shared,
+        s.private_image,
+        s.private_angles,
+        s.image_dims,
+        s.max_iters,
+        s.exact_max,
+        s.inducing,
+        s.bc_dims,
+    ] {
+        w.usize(v);
+    }
+    put_optimizer(w, s.optimizer);
+    for v in [s.f_tol, s.bc_width, s.bc_ridge] {
+        w.f64(v);
+    }
+    w.u64(g.seed);
+    put_standardiser(w, &g.angles);
+    put_back_constraint(w, &g.mapping);
+    put_points(w, &g.latent);
+    let p = &g.posterior;
+    put_points(w, &p.inputs);
+    w.f64s(&p.kernel.params());
+    put_points(w, &p.weights);
+    put_points(w, &p.cov);
+    w.f64(g.objective.0);
+    w.f64(g.objective.1);
+}
+
+fn get_sgplvm(r: &mut Reader<'_>) -> ReadResult<Sgplvm> {
+    let what = "shared GPLVM";
+    let mut u = [0usize; 8];
+    for v in &mut u {
+        *v = r.usize(what)?;
+    }
+    let optimizer = get_optimizer(r, what)?;
+    let (f_tol, bc_width, bc_ridge) = (r.f64(what)?, r.f64(what)?, r.f64(what)?);
+    let settings = SgplvmSettings {
+        shared: u[0],
+        private_image: u[1],
+        private_angles: u[2],
+        image_dims: u[3],
+        max_iters: u[4],
+        exact_max: u[5],
+        inducing: u[6],
+        bc_dims: u[7],
+        optimizer,
+        f_tol,
+        bc_width,
+        bc_ridge,
+    };
+    let seed = r.u64(what)?;
+    let angles = get_standardiser(r, "shared GPLVM angle normalisation")?;
+    let l = settings.layout();
+    check(l.shared > 0, what)?;
+    let mapping = get_back_constraint(r, settings.bc_dims, l.mapped())?;
+    let latent = get_points(r, "shared GPLVM training latents")?;
+    let inputs = get_points(r, "shared GPLVM angle-view inputs")?;
+    let theta = r.f64s("shared GPLVM angle-view kernel")?;
+    let weights = get_points(r, "shared GPLVM angle-view weights")?;
+    let cov = get_points(r, "shared GPLVM angle-view covariance")?;
+    let objective = (r.f64(what)?, r.f64(what)?);
+    let q_angles = l.cols(1).len();
+    check(
+        !latent.is_empty()
+            && latent.dim() == l.q()
+            && inputs.dim() == q_angles
+            && theta.len() == ArdBias::n_params(q_angles)
+            && weights.len() == inputs.len()
+            && weights.dim() == angles.mean.len()
+            && cov.len() == inputs.len()
+            && cov.dim() == inputs.len(),
+        what,
+    )?;
+    Ok(Sgplvm {
+        settings,
+        seed,
+        angles,
+        mapping,
+        latent,
+        posterior: ViewPosterior {
             inputs,
-            gamma,
+            kernel: ArdBias::from_params(&theta),
             weights,
-            linear,
+            cov,
         },
         objective,
     })
@@ -367,7 +477,33 @@ fn get_reducer(r: &mut Reader<'_>) -> ReadResult<AnyReducer> {
     }
 }
 
-pub fn put_pipeline(w: &mut Writer, p: &Pipeline) {
+/// The METH section: a kind byte, then the method.
+pub fn put_method(w: &mut Writer, m: &AnyMethod) {
+    match m {
+        AnyMethod::Pipeline(p) => {
+            w.u8(0);
+            put_pipeline(w, p);
+        }
+        AnyMethod::Shared(s) => {
+            w.u8(1);
+            put_sgplvm(w, s);
+        }
+    }
+}
+
+/// The METH section of a file of format `version` (1: a pipeline, no kind byte).
+pub fn get_method(r: &mut Reader<'_>, version: u32) -> ReadResult<AnyMethod> {
+    if version == 1 {
+        return Ok(AnyMethod::Pipeline(get_pipeline(r)?));
+    }
+    match r.u8("method kind")? {
+        0 => Ok(AnyMethod::Pipeline(get_pipeline(r)?)),
+        1 => Ok(AnyMethod::Shared(get_sgplvm(r)?)),
+        k => Err(format!("unknown method kind {k}")),
+    }
+}
+
+fn put_pipeline(w: &mut Writer, p: &Pipeline) {
     put_reducer(w, &p.reducer);
     put_settings(w, &p.settings);
     match &p.gp {
@@ -379,8 +515,11 @@ pub fn put_pipeline(w: &mut Writer, p: &Pipeline) {
     }
 }
 
-pub fn get_pipeline(r: &mut Reader<'_>) -> ReadResult<Pipeline> {
+fn get_pipeline(r: &mut Reader<'_>) -> ReadResult<Pipeline> {
     let reducer = get_reducer(r)?;
+    if crate::learn::Reducer::dim(&reducer) == 0 {
+        return Err("reducer of dimension 0".into());
+    }
     let settings = get_settings(r)?;
     let gp = match r.u8("GP present")? {
         0 => return Err("the pipeline has no fitted GP".into()),
@@ -395,6 +534,7 @@ pub fn get_pipeline(r: &mut Reader<'_>) -> ReadResult<Pipeline> {
         gp: Some(gp),
         settings,
         report: None,
+        embedding: None,
     })
 }
 

@@ -7,25 +7,21 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::model::assert_round_trip;
-use super::{fd_gradient, max_rel_err, random_points};
+use super::{assert_gradient, random_points};
 use crate::learn::gplvm::backconstraint::BcGram;
 use crate::learn::gplvm::{Gplvm, GplvmSettings, Optimizer, Problem, Targets};
 use crate::learn::{
     AnyReducer, LbfgsSettings, Lle, PcaReducer, Points, Reducer, ScgSettings, minimize, scg,
 };
 
-fn theta(q: usize) -> Vec<f64> {
+pub fn theta(q: usize) -> Vec<f64> {
     let mut t: Vec<f64> = (0..q).map(|c| 0.2 - 0.3 * c as f64).collect();
     t.extend([0.3, -1.5, -2.0]);
     t
 }
 
 fn check_gradient(problem: &Problem<'_>, p: &[f64]) {
-    let (_, g) = problem.eval(p).unwrap();
-    let fd = fd_gradient(|p| problem.eval(p).unwrap().0, p, 1e-5);
-    let scale = fd.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    let err = max_rel_err(&g, &fd, 1e-3 * scale);
-    assert!(err < 1e-5, "relative gradient error {err:e}");
+    assert_gradient(|p| problem.eval(p).unwrap(), p);
 }
 
 fn params(x: &Points, z: Option<&Points>, q: usize) -> Vec<f64> {

@@ -3,7 +3,9 @@
 mod gp;
 mod gplvm;
 mod model;
+mod plots;
 mod reducers;
+mod sgplvm;
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -31,6 +33,17 @@ pub fn fd_gradient(f: impl Fn(&[f64]) -> f64, x: &[f64], h: f64) -> Vec<f64> {
             (f(&a) - f(&b)) / (2.0 * h)
         })
         .collect()
+}
+
+/// Asserts that the analytic gradient of `f` at `p` matches central
+/// differences to a relative error below 1e-5 (components smaller than 1e-3
+/// of the largest are compared against that floor).
+pub fn assert_gradient(f: impl Fn(&[f64]) -> (f64, Vec<f64>), p: &[f64]) {
+    let (_, g) = f(p);
+    let fd = fd_gradient(|p| f(p).0, p, 1e-5);
+    let scale = fd.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let err = max_rel_err(&g, &fd, 1e-3 * scale);
+    assert!(err < 1e-5, "relative gradient error {err:e}");
 }
 
 /// Largest |a − b| / max(|b|, floor).

@@ -7,8 +7,8 @@ use visroad_camera::GrayImage;
 
 use super::random_points;
 use crate::learn::{
-    AnyReducer, Basis, GpSettings, HyperSettings, Isomap, LbfgsSettings, LengthScales, Lle, Method,
-    Model, ModelError, PcaReducer, Pipeline, Points, Randomized, Silhouettes,
+    AnyMethod, AnyReducer, Basis, GpSettings, HyperSettings, Isomap, LbfgsSettings, LengthScales,
+    Lle, Method, Model, ModelError, PcaReducer, Pipeline, Points, Randomized, Silhouettes,
 };
 
 fn settings() -> GpSettings {
@@ -28,8 +28,13 @@ fn settings() -> GpSettings {
     }
 }
 
-/// A small but complete model with the given reducer.
+/// A small but complete model with the given reducer + GP.
 pub fn small_model(reducer: AnyReducer) -> Model {
+    small_model_with(AnyMethod::Pipeline(Pipeline::new(reducer, settings())))
+}
+
+/// A small but complete model with `method` fitted on it.
+pub fn small_model_with(mut method: AnyMethod) -> Model {
     let n = 60;
     let feats = random_points(n, 12, 31);
     let f32s: Vec<f32> = feats.as_slice().iter().map(|&v| v as f32).collect();
@@ -47,9 +52,12 @@ pub fn small_model(reducer: AnyReducer) -> Model {
             .flat_map(|r| [10.0 * r[0], 5.0 * r[1], r[0] * r[1]])
             .collect(),
     );
-    let mut pipeline = Pipeline::new(reducer, settings());
-    pipeline.fit(&y, &angles).unwrap();
-    pipeline.report = None;
+    method.fit(&y, &angles).unwrap();
+    if let AnyMethod::Pipeline(p) = &mut method {
+        // Fit-time diagnostics are not stored in the file.
+        p.report = None;
+        p.embedding = None;
+    }
     let mut silhouettes = Silhouettes::new(5, 3);
     let fill: Vec<f32> = (0..15).map(|i| i as f32 / 15.0).collect();
     for _ in 0..n {
@@ -64,7 +72,7 @@ pub fn small_model(reducer: AnyReducer) -> Model {
             GrayImage::from_vec(2, 2, vec![1, 2, 3, 4]).unwrap(),
         ]),
         basis,
-        pipeline,
+        pipeline: method,
         nodes: angles,
         silhouettes,
         extra,
@@ -84,9 +92,13 @@ fn every_reducer_round_trips_and_predicts_the_same() {
 
 /// A small model with `reducer` decodes to itself and predicts the same.
 pub fn assert_round_trip(reducer: AnyReducer) {
-    let model = small_model(reducer);
+    assert_model_round_trip(&small_model(reducer));
+}
+
+/// `model` decodes to itself and predicts the same.
+pub fn assert_model_round_trip(model: &Model) {
     let back = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm")).unwrap();
-    assert_eq!(back, model);
+    assert_eq!(&back, model);
     let q = vec![0.1; 6];
     assert_eq!(
         back.pipeline.predict(&q).unwrap(),
@@ -131,7 +143,7 @@ fn damage_of_every_kind_is_a_clear_error() {
             e,
             ModelError::Version {
                 found: 7,
-                supported: 1,
+                supported: 2,
                 ..
             }
         ),
@@ -159,4 +171,28 @@ fn a_damaged_section_with_a_valid_checksum_is_refused() {
     bytes[body..].copy_from_slice(&crc.to_le_bytes());
     let e = Model::from_bytes(&bytes, Path::new("m.vrm")).unwrap_err();
     assert!(matches!(e, ModelError::Section { .. }), "{e}");
+}
+
+#[test]
+fn a_version_1_file_still_loads() {
+    // Version 1 had no method-kind byte in METH: strip it, fix up the
+    // section and payload lengths and the checksum.
+    let model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    let mut bytes = model.to_bytes();
+    bytes.truncate(bytes.len() - 4);
+    let pos = bytes.windows(4).position(|w| w == b"METH").unwrap();
+    let len_at = pos + 4;
+    let len = u64::from_le_bytes(bytes[len_at..len_at + 8].try_into().unwrap());
+    assert_eq!(bytes[len_at + 8], 0, "the kind byte of a pipeline");
+    bytes.remove(len_at + 8);
+    bytes[len_at..len_at + 8].copy_from_slice(&(len - 1).to_le_bytes());
+    let payload = u64::from_le_bytes(bytes[16..24].try_into().unwrap());
+    bytes[16..24].copy_from_slice(&(payload - 1).to_le_bytes());
+    bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
+    let crc = crc32fast::hash(&bytes);
+    bytes.extend_from_slice(&crc.to_le_bytes());
+    assert_eq!(
+        Model::from_bytes(&bytes, Path::new("v1.vrm")).unwrap(),
+        model
+    );
 }
