@@ -23,6 +23,57 @@ fn json(text: &str) -> serde_json::Value {
 }
 
 #[test]
+fn a_shared_gplvm_model_trains_evaluates_and_estimates() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = tmp.path().join("ds");
+    synth(&ds, "90", None);
+    let d = ds.to_str().unwrap();
+    let model = tmp.path().join("s.vrm");
+    let m = model.to_str().unwrap();
+    let out = ok(&visroad(&[
+        "-q",
+        "train",
+        "--dataset",
+        d,
+        "--reducer",
+        "sgplvm",
+        "--out",
+        m,
+    ]));
+    assert!(out.contains("trained sgplvm"), "{out}");
+    let plots = tmp.path().join("plots");
+    let e = json(&ok(&visroad(&[
+        "-q",
+        "eval",
+        "--dataset",
+        d,
+        "--model",
+        m,
+        "--json",
+        "--plots",
+        plots.to_str().unwrap(),
+    ])));
+    assert_eq!(e["methods"][0]["name"], "sgplvm");
+    assert!(e["methods"][0]["mean_deg"].as_f64().unwrap().is_finite());
+    let bytes = std::fs::read(plots.join("latent_sgplvm.png")).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG"));
+    let est = json(&ok(&visroad(&[
+        "-q",
+        "estimate",
+        "--model",
+        m,
+        "--images",
+        ds.join("cam0/000005.png").to_str().unwrap(),
+        ds.join("cam1/000005.png").to_str().unwrap(),
+        "--json",
+    ])));
+    assert_eq!(est["method"], "sgplvm");
+    let sigma = est["sigma_deg"].as_array().unwrap();
+    assert_eq!(sigma.len(), 3);
+    assert!(sigma.iter().all(|s| s.as_f64().unwrap() > 0.0), "{est}");
+}
+
+#[test]
 fn train_eval_estimate_and_bench_a_model() {
     let tmp = tempfile::tempdir().unwrap();
     let ds = tmp.path().join("ds");
@@ -144,6 +195,9 @@ fn train_eval_estimate_and_bench_a_model() {
         "pred_vs_truth_knn.png",
         "pred_vs_truth_lle.png",
         "errors.png",
+        "latent_pca.png",
+        "latent_lle.png",
+        "latent_gplvm-lle.png",
     ] {
         let bytes = std::fs::read(tmp.path().join("plots").join(f)).unwrap();
         assert!(bytes.starts_with(b"\x89PNG"), "{f} is not a PNG");
