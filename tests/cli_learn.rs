@@ -22,6 +22,20 @@ fn json(text: &str) -> serde_json::Value {
     serde_json::from_str(text.trim()).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
 }
 
+/// `visroad estimate --json` of pair 5 of dataset `ds` with model `m`.
+fn estimate(ds: &Path, m: &str) -> serde_json::Value {
+    json(&ok(&visroad(&[
+        "-q",
+        "estimate",
+        "--model",
+        m,
+        "--images",
+        ds.join("cam0/000005.png").to_str().unwrap(),
+        ds.join("cam1/000005.png").to_str().unwrap(),
+        "--json",
+    ])))
+}
+
 #[test]
 fn a_shared_gplvm_model_trains_evaluates_and_estimates() {
     let tmp = tempfile::tempdir().unwrap();
@@ -57,16 +71,7 @@ fn a_shared_gplvm_model_trains_evaluates_and_estimates() {
     assert!(e["methods"][0]["mean_deg"].as_f64().unwrap().is_finite());
     let bytes = std::fs::read(plots.join("latent_sgplvm.png")).unwrap();
     assert!(bytes.starts_with(b"\x89PNG"));
-    let est = json(&ok(&visroad(&[
-        "-q",
-        "estimate",
-        "--model",
-        m,
-        "--images",
-        ds.join("cam0/000005.png").to_str().unwrap(),
-        ds.join("cam1/000005.png").to_str().unwrap(),
-        "--json",
-    ])));
+    let est = estimate(&ds, m);
     assert_eq!(est["method"], "sgplvm");
     let sigma = est["sigma_deg"].as_array().unwrap();
     assert_eq!(sigma.len(), 3);
@@ -120,16 +125,7 @@ fn train_eval_estimate_and_bench_a_model() {
     assert!(r["mean_deg"].as_f64().unwrap().is_finite());
     assert!(r["fit_s"].is_null());
 
-    let est = json(&ok(&visroad(&[
-        "-q",
-        "estimate",
-        "--model",
-        m,
-        "--images",
-        ds.join("cam0/000005.png").to_str().unwrap(),
-        ds.join("cam1/000005.png").to_str().unwrap(),
-        "--json",
-    ])));
+    let est = estimate(&ds, m);
     assert_eq!(est["angles_deg"].as_array().unwrap().len(), 3);
     assert!(
         est["sigma_deg"]

@@ -52,24 +52,19 @@ pub struct LearnConfig {
     pub sgplvm: SgplvmSettings,
 }
 
-/// Checks `[learn.gplvm]` against the basis it reduces.
-fn validate_gplvm(g: &GplvmSettings, basis_dims: usize) -> Result<(), Violation> {
-    for (key, v) in [
-        ("learn.gplvm.dims", g.dims),
-        ("learn.gplvm.rank", g.rank),
-        ("learn.gplvm.max_iters", g.max_iters),
-        ("learn.gplvm.inducing", g.inducing),
-        ("learn.gplvm.bc_dims", g.bc_dims),
-    ] {
+/// Keys of one section that must be at least 1, at most `basis_dims`, and positive numbers.
+fn check_keys(
+    basis_dims: usize,
+    nonzero: &[(&str, usize)],
+    within_basis: &[(&str, usize)],
+    positive: &[(&str, f64)],
+) -> Result<(), Violation> {
+    for &(key, v) in nonzero {
         if v == 0 {
             return fail(key, "must be at least 1");
         }
     }
-    for (key, v) in [
-        ("learn.gplvm.dims", g.dims),
-        ("learn.gplvm.rank", g.rank),
-        ("learn.gplvm.bc_dims", g.bc_dims),
-    ] {
+    for &(key, v) in within_basis {
         if v > basis_dims {
             return fail(
                 key,
@@ -77,11 +72,7 @@ fn validate_gplvm(g: &GplvmSettings, basis_dims: usize) -> Result<(), Violation>
             );
         }
     }
-    for (key, v) in [
-        ("learn.gplvm.f_tol", g.f_tol),
-        ("learn.gplvm.bc_width", g.bc_width),
-        ("learn.gplvm.bc_ridge", g.bc_ridge),
-    ] {
+    for &(key, v) in positive {
         if !(v.is_finite() && v > 0.0) {
             return fail(key, format!("must be a positive number, got {v}"));
         }
@@ -89,40 +80,51 @@ fn validate_gplvm(g: &GplvmSettings, basis_dims: usize) -> Result<(), Violation>
     Ok(())
 }
 
+/// Checks `[learn.gplvm]` against the basis it reduces.
+fn validate_gplvm(g: &GplvmSettings, basis_dims: usize) -> Result<(), Violation> {
+    check_keys(
+        basis_dims,
+        &[
+            ("learn.gplvm.dims", g.dims),
+            ("learn.gplvm.rank", g.rank),
+            ("learn.gplvm.max_iters", g.max_iters),
+            ("learn.gplvm.inducing", g.inducing),
+            ("learn.gplvm.bc_dims", g.bc_dims),
+        ],
+        &[
+            ("learn.gplvm.dims", g.dims),
+            ("learn.gplvm.rank", g.rank),
+            ("learn.gplvm.bc_dims", g.bc_dims),
+        ],
+        &[
+            ("learn.gplvm.f_tol", g.f_tol),
+            ("learn.gplvm.bc_width", g.bc_width),
+            ("learn.gplvm.bc_ridge", g.bc_ridge),
+        ],
+    )
+}
+
 /// Checks `[learn.sgplvm]` against the basis its image view and back constraint read.
 fn validate_sgplvm(g: &SgplvmSettings, basis_dims: usize) -> Result<(), Violation> {
-    for (key, v) in [
-        ("learn.sgplvm.shared", g.shared),
-        ("learn.sgplvm.image_dims", g.image_dims),
-        ("learn.sgplvm.max_iters", g.max_iters),
-        ("learn.sgplvm.inducing", g.inducing),
-        ("learn.sgplvm.bc_dims", g.bc_dims),
-    ] {
-        if v == 0 {
-            return fail(key, "must be at least 1");
-        }
-    }
-    for (key, v) in [
-        ("learn.sgplvm.image_dims", g.image_dims),
-        ("learn.sgplvm.bc_dims", g.bc_dims),
-    ] {
-        if v > basis_dims {
-            return fail(
-                key,
-                format!("must be at most learn.basis_dims ({basis_dims}), got {v}"),
-            );
-        }
-    }
-    for (key, v) in [
-        ("learn.sgplvm.f_tol", g.f_tol),
-        ("learn.sgplvm.bc_width", g.bc_width),
-        ("learn.sgplvm.bc_ridge", g.bc_ridge),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return fail(key, format!("must be a positive number, got {v}"));
-        }
-    }
-    Ok(())
+    check_keys(
+        basis_dims,
+        &[
+            ("learn.sgplvm.shared", g.shared),
+            ("learn.sgplvm.image_dims", g.image_dims),
+            ("learn.sgplvm.max_iters", g.max_iters),
+            ("learn.sgplvm.inducing", g.inducing),
+            ("learn.sgplvm.bc_dims", g.bc_dims),
+        ],
+        &[
+            ("learn.sgplvm.image_dims", g.image_dims),
+            ("learn.sgplvm.bc_dims", g.bc_dims),
+        ],
+        &[
+            ("learn.sgplvm.f_tol", g.f_tol),
+            ("learn.sgplvm.bc_width", g.bc_width),
+            ("learn.sgplvm.bc_ridge", g.bc_ridge),
+        ],
+    )
 }
 
 impl LearnConfig {

@@ -175,3 +175,23 @@ fn a_stored_config_lacking_newer_keys_loads_with_their_defaults() {
     let bad = old.replace("divergence_deg = 9.5", "divergence_deg = -1.0");
     assert!(Config::from_stored_toml(&bad, ConfigSource::Embedded).is_err());
 }
+
+#[test]
+fn sgplvm_keys_are_checked() {
+    let msg = with("image_dims = 15", "image_dims = 400")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("learn.sgplvm.image_dims") && msg.contains("learn.basis_dims"),
+        "{msg}"
+    );
+    let msg = with("shared = 2 ", "shared = 0 ").unwrap_err().to_string();
+    assert!(msg.contains("learn.sgplvm.shared"), "{msg}");
+    let msg = with(
+        "bc_width = 10.0    # its kernel width, in median nearest-neighbour distances\n",
+        "bc_width = -1.0\n",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(msg.contains("learn.sgplvm.bc_width"), "{msg}");
+}
