@@ -185,7 +185,7 @@ fn sgplvm_keys_are_checked() {
         msg.contains("learn.sgplvm.image_dims") && msg.contains("learn.basis_dims"),
         "{msg}"
     );
-    let msg = with("shared = 2 ", "shared = 0 ").unwrap_err().to_string();
+    let msg = with("shared = 4 ", "shared = 0 ").unwrap_err().to_string();
     assert!(msg.contains("learn.sgplvm.shared"), "{msg}");
     let msg = with(
         "bc_width = 10.0    # its kernel width, in median nearest-neighbour distances\n",
