@@ -302,7 +302,16 @@ fn a_corrupt_chunk_is_an_error_with_its_offset() {
     let path = tmp.path().join("rec.mcap");
     write_sample(&path);
     let mut bytes = std::fs::read(&path).unwrap();
-    let mid = bytes.len() / 2;
+    // The metadata record holds the whole configuration text (not checksummed,
+    // and larger than the tiny frames): corrupt the middle of what follows it.
+    let tail = DEFAULT_TOML.trim_end().as_bytes();
+    let tail = &tail[tail.len() - 40..];
+    let after_config = bytes
+        .windows(tail.len())
+        .position(|w| w == tail)
+        .expect("the configuration text is in the metadata record")
+        + tail.len();
+    let mid = after_config + (bytes.len() - after_config) / 2;
     for b in &mut bytes[mid..mid + 64] {
         *b ^= 0x5A;
     }
