@@ -108,7 +108,7 @@ impl Gp {
         };
         let mut kernels = Vec::new();
         for outputs in &sets {
-            let yg = select_columns(&ys, outputs);
+            let yg = ys.columns(outputs);
             let fit = fit_kernel(&xs, &yg, &settings.hyper, &mut rng)?;
             report.log_likelihoods.push(fit.log_likelihood);
             report.evaluations += fit.evaluations;
@@ -139,7 +139,7 @@ impl Gp {
     ) -> Result<Self, LearnError> {
         let mut groups = Vec::new();
         for (outputs, kernel) in sets.iter().zip(kernels) {
-            let yg = select_columns(ys, outputs);
+            let yg = ys.columns(outputs);
             let k = kernel.matrix(xs);
             let (l, _) = cholesky(k.as_ref(), "GP kernel matrix (all training points)")?;
             drop(k);
@@ -239,9 +239,4 @@ fn local_variance(g: &GpGroup, kx: &[f64], m: usize) -> Result<f64, LearnError> 
     clear_upper_simd_state();
     let quad: f64 = (0..m).map(|i| v[(i, 0)] * v[(i, 0)]).sum();
     Ok((g.kernel.sf2() - quad).max(0.0) + sn2)
-}
-
-fn select_columns(y: &Points, cols: &[usize]) -> Points {
-    let data = y.rows().flat_map(|r| cols.iter().map(|&c| r[c])).collect();
-    Points::new(y.len(), cols.len(), data)
 }

@@ -44,7 +44,7 @@ unsafe fn exp_neg_all_avx2(xs: &mut [f64]) {
 #[inline(always)]
 fn exp_neg_poly<const FMA: bool>(x: f64) -> f64 {
     const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: adding it rounds to an integer
-    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     // 1/13!, 1/12!, …, 1/0!
     const C: [f64; 14] = [
