@@ -13,6 +13,16 @@ use super::{Renderer, Scratch};
 use crate::config::ArmConfig;
 use crate::kinematics::forward;
 
+/// How long before a frame's exposure its arm-independent part is rendered
+/// (that part takes about 1 ms here; the lead leaves room for a busy core).
+const PREPARE_LEAD: Duration = Duration::from_millis(4);
+
+fn sleep_until(t: Instant) {
+    if let Some(wait) = t.checked_duration_since(Instant::now()) {
+        std::thread::sleep(wait);
+    }
+}
+
 /// Every axis's angle now, in degrees.
 pub type JointsNow = Arc<dyn Fn() -> Vec<f64> + Send + Sync>;
 
@@ -60,10 +70,18 @@ impl FrameSource for SimCamera {
     }
 
     fn next_frame(&mut self) -> Result<Option<Frame>, FrameError> {
-        let due = self.start + self.period.mul_f64(self.seq as f64);
-        if let Some(wait) = due.checked_duration_since(Instant::now()) {
-            std::thread::sleep(wait);
-        }
+        // What does not depend on the arm (noise, cleared buffers) is done
+        // before the exposure instant, as a sensor's pipeline would be
+        // ready for it; only the arm's part lies between stamp and frame.
+        // Exposures start one lead after `start`, so the first has its lead too.
+        let lead = (self.period / 4).min(PREPARE_LEAD);
+        let due = self.start + lead + self.period.mul_f64(self.seq as f64);
+        sleep_until(due - lead);
+        let p0 = monotonic_ns();
+        self.renderer
+            .prepare_view(self.cam, self.seq, &mut self.scratch);
+        let prepare_us = (monotonic_ns() - p0) / 1000;
+        sleep_until(due);
         // The exposure instant: the joint state and the timestamp go together.
         let t_ns = monotonic_ns();
         let q = (self.joints)();
@@ -82,6 +100,7 @@ impl FrameSource for SimCamera {
         tracing::trace!(
             camera = self.cam,
             render_us = (monotonic_ns() - t_ns) / 1000,
+            prepare_us,
             "frame rendered"
         );
         let frame = Frame {

@@ -66,6 +66,26 @@ impl NoiseStream<'_> {
         // The table has exactly 65536 entries and idx < 65536.
         self.table[idx] * self.sigma
     }
+
+    /// The next `out.len()` samples, as many calls of [`sample`](Self::sample)
+    /// would give them, without a branch per sample.
+    pub fn fill(&mut self, out: &mut [f32]) {
+        let mut rest = out;
+        while self.left > 0 && !rest.is_empty() {
+            rest[0] = self.sample();
+            rest = &mut rest[1..];
+        }
+        let mut chunks = rest.chunks_exact_mut(4);
+        for c in &mut chunks {
+            let bits = self.rng.next_u64();
+            for (k, o) in c.iter_mut().enumerate() {
+                *o = self.table[((bits >> (16 * k)) & 0xFFFF) as usize] * self.sigma;
+            }
+        }
+        for o in chunks.into_remainder() {
+            *o = self.sample();
+        }
+    }
 }
 
 /// Multiplicative brightness of camera `camera` at time `t_s`: a slow
@@ -125,6 +145,23 @@ fn inverse_normal_cdf(p: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bulk_samples_are_the_one_by_one_samples() {
+        let t = NoiseTable::new();
+        let mut one = t.stream(3, 4, 1, 2.0);
+        let expected: Vec<f32> = (0..1003).map(|_| one.sample()).collect();
+        let mut bulk = t.stream(3, 4, 1, 2.0);
+        let mut got = vec![0.0; 1003];
+        // Uneven pieces: a draw's four samples straddle the calls.
+        let (a, rest) = got.split_at_mut(1);
+        bulk.fill(a);
+        let (b, c) = rest.split_at_mut(502);
+        bulk.fill(b);
+        c[0] = bulk.sample();
+        bulk.fill(&mut c[1..]);
+        assert_eq!(got, expected);
+    }
 
     #[test]
     fn quantiles_are_standard_normal() {

@@ -40,11 +40,27 @@ pub struct Renderer {
     light: [f32; 3],
 }
 
+/// A grey level as the sensor reports it: radiance `g` times the drift
+/// `gain` plus noise, clamped and rounded half up (like `round()` on the
+/// non-negative value, without the libm call `round()` costs without SSE4.1).
+#[inline]
+fn sensor(g: f32, gain: f32, noise: f32) -> u8 {
+    ((g * gain + noise).clamp(0.0, 255.0) + 0.5) as u8
+}
+
 /// Reusable per-view buffers, so rendering a sequence allocates nothing per frame.
 #[derive(Default)]
 pub struct Scratch {
     depth: Vec<f32>,
     shade: Vec<f32>,
+    /// Sensor noise of the view and frame in `prepared`.
+    noise: Vec<f32>,
+    /// That frame without the arm (noise and drift applied).
+    plate: Vec<u8>,
+    /// Union of the rasterised capsules' screen boxes `(u0, u1, v0, v1)`.
+    touched: Option<(usize, usize, usize, usize)>,
+    /// (camera, frame) the buffers were prepared for by [`Renderer::prepare_view`].
+    prepared: Option<(usize, u64)>,
 }
 
 impl Renderer {
@@ -122,8 +138,45 @@ impl Renderer {
         img
     }
 
+    /// The part of rendering frame `frame` of camera `c` that does not
+    /// depend on the arm: its sensor noise and cleared depth buffer. A
+    /// simulated camera does it before its exposure instant, so that only
+    /// the arm-dependent part lies between the timestamp and the frame.
+    pub fn prepare_view(&self, c: usize, frame: u64, scratch: &mut Scratch) {
+        let n = self.views[c].rays.len();
+        scratch.depth.clear();
+        scratch.depth.resize(n, f32::INFINITY);
+        scratch.shade.resize(n, 0.0);
+        scratch.noise.resize(n, 0.0);
+        self.noise
+            .stream(
+                self.noise_seed,
+                frame,
+                c as u64,
+                self.sim.noise_sigma as f32,
+            )
+            .fill(&mut scratch.noise);
+        let gain = self.gain(c, frame);
+        scratch.plate.clear();
+        scratch.plate.extend(
+            self.views[c].scene.grey[..n]
+                .iter()
+                .zip(&scratch.noise)
+                .map(|(&g, &e)| sensor(g, gain, e)),
+        );
+        scratch.prepared = Some((c, frame));
+    }
+
+    /// Camera `c`'s brightness drift at frame `frame`.
+    fn gain(&self, c: usize, frame: u64) -> f32 {
+        let t_s = frame as f64 / self.sim.fps;
+        drift_gain(self.sim.drift_amplitude, self.sim.drift_period_s, t_s, c) as f32
+    }
+
     /// Renders camera `c` into `out` and its arm silhouette into `mask` (both
     /// `width * height` long). `caps = None` renders the empty scene.
+    /// Prepares the view first unless [`prepare_view`](Self::prepare_view)
+    /// already did for this camera and frame.
     pub fn render_view_into(
         &self,
         c: usize,
@@ -139,9 +192,11 @@ impl Renderer {
             out.len() == n && mask.len() == n,
             "buffers must match the camera size"
         );
-        scratch.depth.clear();
-        scratch.depth.resize(n, f32::INFINITY);
-        scratch.shade.resize(n, 0.0);
+        if scratch.prepared != Some((c, frame)) {
+            self.prepare_view(c, frame, scratch);
+        }
+        scratch.prepared = None;
+        scratch.touched = None;
         if let Some(caps) = caps {
             for (k, cap) in caps.iter().enumerate() {
                 self.raster_capsule(
@@ -152,25 +207,21 @@ impl Renderer {
                 );
             }
         }
-        let t_s = frame as f64 / self.sim.fps;
-        let gain = drift_gain(self.sim.drift_amplitude, self.sim.drift_period_s, t_s, c) as f32;
-        let mut noise = self.noise.stream(
-            self.noise_seed,
-            frame,
-            c as u64,
-            self.sim.noise_sigma as f32,
-        );
-        let bg = &view.scene.grey[..n];
-        let bg_depth = &view.scene.depth[..n];
-        let depth = &scratch.depth[..n];
-        let shade = &scratch.shade[..n];
-        for i in 0..n {
-            let arm = depth[i] < bg_depth[i];
-            let g = if arm { shade[i] } else { bg[i] };
-            mask[i] = if arm { 255 } else { 0 };
-            // Rounds half up like `round()` on the clamped, non-negative
-            // value, without the libm call `round()` costs without SSE4.1.
-            out[i] = ((g * gain + noise.sample()).clamp(0.0, 255.0) + 0.5) as u8;
+        // The arm-free frame, then the arm's pixels, which lie in the boxes.
+        out.copy_from_slice(&scratch.plate);
+        mask.fill(0);
+        let Some((u0, u1, v0, v1)) = scratch.touched else {
+            return;
+        };
+        let gain = self.gain(c, frame);
+        let w = view.cam.width as usize;
+        for v in v0..v1 {
+            for i in v * w + u0..v * w + u1 {
+                if scratch.depth[i] < view.scene.depth[i] {
+                    mask[i] = 255;
+                    out[i] = sensor(scratch.shade[i], gain, scratch.noise[i]);
+                }
+            }
         }
     }
 
@@ -180,6 +231,10 @@ impl Renderer {
         let Some((u0, u1, v0, v1)) = screen_bounds(cam, cap) else {
             return;
         };
+        scratch.touched = Some(match scratch.touched {
+            None => (u0, u1, v0, v1),
+            Some((a0, a1, b0, b1)) => (a0.min(u0), a1.max(u1), b0.min(v0), b1.max(v1)),
+        });
         let rel = |p: &Point3<f64>| {
             let d = p - cam.origin;
             [d.x as f32, d.y as f32, d.z as f32]
