@@ -77,7 +77,14 @@ impl Estimator {
         })
     }
 
-    /// Angles of one frame pair; the front end's background models learn from it.
+    /// The background models' update from the last estimated pair (see
+    /// [`Frontend::learn`]; the next `estimate` does it if this does not).
+    pub fn learn(&mut self) -> anyhow::Result<()> {
+        Ok(self.frontend.learn()?)
+    }
+
+    /// Angles of one frame pair (the front end's background models learn
+    /// from it at [`learn`](Self::learn) or the next call).
     pub fn estimate(&mut self, pair: &Pair) -> anyhow::Result<Estimate> {
         let started = monotonic_ns();
         let gray = [to_gray(&pair.frames[0])?, to_gray(&pair.frames[1])?];
@@ -179,6 +186,10 @@ pub fn run(
                 let _ = to_control.try_send(EstimatorEvent::Estimate(e));
             }
             Err(e) => tracing::warn!(error = %format!("{e:#}"), "frame pair not estimated"),
+        }
+        // The estimate is out: now the background models learn from the pair.
+        if let Err(e) = estimator.learn() {
+            tracing::warn!(error = %format!("{e:#}"), "background models did not learn from a pair");
         }
     }
 }

@@ -57,22 +57,42 @@ struct CameraPath {
     stage2: SparseProjection,
     /// This camera's part of y.
     part: Vec<f32>,
+    /// The last frame and its raw classification (kept in place: fresh
+    /// frame-sized buffers would cost page faults every frame), and whether
+    /// the subtractor has yet to learn from them.
+    last: (GrayImage, GrayImage),
+    unlearnt: bool,
     times: StageTimes,
 }
 
 impl CameraPath {
-    /// Subtraction and post-filter of `frame`, then [`project`](Self::project).
+    /// Subtraction (the model learns from the previous frame first if
+    /// [`learn`](Self::learn) has not run) and post-filter of `frame`, then
+    /// [`project`](Self::project).
     fn features(&mut self, cfg: &Config, frame: &GrayImage) -> Result<(), VisionError> {
         let t0 = Instant::now();
+        self.learn()?;
         let c = self.camera;
         self.subtractor
             .get_or_insert_with(|| subtractor::build(cfg, c, frame))
-            .apply(frame, &mut self.mask)?;
+            .classify(frame, &mut self.mask)?;
+        self.last.0.pixels_mut().copy_from_slice(frame.pixels());
+        self.last.1.pixels_mut().copy_from_slice(self.mask.pixels());
+        self.unlearnt = true;
         let t1 = Instant::now();
         self.post.apply(&mut self.mask);
         self.times.subtraction = t1 - t0;
         self.times.post_filter = t1.elapsed();
         self.project()
+    }
+
+    /// The subtractor's update from the last classified frame, if pending.
+    fn learn(&mut self) -> Result<(), VisionError> {
+        if let (true, Some(sub)) = (self.unlearnt, self.subtractor.as_mut()) {
+            self.unlearnt = false;
+            sub.learn(&self.last.0, &self.last.1)?;
+        }
+        Ok(())
     }
 
     /// Downscale of the silhouette, then stage 1 and this camera's part of stage 2.
@@ -85,6 +105,29 @@ impl CameraPath {
         self.times.downscale = t1 - t0;
         self.times.projection = t1.elapsed();
         Ok(())
+    }
+}
+
+/// `f` on both paths: camera 1's on a second thread while this one runs
+/// camera 0's when `parallel`, else one after the other.
+fn on_both(
+    paths: &mut [CameraPath; 2],
+    parallel: bool,
+    f: impl Fn(&mut CameraPath) -> Result<(), VisionError> + Sync,
+) -> Result<(), VisionError> {
+    let [p0, p1] = paths;
+    if parallel {
+        std::thread::scope(|s| {
+            let second = s.spawn(|| f(p1));
+            let first = f(p0);
+            let second = second
+                .join()
+                .unwrap_or_else(|e| std::panic::resume_unwind(e));
+            first.and(second)
+        })
+    } else {
+        f(p0)?;
+        f(p1)
     }
 }
 
@@ -156,6 +199,8 @@ impl Frontend {
                 stage1_out: vec![0.0; k1],
                 stage2,
                 part: vec![0.0; k2],
+                last: (GrayImage::new(width, height), GrayImage::new(width, height)),
+                unlearnt: false,
                 times: StageTimes::default(),
             }
         });
@@ -175,21 +220,19 @@ impl Frontend {
     pub fn features(&mut self, pair: [&GrayImage; 2]) -> Result<Vec<f32>, VisionError> {
         self.check_pair(pair, "frame")?;
         let cfg = &self.cfg;
-        let [p0, p1] = &mut self.paths;
-        if cfg.vision.parallel_cameras {
-            std::thread::scope(|s| {
-                let second = s.spawn(|| p1.features(cfg, pair[1]));
-                let first = p0.features(cfg, pair[0]);
-                let second = second
-                    .join()
-                    .unwrap_or_else(|e| std::panic::resume_unwind(e));
-                first.and(second)
-            })?;
-        } else {
-            p0.features(cfg, pair[0])?;
-            p1.features(cfg, pair[1])?;
-        }
+        on_both(&mut self.paths, cfg.vision.parallel_cameras, |p| {
+            p.features(cfg, pair[p.camera])
+        })?;
         Ok(self.collect())
+    }
+
+    /// The background models' update from the last pair, which `features`
+    /// otherwise does first thing for the next pair: the daemon calls it
+    /// once the pair's estimate is out, so the update is not in the
+    /// estimate's latency. Same results either way.
+    pub fn learn(&mut self) -> Result<(), VisionError> {
+        let parallel = self.cfg.vision.parallel_cameras;
+        on_both(&mut self.paths, parallel, CameraPath::learn)
     }
 
     /// The same pipeline from given silhouettes (0/255 masks), skipping

@@ -38,7 +38,9 @@ impl RunningGaussian {
 }
 
 impl Subtractor for RunningGaussian {
-    fn apply(&mut self, frame: &GrayImage, mask: &mut GrayImage) -> Result<(), VisionError> {
+    /// The update is a select in the same vectorised pass (cheaper fused
+    /// than deferred), so it happens here and `learn` has nothing left.
+    fn classify(&mut self, frame: &GrayImage, mask: &mut GrayImage) -> Result<(), VisionError> {
         check_size("frame", frame, self.width, self.height)?;
         check_size("mask buffer", mask, self.width, self.height)?;
         let (alpha, k2, min_var) = (self.alpha, self.k2, self.min_var);
@@ -58,6 +60,10 @@ impl Subtractor for RunningGaussian {
             *var += a * (d2 - *var);
             *m = if fg { 255 } else { 0 };
         }
+        Ok(())
+    }
+
+    fn learn(&mut self, _frame: &GrayImage, _mask: &GrayImage) -> Result<(), VisionError> {
         Ok(())
     }
 }

@@ -12,10 +12,19 @@ use crate::config::{Config, SubtractorKind};
 
 /// A per-camera background model.
 pub trait Subtractor: Send {
-    /// Classifies `frame` into `mask` (255 foreground, 0 background), then
-    /// updates the model from that raw classification. Both must have the
-    /// model's size.
-    fn apply(&mut self, frame: &GrayImage, mask: &mut GrayImage) -> Result<(), VisionError>;
+    /// Classifies `frame` into `mask` (255 foreground, 0 background). Both
+    /// must have the model's size. [`learn`](Self::learn) from the same
+    /// frame and raw mask must follow before the next classification.
+    fn classify(&mut self, frame: &GrayImage, mask: &mut GrayImage) -> Result<(), VisionError>;
+    /// Updates the model from `frame` and its raw classification `mask`.
+    /// Apart from classifying, so that the update can wait until the
+    /// frame's estimate is out.
+    fn learn(&mut self, frame: &GrayImage, mask: &GrayImage) -> Result<(), VisionError>;
+    /// Both steps.
+    fn apply(&mut self, frame: &GrayImage, mask: &mut GrayImage) -> Result<(), VisionError> {
+        self.classify(frame, mask)?;
+        self.learn(frame, mask)
+    }
 }
 
 /// The configured subtractor for `camera`, initialised from `init` (an

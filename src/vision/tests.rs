@@ -202,6 +202,18 @@ fn same_seed_and_frames_give_bit_identical_features_on_one_thread_or_two() {
     let mut sequential = f.cfg.clone();
     sequential.vision.parallel_cameras = !f.cfg.vision.parallel_cameras;
     assert_eq!(a, run(&sequential));
+    // The models learning right after each pair (as the daemon has them)
+    // or first thing at the next: the same bits.
+    let mut fe = Frontend::new(&f.cfg, Some([&f.plates[0], &f.plates[1]])).unwrap();
+    let early: Vec<Vec<u32>> = f.pairs[..4]
+        .iter()
+        .map(|p| {
+            let y = fe.features([&p.frames[0], &p.frames[1]]).unwrap();
+            fe.learn().unwrap();
+            y.iter().map(|v| v.to_bits()).collect()
+        })
+        .collect();
+    assert_eq!(a, early);
     let mut other = f.cfg.clone();
     other.seeds.projection += 1;
     assert_ne!(a, run(&other));

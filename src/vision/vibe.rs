@@ -259,11 +259,18 @@ impl Vibe {
 }
 
 impl Subtractor for Vibe {
-    fn apply(&mut self, frame: &GrayImage, mask: &mut GrayImage) -> Result<(), VisionError> {
+    fn classify(&mut self, frame: &GrayImage, mask: &mut GrayImage) -> Result<(), VisionError> {
         let (w, h) = (self.width as u32, self.height as u32);
         check_size("frame", frame, w, h)?;
         check_size("mask buffer", mask, w, h)?;
         self.segment(frame.pixels(), mask.pixels_mut());
+        Ok(())
+    }
+
+    fn learn(&mut self, frame: &GrayImage, mask: &GrayImage) -> Result<(), VisionError> {
+        let (w, h) = (self.width as u32, self.height as u32);
+        check_size("frame", frame, w, h)?;
+        check_size("mask", mask, w, h)?;
         self.update(frame.pixels(), mask.pixels());
         Ok(())
     }
