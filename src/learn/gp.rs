@@ -238,5 +238,5 @@ fn local_variance(g: &GpGroup, kx: &[f64], m: usize) -> Result<f64, LearnError> 
     solve_lower_triangular_in_place(l.as_ref(), v.as_mut(), Par::Seq);
     clear_upper_simd_state();
     let quad: f64 = (0..m).map(|i| v[(i, 0)] * v[(i, 0)]).sum();
-    Ok((g.kernel.sf2() - quad).max(0.0) + sn2)
+    Ok((sf2 - quad).max(0.0) + sn2)
 }

@@ -231,6 +231,9 @@ impl Frontend {
     /// once the pair's estimate is out, so the update is not in the
     /// estimate's latency. Same results either way.
     pub fn learn(&mut self) -> Result<(), VisionError> {
+        if !self.paths.iter().any(|p| p.unlearnt) {
+            return Ok(());
+        }
         let parallel = self.cfg.vision.parallel_cameras;
         on_both(&mut self.paths, parallel, CameraPath::learn)
     }

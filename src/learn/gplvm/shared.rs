@@ -268,6 +268,11 @@ impl Method for Sgplvm {
         Ok(x)
     }
 
+    fn inputs_used(&self) -> Option<usize> {
+        // The back constraint is all `transform` reads of the input.
+        Some(self.mapping.inputs.dim())
+    }
+
     fn predict_latent(&self, x: &[f64]) -> Result<Prediction, LearnError> {
         self.check_fitted()?;
         let l = self.settings.layout();
