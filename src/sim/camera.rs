@@ -87,16 +87,9 @@ impl FrameSource for SimCamera {
         let q = (self.joints)();
         let caps = forward(&self.arm, &q).capsules(&self.arm.radii_m);
         let cam = self.renderer.camera(self.cam);
-        let n = cam.width as usize * cam.height as usize;
-        let (mut data, mut mask) = (vec![0; n], vec![0; n]);
-        self.renderer.render_view_into(
-            self.cam,
-            Some(&caps),
-            self.seq,
-            &mut data,
-            &mut mask,
-            &mut self.scratch,
-        );
+        let data = self
+            .renderer
+            .render_view(self.cam, Some(&caps), self.seq, &mut self.scratch);
         tracing::trace!(
             camera = self.cam,
             render_us = (monotonic_ns() - t_ns) / 1000,

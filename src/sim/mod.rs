@@ -3,6 +3,7 @@
 //! with the exact silhouettes, and the motion profiles the arm moves with.
 
 pub mod camera;
+mod footprint;
 mod noise;
 pub mod pinhole;
 mod render;

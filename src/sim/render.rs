@@ -6,6 +6,7 @@
 use nalgebra::{Point3, Vector3};
 use visroad_camera::GrayImage;
 
+use super::footprint::{Footprint, TILE};
 use super::noise::{NoiseTable, drift_gain};
 use super::pinhole::Pinhole;
 use super::scene::{StaticView, render_static};
@@ -186,12 +187,38 @@ impl Renderer {
         mask: &mut [u8],
         scratch: &mut Scratch,
     ) {
-        let view = &self.views[c];
-        let n = view.rays.len();
+        let n = self.views[c].rays.len();
         assert!(
             out.len() == n && mask.len() == n,
             "buffers must match the camera size"
         );
+        self.raster_arm(c, caps, frame, scratch);
+        // The arm-free frame, then the arm's pixels, which lie in the boxes.
+        out.copy_from_slice(&scratch.plate);
+        mask.fill(0);
+        self.composite(c, frame, scratch, out, |i| mask[i] = 255);
+    }
+
+    /// Camera `c`'s frame alone, as a simulated camera delivers it: the
+    /// prepared plate becomes the frame, so after the exposure only the
+    /// arm's pixels are written (the next [`prepare_view`](Self::prepare_view)
+    /// allocates a new plate). Same pixels as [`render_view_into`](Self::render_view_into).
+    pub fn render_view(
+        &self,
+        c: usize,
+        caps: Option<&[Capsule; 4]>,
+        frame: u64,
+        scratch: &mut Scratch,
+    ) -> Vec<u8> {
+        self.raster_arm(c, caps, frame, scratch);
+        let mut out = std::mem::take(&mut scratch.plate);
+        self.composite(c, frame, scratch, &mut out, |_| {});
+        out
+    }
+
+    /// Prepares the view unless done for this frame, then ray-casts the
+    /// arm's capsules into the depth and shade buffers.
+    fn raster_arm(&self, c: usize, caps: Option<&[Capsule; 4]>, frame: u64, scratch: &mut Scratch) {
         if scratch.prepared != Some((c, frame)) {
             self.prepare_view(c, frame, scratch);
         }
@@ -199,38 +226,52 @@ impl Renderer {
         scratch.touched = None;
         if let Some(caps) = caps {
             for (k, cap) in caps.iter().enumerate() {
-                self.raster_capsule(
-                    view,
-                    cap,
-                    self.sim.arm_albedo as f32 * LINK_TINT[k],
-                    scratch,
-                );
+                let albedo = self.sim.arm_albedo as f32 * LINK_TINT[k];
+                self.raster_capsule(&self.views[c], cap, albedo, scratch);
             }
         }
-        // The arm-free frame, then the arm's pixels, which lie in the boxes.
-        out.copy_from_slice(&scratch.plate);
-        mask.fill(0);
+    }
+
+    /// Writes the arm's pixels into `out` (which holds the plate) and calls
+    /// `on_arm` with each one's index.
+    fn composite(
+        &self,
+        c: usize,
+        frame: u64,
+        scratch: &Scratch,
+        out: &mut [u8],
+        mut on_arm: impl FnMut(usize),
+    ) {
         let Some((u0, u1, v0, v1)) = scratch.touched else {
             return;
         };
+        let view = &self.views[c];
         let gain = self.gain(c, frame);
         let w = view.cam.width as usize;
         for v in v0..v1 {
-            for i in v * w + u0..v * w + u1 {
-                if scratch.depth[i] < view.scene.depth[i] {
-                    mask[i] = 255;
-                    out[i] = sensor(scratch.shade[i], gain, scratch.noise[i]);
+            let (a, b) = (v * w + u0, v * w + u1);
+            let row = out[a..b]
+                .iter_mut()
+                .zip(&scratch.depth[a..b])
+                .zip(&view.scene.depth[a..b])
+                .zip(scratch.shade[a..b].iter().zip(&scratch.noise[a..b]));
+            for (k, (((o, &arm), &scene), (&shade, &noise))) in row.enumerate() {
+                if arm < scene {
+                    on_arm(a + k);
+                    *o = sensor(shade, gain, noise);
                 }
             }
         }
     }
 
-    /// Ray-casts one capsule over its screen bounding box into the depth/shade buffers.
+    /// Ray-casts one capsule over the tiles of its screen footprint into
+    /// the depth/shade buffers.
     fn raster_capsule(&self, view: &View, cap: &Capsule, albedo: f32, scratch: &mut Scratch) {
         let cam = &view.cam;
-        let Some((u0, u1, v0, v1)) = screen_bounds(cam, cap) else {
+        let Some(footprint) = Footprint::of(cam, cap) else {
             return;
         };
+        let (u0, u1, v0, v1) = footprint.bounds;
         scratch.touched = Some(match scratch.touched {
             None => (u0, u1, v0, v1),
             Some((a0, a1, b0, b1)) => (a0.min(u0), a1.max(u1), b0.min(v0), b1.max(v1)),
@@ -252,79 +293,65 @@ impl Renderer {
         let c_body = baba * oaoa - baoa * baoa - r * r * baba;
         let ambient = self.sim.ambient as f32;
         let w = cam.width as usize;
-        for v in v0..v1 {
-            let row = v * w;
-            for u in u0..u1 {
-                let i = row + u;
-                let rd = view.rays[i];
-                let bard = dot(ba, rd);
-                let rdoa = dot(rd, oa);
-                let a = baba - bard * bard;
-                let b = baba * rdoa - baoa * bard;
-                let h = b * b - a * c_body;
-                if h < 0.0 {
+        // Each pixel's result depends only on its own ray and depth, so the
+        // tile order gives the same buffers as a row-major scan.
+        for tv in (v0..v1).step_by(TILE) {
+            for tu in (u0..u1).step_by(TILE) {
+                if !footprint.may_cover_tile(tu, tv) {
                     continue;
                 }
-                let mut t = (-b - h.sqrt()) / a;
-                let y = baoa + t * bard;
-                let normal;
-                if y > 0.0 && y < baba && a > 1e-12 {
-                    if t >= scratch.depth[i] || t <= 0.0 {
-                        continue;
+                for v in tv..(tv + TILE).min(v1) {
+                    let row = v * w;
+                    for u in tu..(tu + TILE).min(u1) {
+                        let i = row + u;
+                        let rd = view.rays[i];
+                        let bard = dot(ba, rd);
+                        let rdoa = dot(rd, oa);
+                        let a = baba - bard * bard;
+                        let b = baba * rdoa - baoa * bard;
+                        let h = b * b - a * c_body;
+                        if h < 0.0 {
+                            continue;
+                        }
+                        let mut t = (-b - h.sqrt()) / a;
+                        let y = baoa + t * bard;
+                        let normal;
+                        if y > 0.0 && y < baba && a > 1e-12 {
+                            if t >= scratch.depth[i] || t <= 0.0 {
+                                continue;
+                            }
+                            let k = y / baba;
+                            normal = [
+                                (oa[0] + t * rd[0] - ba[0] * k) / r,
+                                (oa[1] + t * rd[1] - ba[1] * k) / r,
+                                (oa[2] + t * rd[2] - ba[2] * k) / r,
+                            ];
+                        } else {
+                            // End caps: the sphere at whichever end the body test fell beyond.
+                            let (oc, ococ) = if y <= 0.0 { (oa, oaoa) } else { (ob, obob) };
+                            let bc = dot(rd, oc);
+                            let hc = bc * bc - (ococ - r * r);
+                            if hc <= 0.0 {
+                                continue;
+                            }
+                            t = -bc - hc.sqrt();
+                            if t >= scratch.depth[i] || t <= 0.0 {
+                                continue;
+                            }
+                            normal = [
+                                (oc[0] + t * rd[0]) / r,
+                                (oc[1] + t * rd[1]) / r,
+                                (oc[2] + t * rd[2]) / r,
+                            ];
+                        }
+                        let lambert = dot(normal, self.light).max(0.0);
+                        scratch.depth[i] = t;
+                        scratch.shade[i] = albedo * (ambient + (1.0 - ambient) * lambert);
                     }
-                    let k = y / baba;
-                    normal = [
-                        (oa[0] + t * rd[0] - ba[0] * k) / r,
-                        (oa[1] + t * rd[1] - ba[1] * k) / r,
-                        (oa[2] + t * rd[2] - ba[2] * k) / r,
-                    ];
-                } else {
-                    // End caps: the sphere at whichever end the body test fell beyond.
-                    let (oc, ococ) = if y <= 0.0 { (oa, oaoa) } else { (ob, obob) };
-                    let bc = dot(rd, oc);
-                    let hc = bc * bc - (ococ - r * r);
-                    if hc <= 0.0 {
-                        continue;
-                    }
-                    t = -bc - hc.sqrt();
-                    if t >= scratch.depth[i] || t <= 0.0 {
-                        continue;
-                    }
-                    normal = [
-                        (oc[0] + t * rd[0]) / r,
-                        (oc[1] + t * rd[1]) / r,
-                        (oc[2] + t * rd[2]) / r,
-                    ];
                 }
-                let lambert = dot(normal, self.light).max(0.0);
-                scratch.depth[i] = t;
-                scratch.shade[i] = albedo * (ambient + (1.0 - ambient) * lambert);
             }
         }
     }
-}
-
-/// Conservative pixel bounds `[u0, u1) x [v0, v1)` of a capsule's image, or
-/// `None` when it is entirely off screen or behind the camera.
-fn screen_bounds(cam: &Pinhole, cap: &Capsule) -> Option<(usize, usize, usize, usize)> {
-    let (w, h) = (cam.width as f64, cam.height as f64);
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
-    for p in [cap.a, cap.b] {
-        let (u, v, z) = cam.project(&p);
-        if z <= cap.radius * 1.5 {
-            // An end is at or behind the camera plane: scan the whole image.
-            return Some((0, cam.width as usize, 0, cam.height as usize));
-        }
-        let rpx = cap.radius * cam.focal / (z - cap.radius) * 1.25 + 2.0;
-        lo = [lo[0].min(u - rpx), lo[1].min(v - rpx)];
-        hi = [hi[0].max(u + rpx), hi[1].max(v + rpx)];
-    }
-    let u0 = lo[0].max(0.0).floor();
-    let v0 = lo[1].max(0.0).floor();
-    let u1 = hi[0].min(w).ceil();
-    let v1 = hi[1].min(h).ceil();
-    (u0 < u1 && v0 < v1).then_some((u0 as usize, u1 as usize, v0 as usize, v1 as usize))
 }
 
 #[inline]
