@@ -20,7 +20,7 @@ use super::ipc_server::ToIpc;
 use super::recorder::{RecordItem, Recorder};
 use crate::config::Config;
 use crate::learn::{Model, Prediction};
-use crate::vision::{Frontend, to_gray};
+use crate::vision::Frontend;
 
 /// One estimate of the learned joints.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,8 +87,9 @@ impl Estimator {
     /// from it at [`learn`](Self::learn) or the next call).
     pub fn estimate(&mut self, pair: &Pair) -> anyhow::Result<Estimate> {
         let started = monotonic_ns();
-        let gray = [to_gray(&pair.frames[0])?, to_gray(&pair.frames[1])?];
-        let y = self.frontend.features([&gray[0], &gray[1]])?;
+        let y = self
+            .frontend
+            .features_of_frames([&pair.frames[0], &pair.frames[1]])?;
         let featured = monotonic_ns();
         let p = self.model.predict(&y)?;
         let t_cam_ns = [pair.frames[0].t_ns, pair.frames[1].t_ns];

@@ -6,25 +6,50 @@ use visroad_camera::{Frame, GrayImage, PixelFormat};
 
 use super::VisionError;
 use super::mjpeg;
+use super::subtractor::check_size;
 use crate::imageio::luma;
 
 /// The frame as gray: the luma plane of YUYV, BT.601 luma of RGB, decoded
 /// MJPEG (with the standard Huffman tables when the frame omits them).
 pub fn to_gray(frame: &Frame) -> Result<GrayImage, VisionError> {
     frame.validate()?;
+    if frame.format == PixelFormat::Mjpeg {
+        // Sized by the decoder, which checks the stream against the header.
+        return mjpeg::decode_gray(&frame.data, frame.width, frame.height);
+    }
+    let mut img = GrayImage::new(frame.width, frame.height);
+    to_gray_into(frame, &mut img)?;
+    Ok(img)
+}
+
+/// [`to_gray`] into `out`, which must have the frame's size (the online
+/// front end converts into buffers it keeps, so a frame costs no allocation).
+pub fn to_gray_into(frame: &Frame, out: &mut GrayImage) -> Result<(), VisionError> {
+    frame.validate()?;
     let (w, h) = (frame.width, frame.height);
+    check_size("gray image buffer", out, w, h)?;
     let data = &frame.data;
-    let pixels = match frame.format {
-        PixelFormat::Gray8 => data.clone(),
-        PixelFormat::Rgb8 => data
-            .chunks_exact(3)
-            .map(|p| luma(p[0], p[1], p[2]))
-            .collect(),
+    let px = out.pixels_mut();
+    match frame.format {
+        PixelFormat::Gray8 => px.copy_from_slice(data),
+        PixelFormat::Rgb8 => {
+            for (o, p) in px.iter_mut().zip(data.chunks_exact(3)) {
+                *o = luma(p[0], p[1], p[2]);
+            }
+        }
         // Y0 U Y1 V: the even bytes are the luma of consecutive pixels.
-        PixelFormat::Yuyv => data.iter().step_by(2).copied().collect(),
-        PixelFormat::Mjpeg => return mjpeg::decode_gray(data, w, h),
-    };
-    Ok(GrayImage::from_vec(w, h, pixels)?)
+        PixelFormat::Yuyv => {
+            for (o, &y) in px.iter_mut().zip(data.iter().step_by(2)) {
+                *o = y;
+            }
+        }
+        PixelFormat::Mjpeg => {
+            let img = mjpeg::decode_gray(data, w, h)?;
+            check_size("decoded MJPEG frame", &img, w, h)?;
+            px.copy_from_slice(img.pixels());
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -214,6 +214,27 @@ fn same_seed_and_frames_give_bit_identical_features_on_one_thread_or_two() {
         })
         .collect();
     assert_eq!(a, early);
+    // Frames as the cameras deliver them, gray or YUYV: the same bits.
+    let mut fe = Frontend::new(&f.cfg, Some([&f.plates[0], &f.plates[1]])).unwrap();
+    let delivered: Vec<Vec<u32>> = f.pairs[..4]
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let gray = Frame::from_gray(k as u64, 0, &p.frames[0]);
+            let yuyv = Frame {
+                format: PixelFormat::Yuyv,
+                data: p.frames[1]
+                    .pixels()
+                    .iter()
+                    .flat_map(|&y| [y, 128])
+                    .collect(),
+                ..Frame::from_gray(k as u64, 0, &p.frames[1])
+            };
+            let y = fe.features_of_frames([&gray, &yuyv]).unwrap();
+            y.iter().map(|v| v.to_bits()).collect()
+        })
+        .collect();
+    assert_eq!(a, delivered);
     let mut other = f.cfg.clone();
     other.seeds.projection += 1;
     assert_ne!(a, run(&other));
@@ -284,6 +305,17 @@ fn bad_frames_are_errors_not_panics() {
     };
     let err = to_gray(&frame).unwrap_err();
     assert!(matches!(err, VisionError::Mjpeg(_)), "{err}");
+    let gray = Frame::from_gray(4, 0, good);
+    let err = fe.features_of_frames([&gray, &frame]).unwrap_err();
+    assert!(matches!(err, VisionError::Mjpeg(_)), "{err}");
+    let small_frame = Frame::from_gray(4, 0, &small);
+    let err = fe.features_of_frames([&gray, &small_frame]).unwrap_err();
+    assert!(err.to_string().contains("camera 1 frame"), "{err}");
+    let short = Frame {
+        data: vec![0; 100],
+        ..gray.clone()
+    };
+    assert!(fe.features_of_frames([&short, &gray]).is_err());
     // The front end still works after refusing bad input.
     let p = &f.pairs[1];
     assert!(fe.features([&p.frames[0], &p.frames[1]]).is_ok());
