@@ -151,7 +151,7 @@ pub fn run(cfg: &Config, planning: &Planning, opts: &DryRunOptions) -> anyhow::R
     let n = cfg.n_learned();
     let goals = read_goals(&opts.goals, n)?;
     let exec = execution_model(cfg)?;
-    let mut estimator = Estimator::new(planning.model.clone(), &planning.model_cfg)?;
+    let mut estimator = Estimator::new(planning.model.clone(), &planning.model_cfg, cfg)?;
     let (controller, mut arm) = sim_arm(cfg)?;
     let sim = controller.handle();
     let mut cams: [Box<dyn FrameSource>; 2] = [

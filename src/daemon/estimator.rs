@@ -67,9 +67,12 @@ pub struct Estimator {
 impl Estimator {
     /// A front end with the vision settings the model was trained with,
     /// its background models started from the model's background frames
-    /// when it has them.
-    pub fn new(model: Arc<Model>, model_cfg: &Config) -> anyhow::Result<Self> {
-        let frontend = front_end(&model, model_cfg)?;
+    /// when it has them; whether its cameras run in parallel is `cfg`'s
+    /// (this run's) choice, which changes no result.
+    pub fn new(model: Arc<Model>, model_cfg: &Config, cfg: &Config) -> anyhow::Result<Self> {
+        let mut fe_cfg = model_cfg.clone();
+        fe_cfg.vision.parallel_cameras = cfg.vision.parallel_cameras;
+        let frontend = front_end(&model, &fe_cfg)?;
         Ok(Self {
             model,
             frontend,

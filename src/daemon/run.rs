@@ -123,7 +123,7 @@ impl Daemon {
             serial::run(arm, serial_settings, arm_rx, arm_events_tx, s, hb)
         })?);
 
-        let est = Estimator::new(planning.model.clone(), model_cfg)?;
+        let est = Estimator::new(planning.model.clone(), model_cfg, cfg)?;
         let (est_tx, estimates) = mpsc::channel(4);
         let hb = health.register("estimator");
         let s = stop.clone();

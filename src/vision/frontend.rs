@@ -15,6 +15,7 @@ use super::downscale::Downscaler;
 use super::postfilter::PostFilter;
 use super::projection::{Layout, SparseProjection};
 use super::subtractor::{self, Subtractor, check_size};
+use super::worker::Worker;
 use crate::config::Config;
 
 /// Time of each stage in the last call, both cameras added together (so with
@@ -129,17 +130,13 @@ impl CameraPath {
 /// camera 0's, else one after the other.
 fn on_both(
     paths: &mut [CameraPath; 2],
-    helper: Option<&rayon::ThreadPool>,
+    helper: Option<&Worker>,
     f: impl Fn(&mut CameraPath) -> Result<(), VisionError> + Sync,
 ) -> Result<(), VisionError> {
     let [p0, p1] = paths;
     match helper {
-        Some(pool) => {
-            let mut second = Ok(());
-            let first = pool.in_place_scope(|s| {
-                s.spawn(|_| second = f(p1));
-                f(p0)
-            });
+        Some(w) => {
+            let (first, second) = w.join(|| f(p0), || f(p1));
             first.and(second)
         }
         None => {
@@ -149,16 +146,11 @@ fn on_both(
     }
 }
 
-/// The thread camera 1's half runs on with `vision.parallel_cameras`. It
-/// lives as long as the front end: a thread started per pair waits for
-/// the scheduler (0.12 ms here when idle, 1.8 ms behind a busy core), a
-/// parked one is woken in about 25 µs. `None`, with a warning, if the
-/// system refuses a thread: the halves then run one after the other.
-fn helper_thread() -> Option<rayon::ThreadPool> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .thread_name(|_| "front end cam1".into())
-        .build()
+/// The thread camera 1's half runs on with `vision.parallel_cameras`, or
+/// `None`, with a warning, if the system refuses a thread: the halves then
+/// run one after the other.
+fn helper_thread() -> Option<Worker> {
+    Worker::new("front end cam1")
         .map_err(|e| tracing::warn!(error = %e, "no thread for camera 1's front end; running both halves on one"))
         .ok()
 }
@@ -171,7 +163,7 @@ pub struct Frontend {
     height: u32,
     paths: [CameraPath; 2],
     /// Runs camera 1's half (see [`helper_thread`]).
-    helper: Option<rayon::ThreadPool>,
+    helper: Option<Worker>,
     times: StageTimes,
 }
 

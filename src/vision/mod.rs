@@ -6,7 +6,8 @@
 //! unencumbered [`RunningGaussian`]), the optional [`PostFilter`], the
 //! area [`Downscaler`] (640x480 → 220x165), and two stages of
 //! [`SparseProjection`] (each camera 36300 → 7175, concatenated 14350 →
-//! 7175). [`Frontend`] owns them all for the two cameras.
+//! 7175). [`Frontend`] owns them all for the two cameras, and the thread
+//! camera 1's half runs on.
 
 mod convert;
 mod downscale;
@@ -20,6 +21,7 @@ mod projection;
 mod scan;
 mod subtractor;
 mod vibe;
+mod worker;
 
 pub use convert::to_gray;
 pub use downscale::Downscaler;
