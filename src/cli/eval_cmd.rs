@@ -12,6 +12,7 @@ use clap::Args;
 use serde::Serialize;
 
 use super::Context;
+use super::eval_points::{self, Scored};
 use super::exit::BadInput;
 use super::learn_data::{Stages, angles, dataset_features, project};
 use crate::config::{Config, ConfigSource};
@@ -19,7 +20,7 @@ use crate::dataset::Dataset;
 use crate::learn::features::{FeatureSet, Source};
 use crate::learn::metrics::{MethodReport, summarize};
 use crate::learn::plots;
-use crate::learn::setup::{METHODS, basis_sketch, method, split, split_sizes};
+use crate::learn::setup::{METHODS, basis_sketch, method, split, split_segments, split_sizes};
 use crate::learn::{Basis, Method, Model, Points};
 use crate::plan::kmeans::kmeans;
 
@@ -43,6 +44,13 @@ pub struct EvalArgs {
     /// instead of the test set: the protocol for tuning settings.
     #[arg(long, conflicts_with_all = ["test_dataset", "model"])]
     validation: bool,
+    /// With --validation: hold out whole trajectory segments (runs of
+    /// dataset.frames_per_configuration consecutive pairs, a seeded choice
+    /// holding learn.validation_fraction of the training pairs) instead of
+    /// random pairs, so validation inputs lie away from the training
+    /// trajectories (a proxy for protocol b).
+    #[arg(long, requires = "validation")]
+    validation_segments: bool,
     /// Use the datasets' ground-truth masks instead of background subtraction.
     #[arg(long)]
     masks: bool,
@@ -58,6 +66,11 @@ pub struct EvalArgs {
     /// k-means clusters of the training angles colouring the latent scatter plots.
     #[arg(long, value_name = "K", default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=64))]
     plot_clusters: u32,
+    /// Write per-pair CSVs into this folder (per method: each test pair's true
+    /// and predicted angles, σ, nearest training pair and latent point; the
+    /// training latent points), to see where the large errors are.
+    #[arg(long, value_name = "DIR", conflicts_with = "model")]
+    points: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -109,17 +122,31 @@ fn make_split(cfg: &Config, args: &EvalArgs, source: Source, quiet: bool) -> any
     }
     let (train, test) = split(ds.len(), n_train, n_test, cfg.seeds.learn_split);
     if args.validation {
-        let n_val = ((train.len() as f64) * cfg.learn.validation_fraction).round() as usize;
-        let (a, b) = split(
-            train.len(),
-            train.len() - n_val,
-            n_val,
-            cfg.seeds.learn_split ^ 0x5eed,
-        );
-        let fit: Vec<usize> = a.iter().map(|&i| train[i]).collect();
-        let val: Vec<usize> = b.iter().map(|&i| train[i]).collect();
+        let seed = cfg.seeds.learn_split ^ 0x5eed;
+        let fraction = cfg.learn.validation_fraction;
+        let (fit, val, kind) = if args.validation_segments {
+            let len = cfg.dataset.frames_per_configuration as usize;
+            let (fit, val) = split_segments(&train, len, fraction, seed);
+            (fit, val, format!("by {len}-pair trajectory segments"))
+        } else {
+            let n_val = ((train.len() as f64) * fraction).round() as usize;
+            let (a, b) = split(train.len(), train.len() - n_val, n_val, seed);
+            let fit: Vec<usize> = a.iter().map(|&i| train[i]).collect();
+            let val: Vec<usize> = b.iter().map(|&i| train[i]).collect();
+            (fit, val, "of random pairs".into())
+        };
+        if fit.len() < 2 || val.is_empty() {
+            return Err(BadInput(format!(
+                "dataset {}: a validation split of {} training pairs leaves {} to fit and {} to validate",
+                args.dataset.display(),
+                train.len(),
+                fit.len(),
+                val.len()
+            ))
+            .into());
+        }
         let protocol = format!(
-            "validation: {} / {} seeded split of the {} training pairs of {} (test pairs unused); features: {front}",
+            "validation: {} / {} seeded split {kind} of the {} training pairs of {} (test pairs unused); features: {front}",
             fit.len(),
             val.len(),
             train.len(),
@@ -150,27 +177,34 @@ fn score(
     m: &dyn Method,
     basis: &Basis,
     test: &(Dataset, FeatureSet, Vec<usize>),
-) -> anyhow::Result<(MethodReport, Vec<Vec<f64>>)> {
+) -> anyhow::Result<(MethodReport, Scored)> {
     let (ds, set, idx) = test;
     let (mut t_transform, mut t_predict) = (0.0, 0.0);
-    let mut pred = Vec::with_capacity(idx.len());
-    let mut sigma = Vec::with_capacity(idx.len());
+    let mut s = Scored {
+        pred: Vec::with_capacity(idx.len()),
+        sigma: Vec::with_capacity(idx.len()),
+        latent: Vec::with_capacity(idx.len()),
+        input: Vec::with_capacity(idx.len()),
+    };
     for &k in idx {
         let t0 = Instant::now();
-        let x = m.transform(&basis.project_first(set.row(k), m.inputs_used())?)?;
+        let y = basis.project_first(set.row(k), m.inputs_used())?;
+        let x = m.transform(&y)?;
         let t1 = Instant::now();
         let p = m.predict_latent(&x)?;
         t_transform += (t1 - t0).as_secs_f64();
         t_predict += t1.elapsed().as_secs_f64();
-        pred.push(p.mean);
-        sigma.push(p.sigma);
+        s.pred.push(p.mean);
+        s.sigma.push(p.sigma);
+        s.latent.push(x);
+        s.input.push(y);
     }
     let truth: Vec<Vec<f64>> = idx.iter().map(|&k| ds.angles(k).to_vec()).collect();
-    let mut r = summarize(name, &truth, &pred, &sigma);
+    let mut r = summarize(name, &truth, &s.pred, &s.sigma);
     let n = idx.len().max(1) as f64;
     r.transform_us_per_sample = 1e6 * t_transform / n;
     r.predict_us_per_sample = 1e6 * t_predict / n;
-    Ok((r, pred))
+    Ok((r, s))
 }
 
 pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
@@ -209,14 +243,14 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
                 model.n_joints()
             )
         })?;
-        let (r, pred) = score(
+        let (r, s) = score(
             &model.pipeline.name(),
             &model.pipeline,
             &model.basis,
             &split.test,
         )?;
         reports.push(r);
-        predictions.push(pred);
+        predictions.push(s.pred);
         keep_latent(&mut latents, &model.pipeline);
         (split, model.nodes.len(), model.nodes)
     } else {
@@ -252,13 +286,29 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
                     .with_context(|| format!("fitting {name}"))
             })?;
             let fit_s = t.elapsed().as_secs_f64();
-            let (mut r, pred) = score(name, m.as_ref(), &basis, &split.test)?;
+            let (mut r, s) = score(name, m.as_ref(), &basis, &split.test)?;
             r.fit_s = Some(fit_s);
             if !ctx.quiet && !args.json {
                 eprintln!("{name}: mean {:.3}° (fit {fit_s:.1} s)", r.mean_deg);
             }
+            if let Some(dir) = &args.points {
+                let (ds, _, test_idx) = &split.test;
+                let truth: Vec<Vec<f64>> =
+                    test_idx.iter().map(|&k| ds.angles(k).to_vec()).collect();
+                eval_points::write(
+                    dir,
+                    name,
+                    &s,
+                    &truth,
+                    test_idx,
+                    &y,
+                    train_idx,
+                    &target,
+                    m.training_latent(),
+                )?;
+            }
             reports.push(r);
-            predictions.push(pred);
+            predictions.push(s.pred);
             keep_latent(&mut latents, m.as_ref());
         }
         (split, n, target)

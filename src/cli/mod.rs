@@ -18,6 +18,7 @@ mod dataset_cmd;
 mod devices;
 mod estimate_cmd;
 mod eval_cmd;
+mod eval_points;
 pub mod exit;
 mod goal_cmd;
 mod halt_cmd;

@@ -56,6 +56,33 @@ pub fn split(n: usize, n_train: usize, n_test: usize, seed: u64) -> (Vec<usize>,
     (train, test)
 }
 
+/// A validation split of `train` (pair indices) by whole trajectory
+/// segments (pair `k` is in segment `k / segment_len`): a seeded choice of
+/// segments, in a shuffled order, is held out until it holds
+/// `fraction` of the pairs. Returns (fit, validation), each sorted.
+pub fn split_segments(
+    train: &[usize],
+    segment_len: usize,
+    fraction: f64,
+    seed: u64,
+) -> (Vec<usize>, Vec<usize>) {
+    let seg = |k: usize| k / segment_len.max(1);
+    let mut segments: Vec<usize> = train.iter().map(|&k| seg(k)).collect();
+    segments.dedup();
+    segments.shuffle(&mut Xoshiro256PlusPlus::seed_from_u64(seed));
+    let want = (train.len() as f64 * fraction).round() as usize;
+    let mut held = std::collections::HashSet::new();
+    let mut n_held = 0;
+    for s in segments {
+        if n_held >= want {
+            break;
+        }
+        held.insert(s);
+        n_held += train.iter().filter(|&&k| seg(k) == s).count();
+    }
+    train.iter().partition(|&&k| !held.contains(&seg(k)))
+}
+
 /// The randomized-PCA sketch of the feature basis.
 pub fn basis_sketch(cfg: &Config) -> Randomized {
     Randomized {
@@ -145,5 +172,19 @@ mod tests {
         assert_eq!(split_sizes(&cfg, 4320), (3645, 675));
         assert_eq!(split_sizes(&cfg, 100), (84, 16));
         assert!(method(&cfg, "nope").is_err());
+    }
+
+    #[test]
+    fn segment_split_holds_out_whole_segments() {
+        let (train, _) = split(320, 270, 50, 3);
+        let (fit, val) = split_segments(&train, 32, 0.2, 9);
+        assert_eq!(fit.len() + val.len(), train.len());
+        assert!(fit.iter().chain(&val).all(|k| train.contains(k)));
+        // About a fifth, rounded up to whole segments.
+        assert!(val.len() >= 54 && val.len() < 54 + 32, "{}", val.len());
+        assert!(fit.iter().all(|f| val.iter().all(|v| f / 32 != v / 32)));
+        assert!(fit.windows(2).all(|w| w[0] < w[1]) && val.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(split_segments(&train, 32, 0.2, 9), (fit, val.clone()));
+        assert_ne!(split_segments(&train, 32, 0.2, 10).1, val);
     }
 }

@@ -20,6 +20,7 @@ pub mod backconstraint;
 pub mod exact;
 pub mod kernel;
 pub mod posterior;
+pub mod refine;
 pub mod shared;
 pub mod shared_objective;
 pub mod sparse;
@@ -32,6 +33,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use self::backconstraint::{BackConstraint, BcGram};
 use self::kernel::ArdBias;
+use self::refine::Refinement;
 use super::error::LearnError;
 use super::optim::{LbfgsSettings, minimize};
 use super::points::Points;
@@ -71,6 +73,16 @@ pub struct GplvmSettings {
     pub bc_width: f64,
     /// Ridge of the back constraint's initial fit to the start embedding.
     pub bc_ridge: f64,
+    /// L-BFGS iterations refining a new input's latent point by its
+    /// likelihood (0: the back constraint alone).
+    #[serde(default)]
+    pub refine_iters: usize,
+    /// Leading input coordinates that likelihood explains.
+    #[serde(default)]
+    pub refine_dims: usize,
+    /// Training latents nearest the start that its posterior conditions on.
+    #[serde(default)]
+    pub refine_neighbors: usize,
 }
 
 /// The centred targets as a factor `Ŷ` (N × r) and the true column count D.
@@ -222,6 +234,8 @@ pub struct Gplvm {
     pub kernel: ArdBias,
     /// The out-of-sample mapping (empty before `fit`).
     pub mapping: BackConstraint,
+    /// Its refinement by the point likelihood (`refine_iters` > 0).
+    pub refinement: Option<Refinement>,
     /// Negative log likelihood (+ prior) at the start and at the end of the fit.
     pub objective: (f64, f64),
 }
@@ -242,6 +256,7 @@ impl Gplvm {
                 weights: Points::zeros(0, settings.dims),
                 linear: Points::zeros(0, settings.dims),
             },
+            refinement: None,
             objective: (f64::NAN, f64::NAN),
         }
     }
@@ -376,16 +391,32 @@ impl Reducer for Gplvm {
         let a = Points::new(n, q, p[..n * q].to_vec());
         let b = Points::new(bc.dims(), q, p[n * q..nl].to_vec());
         self.mapping = bc.finish(a, b);
+        self.refinement = if s.refine_iters > 0 {
+            Some(Refinement::new(
+                x.clone(),
+                &y.leading(s.refine_dims.clamp(1, y.dim())),
+                self.kernel.clone(),
+                s.refine_neighbors,
+                s.refine_iters,
+            )?)
+        } else {
+            None
+        };
         self.objective = (f0, f1);
         Ok(x)
     }
 
     fn transform(&self, y: &[f64]) -> Result<Vec<f64>, LearnError> {
-        self.mapping.map(y)
+        let x0 = self.mapping.map(y)?;
+        match &self.refinement {
+            Some(r) => r.refine(y, x0),
+            None => Ok(x0),
+        }
     }
 
     fn inputs_used(&self) -> Option<usize> {
-        Some(self.mapping.inputs.dim())
+        let k = self.refinement.as_ref().map_or(0, Refinement::dims);
+        Some(self.mapping.inputs.dim().max(k))
     }
 
     fn dim(&self) -> usize {

@@ -8,6 +8,7 @@ use super::codec::{ReadResult, Reader, Writer};
 use crate::learn::gplvm::backconstraint::BackConstraint;
 use crate::learn::gplvm::kernel::ArdBias;
 use crate::learn::gplvm::posterior::ViewPosterior;
+use crate::learn::gplvm::refine::Refinement;
 use crate::learn::{
     AnyMethod, AnyReducer, Basis, Gp, GpGroup, GpSettings, Gplvm, GplvmSettings, HyperSettings,
     Isomap, LbfgsSettings, LengthScales, Lle, Optimizer, Pca, PcaReducer, Pipeline, Points,
@@ -180,9 +181,18 @@ fn put_reducer(w: &mut Writer, red: &AnyReducer) {
             put_points(w, &l.train);
             put_points(w, &l.embedding);
         }
+        // Kind 3 is a GPLVM without refinement (files written before it
+        // existed), 4 one followed by its refinement.
         AnyReducer::Gplvm(g) => {
-            w.u8(3);
+            w.u8(if g.refinement.is_some() { 4 } else { 3 });
             put_gplvm(w, g);
+            if let Some(rf) = &g.refinement {
+                w.usize(rf.iters);
+                w.usize(rf.neighbors);
+                w.f64s(&rf.centre);
+                put_points(w, &rf.latents);
+                put_points(w, &rf.inputs);
+            }
         }
     }
 }
@@ -271,6 +281,9 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
         f_tol,
         bc_width,
         bc_ridge,
+        refine_iters: 0,
+        refine_dims: 0,
+        refine_neighbors: 0,
     };
     let seed = r.u64(what)?;
     let theta = r.f64s("GPLVM kernel")?;
@@ -285,7 +298,37 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
         init: None,
         kernel: ArdBias::from_params(&theta),
         mapping,
+        refinement: None,
         objective,
+    })
+}
+
+fn put_view_posterior(w: &mut Writer, p: &ViewPosterior) {
+    put_points(w, &p.inputs);
+    w.f64s(&p.kernel.params());
+    put_points(w, &p.weights);
+    put_points(w, &p.cov);
+}
+
+/// A view posterior, its shapes checked against each other.
+fn get_view_posterior(r: &mut Reader<'_>, what: &str) -> ReadResult<ViewPosterior> {
+    let inputs = get_points(r, what)?;
+    let theta = r.f64s(what)?;
+    let weights = get_points(r, what)?;
+    let cov = get_points(r, what)?;
+    check(
+        !inputs.is_empty()
+            && theta.len() == ArdBias::n_params(inputs.dim())
+            && weights.len() == inputs.len()
+            && cov.len() == inputs.len()
+            && cov.dim() == inputs.len(),
+        what,
+    )?;
+    Ok(ViewPosterior {
+        inputs,
+        kernel: ArdBias::from_params(&theta),
+        weights,
+        cov,
     })
 }
 
@@ -326,11 +369,7 @@ fn put_sgplvm(w: &mut Writer, g: &Sgplvm) {
     put_standardiser(w, &g.angles);
     put_back_constraint(w, &g.mapping);
     put_points(w, &g.latent);
-    let p = &g.posterior;
-    put_points(w, &p.inputs);
-    w.f64s(&p.kernel.params());
-    put_points(w, &p.weights);
-    put_points(w, &p.cov);
+    put_view_posterior(w, &g.posterior);
     w.f64(g.objective.0);
     w.f64(g.objective.1);
 }
@@ -363,21 +402,13 @@ fn get_sgplvm(r: &mut Reader<'_>) -> ReadResult<Sgplvm> {
     check(l.shared > 0, what)?;
     let mapping = get_back_constraint(r, settings.bc_dims, l.mapped())?;
     let latent = get_points(r, "shared GPLVM training latents")?;
-    let inputs = get_points(r, "shared GPLVM angle-view inputs")?;
-    let theta = r.f64s("shared GPLVM angle-view kernel")?;
-    let weights = get_points(r, "shared GPLVM angle-view weights")?;
-    let cov = get_points(r, "shared GPLVM angle-view covariance")?;
+    let posterior = get_view_posterior(r, "shared GPLVM angle view")?;
     let objective = (r.f64(what)?, r.f64(what)?);
-    let q_angles = l.cols(1).len();
     check(
         !latent.is_empty()
             && latent.dim() == l.q()
-            && inputs.dim() == q_angles
-            && theta.len() == ArdBias::n_params(q_angles)
-            && weights.len() == inputs.len()
-            && weights.dim() == angles.mean.len()
-            && cov.len() == inputs.len()
-            && cov.dim() == inputs.len(),
+            && posterior.dim() == l.cols(1).len()
+            && posterior.weights.dim() == angles.mean.len(),
         what,
     )?;
     Ok(Sgplvm {
@@ -386,12 +417,7 @@ fn get_sgplvm(r: &mut Reader<'_>) -> ReadResult<Sgplvm> {
         angles,
         mapping,
         latent,
-        posterior: ViewPosterior {
-            inputs,
-            kernel: ArdBias::from_params(&theta),
-            weights,
-            cov,
-        },
+        posterior,
         objective,
     })
 }
@@ -468,6 +494,36 @@ fn get_reducer(r: &mut Reader<'_>) -> ReadResult<AnyReducer> {
             }))
         }
         3 => Ok(AnyReducer::Gplvm(Box::new(get_gplvm(r)?))),
+        4 => {
+            let mut g = get_gplvm(r)?;
+            let what = "GPLVM refinement";
+            let iters = r.usize(what)?;
+            let neighbors = r.usize(what)?;
+            let centre = r.f64s(what)?;
+            let latents = get_points(r, "GPLVM refinement latents")?;
+            let inputs = get_points(r, "GPLVM refinement inputs")?;
+            check(
+                iters > 0
+                    && neighbors > 0
+                    && !latents.is_empty()
+                    && latents.dim() == g.settings.dims
+                    && inputs.len() == latents.len()
+                    && inputs.dim() == centre.len(),
+                what,
+            )?;
+            g.settings.refine_iters = iters;
+            g.settings.refine_dims = centre.len();
+            g.settings.refine_neighbors = neighbors;
+            g.refinement = Some(Refinement::from_parts(
+                latents,
+                inputs,
+                centre,
+                g.kernel.clone(),
+                neighbors,
+                iters,
+            ));
+            Ok(AnyReducer::Gplvm(Box::new(g)))
+        }
         k => Err(format!("unknown reducer kind {k}")),
     }
 }

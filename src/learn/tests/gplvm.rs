@@ -255,6 +255,9 @@ fn settings(dims: usize) -> GplvmSettings {
         bc_dims: 50,
         bc_width: 3.0,
         bc_ridge: 1e-3,
+        refine_iters: 0,
+        refine_dims: 0,
+        refine_neighbors: 0,
     }
 }
 
@@ -295,4 +298,85 @@ fn a_gplvm_model_round_trips() {
         1,
     );
     assert_round_trip(AnyReducer::Gplvm(Box::new(g)));
+}
+
+#[test]
+fn a_refined_gplvm_model_round_trips() {
+    let g = Gplvm::new(
+        GplvmSettings {
+            rank: 6,
+            bc_dims: 6,
+            max_iters: 30,
+            refine_iters: 5,
+            refine_dims: 4,
+            refine_neighbors: 10,
+            ..settings(2)
+        },
+        AnyReducer::Pca(PcaReducer::new(2)),
+        1,
+    );
+    assert_round_trip(AnyReducer::Gplvm(Box::new(g)));
+}
+
+/// A GPLVM of the 2-D sheet with refinement (`exact_max` picks the exact
+/// objective or the sparse bound for the fit).
+fn refined(exact_max: usize, refine_dims: usize) -> (Gplvm, Points) {
+    let y = sheet(60, 12, 0.2, 21);
+    let mut g = Gplvm::new(
+        GplvmSettings {
+            rank: 12,
+            bc_dims: 12,
+            max_iters: 60,
+            exact_max,
+            inducing: 15,
+            refine_iters: 20,
+            refine_dims,
+            refine_neighbors: 25,
+            ..settings(2)
+        },
+        AnyReducer::Pca(PcaReducer::new(2)),
+        3,
+    );
+    g.fit(&y).unwrap();
+    (g, y)
+}
+
+#[test]
+fn refinement_gradient_matches_finite_differences() {
+    for (exact_max, k) in [(1000, 12), (10, 5)] {
+        let (g, _) = refined(exact_max, k);
+        let rf = g.refinement.as_ref().unwrap();
+        assert_eq!(rf.dims(), k);
+        let y_new = sheet(3, 12, 0.2, 22);
+        for (i, x) in [[0.3, -0.2], [1.5, 0.8], [-2.0, 2.5]].iter().enumerate() {
+            let p = rf.local_posterior(x).unwrap();
+            assert_eq!(p.inputs.len(), 25);
+            // Near the data σ²(x) is σw² plus a difference of nearly equal
+            // terms: the value is only good to ~1e-12 there, hence h = 1e-4.
+            let (_, g) = rf.objective(&p, y_new.row(i), x);
+            let fd = super::fd_gradient(|x| rf.objective(&p, y_new.row(i), x).0, x, 1e-4);
+            let scale = fd.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            let err = super::max_rel_err(&g, &fd, 1e-3 * scale);
+            assert!(err < 1e-5, "case {i}: relative gradient error {err:e}");
+        }
+    }
+}
+
+#[test]
+fn refinement_lowers_the_point_objective() {
+    let (g, y) = refined(10, 12);
+    let rf = g.refinement.as_ref().unwrap();
+    assert_eq!(g.inputs_used(), Some(12));
+    let y_new = sheet(10, 12, 0.2, 23);
+    let mut moved = 0;
+    for row in y_new.rows().chain(y.rows().take(5)) {
+        let x0 = g.mapping.map(row).unwrap();
+        let x = g.transform(row).unwrap();
+        let p = rf.local_posterior(&x0).unwrap();
+        let (f0, f1) = (rf.objective(&p, row, &x0).0, rf.objective(&p, row, &x).0);
+        assert!(f1 <= f0, "{f1} > {f0}");
+        moved += usize::from(f1 < f0 - 1e-6);
+    }
+    assert!(moved > 0, "the refinement never moved a point");
+    assert!(g.transform(&y.row(0)[..11]).is_err());
 }
