@@ -199,6 +199,36 @@ fn train_eval_estimate_and_bench_a_model() {
         assert!(bytes.starts_with(b"\x89PNG"), "{f} is not a PNG");
     }
 
+    // Segment validation with per-pair CSVs.
+    let pts = tmp.path().join("points");
+    let v = json(&ok(&visroad(&[
+        "-q",
+        "--config",
+        small.to_str().unwrap(),
+        "eval",
+        "--dataset",
+        d,
+        "--compare",
+        "knn,pca",
+        "--masks",
+        "--validation",
+        "--validation-segments",
+        "--json",
+        "--points",
+        pts.to_str().unwrap(),
+    ])));
+    let protocol = v["protocol"].as_str().unwrap();
+    assert!(protocol.contains("trajectory segments"), "{protocol}");
+    let n_val = v["n_test"].as_u64().unwrap() as usize;
+    assert!(n_val > 0 && n_val + v["n_train"].as_u64().unwrap() as usize == 76);
+    let csv = std::fs::read_to_string(pts.join("points_pca.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(head.len(), 1 + 3 * 3 + 2 + 6, "{head:?}");
+    assert_eq!(lines.count(), n_val);
+    assert!(pts.join("points_knn.csv").exists() && pts.join("train_pca.csv").exists());
+    assert!(!pts.join("train_knn.csv").exists());
+
     // A corrupt model: exit 2, naming the file.
     let mut bytes = std::fs::read(&model).unwrap();
     let mid = bytes.len() / 2;

@@ -2,7 +2,8 @@
 //! training part and scored on the test part: protocol (a) a seeded random
 //! split of one dataset; protocol (b) all of one dataset for training and an
 //! independent dataset for testing (`--test-dataset`); `--validation` scores
-//! on a split of the training part instead (for tuning, never the test set).
+//! on a split of the training part instead (for tuning, never the test set),
+//! of random pairs or of whole trajectory segments.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -181,6 +182,7 @@ fn score(
     let (ds, set, idx) = test;
     let (mut t_transform, mut t_predict) = (0.0, 0.0);
     let mut s = Scored {
+        truth: idx.iter().map(|&k| ds.angles(k).to_vec()).collect(),
         pred: Vec::with_capacity(idx.len()),
         sigma: Vec::with_capacity(idx.len()),
         latent: Vec::with_capacity(idx.len()),
@@ -199,8 +201,7 @@ fn score(
         s.latent.push(x);
         s.input.push(y);
     }
-    let truth: Vec<Vec<f64>> = idx.iter().map(|&k| ds.angles(k).to_vec()).collect();
-    let mut r = summarize(name, &truth, &s.pred, &s.sigma);
+    let mut r = summarize(name, &s.truth, &s.pred, &s.sigma);
     let n = idx.len().max(1) as f64;
     r.transform_us_per_sample = 1e6 * t_transform / n;
     r.predict_us_per_sample = 1e6 * t_predict / n;
@@ -292,15 +293,11 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
                 eprintln!("{name}: mean {:.3}° (fit {fit_s:.1} s)", r.mean_deg);
             }
             if let Some(dir) = &args.points {
-                let (ds, _, test_idx) = &split.test;
-                let truth: Vec<Vec<f64>> =
-                    test_idx.iter().map(|&k| ds.angles(k).to_vec()).collect();
                 eval_points::write(
                     dir,
                     name,
                     &s,
-                    &truth,
-                    test_idx,
+                    &split.test.2,
                     &y,
                     train_idx,
                     &target,

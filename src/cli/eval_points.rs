@@ -14,6 +14,7 @@ use crate::learn::{Points, sq_dist};
 
 /// One method's per-test-pair results.
 pub struct Scored {
+    pub truth: Vec<Vec<f64>>,
     pub pred: Vec<Vec<f64>>,
     pub sigma: Vec<Vec<f64>>,
     pub latent: Vec<Vec<f64>>,
@@ -53,7 +54,6 @@ pub fn write(
     dir: &Path,
     name: &str,
     s: &Scored,
-    truth: &[Vec<f64>],
     test_idx: &[usize],
     train_y: &Points,
     train_idx: &[usize],
@@ -61,7 +61,7 @@ pub fn write(
     train_latent: Option<&Points>,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let joints = truth.first().map_or(0, Vec::len);
+    let joints = s.truth.first().map_or(0, Vec::len);
     let q = s.latent.first().map_or(0, Vec::len);
     let mut out = String::new();
     header(
@@ -88,7 +88,7 @@ pub fn write(
             &mut out,
             pair,
             &[
-                &truth[k],
+                &s.truth[k],
                 &s.pred[k],
                 &s.sigma[k],
                 &[train_idx.get(near).copied().unwrap_or(0) as f64],

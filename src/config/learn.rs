@@ -82,6 +82,17 @@ fn check_keys(
 
 /// Checks `[learn.gplvm]` against the basis it reduces.
 fn validate_gplvm(g: &GplvmSettings, basis_dims: usize) -> Result<(), Violation> {
+    if g.refine_iters > 0 {
+        check_keys(
+            basis_dims,
+            &[
+                ("learn.gplvm.refine_dims", g.refine_dims),
+                ("learn.gplvm.refine_neighbors", g.refine_neighbors),
+            ],
+            &[("learn.gplvm.refine_dims", g.refine_dims)],
+            &[],
+        )?;
+    }
     check_keys(
         basis_dims,
         &[

@@ -195,3 +195,28 @@ fn sgplvm_keys_are_checked() {
     .to_string();
     assert!(msg.contains("learn.sgplvm.bc_width"), "{msg}");
 }
+
+#[test]
+fn gplvm_refinement_keys_are_checked_when_on() {
+    // Off (refine_iters = 0), the other two are not read.
+    assert!(with("refine_dims = 40", "refine_dims = 400").is_ok());
+    let on = |old: &str, new: &str| {
+        assert!(
+            DEFAULT_TOML.contains(old),
+            "fixture text {old:?} not in default"
+        );
+        let toml = DEFAULT_TOML
+            .replacen("refine_iters = 0", "refine_iters = 5", 1)
+            .replacen(old, new, 1);
+        Config::from_toml(&toml, ConfigSource::File("t.toml".into()))
+    };
+    assert!(on("refine_dims = 40", "refine_dims = 40").is_ok());
+    let msg = on("refine_dims = 40", "refine_dims = 400")
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("learn.gplvm.refine_dims"), "{msg}");
+    let msg = on("refine_neighbors = 64", "refine_neighbors = 0")
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("learn.gplvm.refine_neighbors"), "{msg}");
+}

@@ -6,7 +6,8 @@
 //! L-BFGS. The exact objective ([`exact`]) below `exact_max` training points,
 //! the sparse bound ([`sparse`], M inducing points) above. Back-constrained
 //! ([`backconstraint`]): X is a kernel regression of Y, so the out-of-sample
-//! mapping is that regression, evaluated in closed form.
+//! mapping is that regression, evaluated in closed form, optionally refined
+//! by the point likelihood ([`refine`]; off by default).
 //!
 //! Y enters through a factor `Ŷ` with `ŶŶᵀ = YYᵀ`: its leading `rank`
 //! columns, which — the inputs being PCA-basis coordinates, ordered by

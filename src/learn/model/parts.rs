@@ -303,35 +303,6 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
     })
 }
 
-fn put_view_posterior(w: &mut Writer, p: &ViewPosterior) {
-    put_points(w, &p.inputs);
-    w.f64s(&p.kernel.params());
-    put_points(w, &p.weights);
-    put_points(w, &p.cov);
-}
-
-/// A view posterior, its shapes checked against each other.
-fn get_view_posterior(r: &mut Reader<'_>, what: &str) -> ReadResult<ViewPosterior> {
-    let inputs = get_points(r, what)?;
-    let theta = r.f64s(what)?;
-    let weights = get_points(r, what)?;
-    let cov = get_points(r, what)?;
-    check(
-        !inputs.is_empty()
-            && theta.len() == ArdBias::n_params(inputs.dim())
-            && weights.len() == inputs.len()
-            && cov.len() == inputs.len()
-            && cov.dim() == inputs.len(),
-        what,
-    )?;
-    Ok(ViewPosterior {
-        inputs,
-        kernel: ArdBias::from_params(&theta),
-        weights,
-        cov,
-    })
-}
-
 fn put_optimizer(w: &mut Writer, o: Optimizer) {
     w.u8(match o {
         Optimizer::Scg => 0,
@@ -369,7 +340,11 @@ fn put_sgplvm(w: &mut Writer, g: &Sgplvm) {
     put_standardiser(w, &g.angles);
     put_back_constraint(w, &g.mapping);
     put_points(w, &g.latent);
-    put_view_posterior(w, &g.posterior);
+    let p = &g.posterior;
+    put_points(w, &p.inputs);
+    w.f64s(&p.kernel.params());
+    put_points(w, &p.weights);
+    put_points(w, &p.cov);
     w.f64(g.objective.0);
     w.f64(g.objective.1);
 }
@@ -402,13 +377,21 @@ fn get_sgplvm(r: &mut Reader<'_>) -> ReadResult<Sgplvm> {
     check(l.shared > 0, what)?;
     let mapping = get_back_constraint(r, settings.bc_dims, l.mapped())?;
     let latent = get_points(r, "shared GPLVM training latents")?;
-    let posterior = get_view_posterior(r, "shared GPLVM angle view")?;
+    let inputs = get_points(r, "shared GPLVM angle-view inputs")?;
+    let theta = r.f64s("shared GPLVM angle-view kernel")?;
+    let weights = get_points(r, "shared GPLVM angle-view weights")?;
+    let cov = get_points(r, "shared GPLVM angle-view covariance")?;
     let objective = (r.f64(what)?, r.f64(what)?);
+    let q_angles = l.cols(1).len();
     check(
         !latent.is_empty()
             && latent.dim() == l.q()
-            && posterior.dim() == l.cols(1).len()
-            && posterior.weights.dim() == angles.mean.len(),
+            && inputs.dim() == q_angles
+            && theta.len() == ArdBias::n_params(q_angles)
+            && weights.len() == inputs.len()
+            && weights.dim() == angles.mean.len()
+            && cov.len() == inputs.len()
+            && cov.dim() == inputs.len(),
         what,
     )?;
     Ok(Sgplvm {
@@ -417,7 +400,12 @@ fn get_sgplvm(r: &mut Reader<'_>) -> ReadResult<Sgplvm> {
         angles,
         mapping,
         latent,
-        posterior,
+        posterior: ViewPosterior {
+            inputs,
+            kernel: ArdBias::from_params(&theta),
+            weights,
+            cov,
+        },
         objective,
     })
 }
