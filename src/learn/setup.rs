@@ -56,10 +56,10 @@ pub fn split(n: usize, n_train: usize, n_test: usize, seed: u64) -> (Vec<usize>,
     (train, test)
 }
 
-/// A validation split of `train` (pair indices) by whole trajectory
-/// segments (pair `k` is in segment `k / segment_len`): a seeded choice of
-/// segments, in a shuffled order, is held out until it holds
-/// `fraction` of the pairs. Returns (fit, validation), each sorted.
+/// A validation split of `train` (pair indices, in any order) by whole
+/// trajectory segments (pair `k` is in segment `k / segment_len`): a seeded
+/// choice of segments, in a shuffled order, is held out until it holds
+/// `fraction` of the pairs. Returns (fit, validation) in `train`'s order.
 pub fn split_segments(
     train: &[usize],
     segment_len: usize,
@@ -68,6 +68,7 @@ pub fn split_segments(
 ) -> (Vec<usize>, Vec<usize>) {
     let seg = |k: usize| k / segment_len.max(1);
     let mut segments: Vec<usize> = train.iter().map(|&k| seg(k)).collect();
+    segments.sort_unstable();
     segments.dedup();
     segments.shuffle(&mut Xoshiro256PlusPlus::seed_from_u64(seed));
     let want = (train.len() as f64 * fraction).round() as usize;
@@ -184,7 +185,17 @@ mod tests {
         assert!(val.len() >= 54 && val.len() < 54 + 32, "{}", val.len());
         assert!(fit.iter().all(|f| val.iter().all(|v| f / 32 != v / 32)));
         assert!(fit.windows(2).all(|w| w[0] < w[1]) && val.windows(2).all(|w| w[0] < w[1]));
-        assert_eq!(split_segments(&train, 32, 0.2, 9), (fit, val.clone()));
+        assert_eq!(
+            split_segments(&train, 32, 0.2, 9),
+            (fit.clone(), val.clone())
+        );
+        // The same segments held out whatever the order of `train`.
+        let mut shuffled = train.clone();
+        shuffled.shuffle(&mut Xoshiro256PlusPlus::seed_from_u64(1));
+        let (mut sf, mut sv) = split_segments(&shuffled, 32, 0.2, 9);
+        sf.sort_unstable();
+        sv.sort_unstable();
+        assert_eq!((sf, sv), (fit, val.clone()));
         assert_ne!(split_segments(&train, 32, 0.2, 10).1, val);
     }
 }
