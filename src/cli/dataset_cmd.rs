@@ -10,6 +10,8 @@ use clap::{Args, Subcommand};
 use super::Context;
 use super::exit::BadInput;
 use super::progress;
+use crate::dataset::Dataset;
+use crate::dataset::coverage::{PoseSet, coverage};
 use crate::dataset::synth::{self, Mode, SynthSpec};
 use crate::record::export::{self, ExportOptions, LabelMode};
 use crate::record::import;
@@ -23,6 +25,23 @@ pub enum DatasetCommand {
     Export(ExportArgs),
     /// Write an image-folder dataset as a recording (one pair per frame period).
     Import(ImportArgs),
+    /// How near each pose of a test dataset is to the nearest pose of a
+    /// training dataset (learned joints, degrees): how far a learned model
+    /// must interpolate.
+    Coverage(CoverageArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct CoverageArgs {
+    /// The training dataset.
+    #[arg(long, value_name = "DIR")]
+    dataset: PathBuf,
+    /// The dataset whose poses are looked up in it.
+    #[arg(long, value_name = "DIR2")]
+    against: PathBuf,
+    /// Print JSON: {"mean_deg","median_deg","p90_deg","max_deg","n_train","n_test"}.
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Debug, Args)]
@@ -116,8 +135,9 @@ pub struct SynthArgs {
     /// Number of frame pairs.
     #[arg(long, value_name = "N")]
     n: usize,
-    /// `sequence`: the arm moves between random targets, filmed at the frame
-    /// rate; `random`: independent uniform configurations.
+    /// `sequence`: the arm moves between targets (chosen as `dataset.tour`
+    /// says), filmed at the frame rate; `random`: independent uniform
+    /// configurations.
     #[arg(long, value_enum, default_value = "sequence")]
     mode: Mode,
     /// Seed of the trajectory or samples [default: seeds.dataset from the config].
@@ -136,6 +156,7 @@ pub fn run(ctx: &Context, cmd: DatasetCommand) -> anyhow::Result<()> {
         DatasetCommand::Synth(args) => synth_cmd(ctx, args),
         DatasetCommand::Export(args) => export_cmd(ctx, args),
         DatasetCommand::Import(args) => import_cmd(ctx, args),
+        DatasetCommand::Coverage(args) => coverage_cmd(ctx, args),
     }
 }
 
@@ -175,6 +196,43 @@ fn synth_cmd(ctx: &Context, args: SynthArgs) -> anyhow::Result<()> {
         args.out.display(),
         started.elapsed().as_secs_f64()
     );
+    Ok(())
+}
+
+fn coverage_cmd(ctx: &Context, args: CoverageArgs) -> anyhow::Result<()> {
+    let dim = ctx.config.arm.learned.len();
+    let poses = |dir: &PathBuf| -> anyhow::Result<PoseSet> {
+        let ds = Dataset::open(dir, &ctx.config)
+            .with_context(|| format!("opening dataset {}", dir.display()))?;
+        Ok(PoseSet::from_poses(
+            dim,
+            (0..ds.len()).map(|k| ds.angles(k)),
+        ))
+    };
+    let (train, test) = (poses(&args.dataset)?, poses(&args.against)?);
+    let stats = coverage(&train, &test).ok_or_else(|| {
+        BadInput(format!(
+            "{} or {} holds no pairs: expected at least one in each",
+            args.dataset.display(),
+            args.against.display()
+        ))
+    })?;
+    if args.json {
+        let mut out = serde_json::to_value(stats)?;
+        out["n_train"] = train.len().into();
+        out["n_test"] = test.len().into();
+        println!("{out}");
+    } else {
+        println!(
+            "nearest training pose of {} test poses among {}: mean {:.2}°, median {:.2}°, 90th percentile {:.2}°, largest {:.2}°",
+            test.len(),
+            train.len(),
+            stats.mean_deg,
+            stats.median_deg,
+            stats.p90_deg,
+            stats.max_deg
+        );
+    }
     Ok(())
 }
 

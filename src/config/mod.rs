@@ -31,7 +31,7 @@ pub use crs::{
     EstopOutputConfig, PromptConfig,
 };
 pub use daemon::DaemonConfig;
-pub use dataset::DatasetConfig;
+pub use dataset::{DatasetConfig, Tour};
 pub use learn::LearnConfig;
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};
 pub use record::{RecordCompression, RecordConfig};

@@ -291,6 +291,18 @@ impl Config {
                 format!("must be zero or positive, got {}", d.dwell_s),
             );
         }
+        if d.cover_candidates == 0 {
+            return fail("dataset.cover_candidates", "must be at least 1");
+        }
+        if !(d.cover_radius_deg > 0.0 && d.cover_radius_deg.is_finite()) {
+            return fail(
+                "dataset.cover_radius_deg",
+                format!(
+                    "must be a positive number of degrees, got {}",
+                    d.cover_radius_deg
+                ),
+            );
+        }
         Ok(())
     }
 }

@@ -10,6 +10,7 @@
 //! `index` is an integer whose `{:06}` form is the file stem; `j<k>_deg` is
 //! the k-th learned joint of the configuration, in degrees.
 
+pub mod coverage;
 mod error;
 mod joints_csv;
 mod reader;

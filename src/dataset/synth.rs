@@ -1,9 +1,12 @@
 //! `visroad dataset synth`: labelled datasets rendered by the simulator.
 //!
-//! `sequence` mode films the arm moving between random commanded
-//! configurations (like the report's 135 configurations in 32 videos), with
-//! the controller's synchronised trapezoidal profile sampled at the camera
-//! rate, so consecutive frames are correlated. `random` mode draws
+//! `sequence` mode films the arm moving between commanded configurations
+//! (like the report's 135 configurations in 32 videos), with the
+//! controller's synchronised trapezoidal profile sampled at the camera rate,
+//! so consecutive frames are correlated. Each target is random, or with
+//! `dataset.tour = "cover"` the best of several random ones at filling the
+//! learned volume: a tour of random targets, each pulled in to fit its
+//! segment, wanders and leaves wide gaps between its paths. `random` mode draws
 //! independent uniform configurations. Both stay inside the learned ranges
 //! and reject poses that touch the floor or the arm itself.
 
@@ -13,8 +16,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use super::coverage::PoseSet;
 use super::{DatasetError, DatasetWriter};
-use crate::config::Config;
+use crate::config::{Config, Tour};
 use crate::kinematics::collision;
 use crate::sim::trajectory::Move;
 use crate::sim::{Renderer, Scratch};
@@ -22,7 +26,7 @@ use crate::sim::{Renderer, Scratch};
 /// How configurations follow each other.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Mode {
-    /// Continuous motion between random targets, sampled at the frame rate.
+    /// Continuous motion between targets, sampled at the frame rate.
     Sequence,
     /// Independent uniform samples.
     Random,
@@ -91,64 +95,83 @@ fn sequence(cfg: &Config, spec: &SynthSpec, rng: &mut impl Rng) -> (Vec<Vec<f64>
         .configurations
         .unwrap_or_else(|| spec.n.div_ceil(d.frames_per_configuration as usize))
         .clamp(1, spec.n.max(1));
-    let speed: Vec<f64> = cfg
-        .arm
-        .learned_joints()
-        .map(|j| j.max_speed_deg_s * d.speed_fraction)
-        .collect();
-    let accel: Vec<f64> = cfg
-        .arm
-        .learned_joints()
-        .map(|j| j.max_accel_deg_s2 * d.accel_fraction)
-        .collect();
+    let limits = |f: fn(&crate::config::JointConfig) -> f64, fraction: f64| -> Vec<f64> {
+        cfg.arm.learned_joints().map(|j| f(j) * fraction).collect()
+    };
+    let speed = limits(|j| j.max_speed_deg_s, d.speed_fraction);
+    let accel = limits(|j| j.max_accel_deg_s2, d.accel_fraction);
     let dt = 1.0 / cfg.sim.fps;
+    let candidates = match d.tour {
+        Tour::Random => 1,
+        Tour::Cover => d.cover_candidates as usize,
+    };
     let mut current = sample_free(cfg, rng);
+    let mut seen = PoseSet::new(current.len());
     let mut out = Vec::with_capacity(spec.n);
     for c in 0..configs {
         // Frames [start, end) of this segment: an equal share of n.
         let start = c * spec.n / configs;
         let end = (c + 1) * spec.n / configs;
         let budget = (end - start) as f64 * dt - d.dwell_s;
-        let mv = next_move(cfg, &current, budget, &speed, &accel, rng);
-        for k in 0..end - start {
-            out.push(mv.at(k as f64 * dt));
+        let mut fitting =
+            std::iter::from_fn(|| Some(fitting_move(cfg, &current, budget, &speed, &accel, rng)))
+                .take(64 * candidates)
+                .flatten();
+        let mv = match d.tour {
+            Tour::Random => fitting.next(),
+            Tour::Cover => fitting
+                .take(candidates)
+                .map(|mv| {
+                    let gain: f64 = frames_of(&mv, end - start, dt)
+                        .map(|q| seen.nearest(&q, d.cover_radius_deg))
+                        .sum();
+                    (gain, mv)
+                })
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, mv)| mv),
+        }
+        // No free target fits: hold still for this segment.
+        .unwrap_or_else(|| Move::new(&current, &current, &speed, &accel));
+        for q in frames_of(&mv, end - start, dt) {
+            seen.push(&q);
+            out.push(q);
         }
         current = mv.at(mv.duration());
     }
     (out, configs)
 }
 
+/// The `n` frames of a segment that starts with `mv`, `dt` apart.
+fn frames_of(mv: &Move, n: usize, dt: f64) -> impl Iterator<Item = Vec<f64>> + '_ {
+    (0..n).map(move |k| mv.at(k as f64 * dt))
+}
+
 /// A move to a new random free target that fits in `budget` seconds: a
-/// target too far for the budget is pulled towards the start until it fits.
-fn next_move(
+/// target too far for the budget is pulled towards the start until it fits;
+/// `None` when the pulled-in path touches something.
+fn fitting_move(
     cfg: &Config,
     from: &[f64],
     budget: f64,
     speed: &[f64],
     accel: &[f64],
     rng: &mut impl Rng,
-) -> Move {
-    for _ in 0..64 {
-        let target = sample_free(cfg, rng);
-        let mut scale = 1.0;
-        while scale > 0.05 {
-            let to: Vec<f64> = from
-                .iter()
-                .zip(&target)
-                .map(|(a, b)| a + (b - a) * scale)
-                .collect();
-            let mv = Move::new(from, &to, speed, accel);
-            if mv.duration() <= budget.max(0.0) {
-                if path_is_free(cfg, from, &to) {
-                    return mv;
-                }
-                break;
-            }
-            scale *= 0.85;
+) -> Option<Move> {
+    let target = sample_free(cfg, rng);
+    let mut scale = 1.0;
+    while scale > 0.05 {
+        let to: Vec<f64> = from
+            .iter()
+            .zip(&target)
+            .map(|(a, b)| a + (b - a) * scale)
+            .collect();
+        let mv = Move::new(from, &to, speed, accel);
+        if mv.duration() <= budget.max(0.0) {
+            return path_is_free(cfg, from, &to).then_some(mv);
         }
+        scale *= 0.85;
     }
-    // No free target fits: hold still for this segment.
-    Move::new(from, from, speed, accel)
+    None
 }
 
 /// Renders and writes the whole dataset to `out`, calling `progress` with
@@ -204,6 +227,7 @@ pub fn write(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dataset::coverage::coverage;
 
     fn spec(n: usize, mode: Mode) -> SynthSpec {
         SynthSpec {
@@ -214,10 +238,27 @@ mod tests {
         }
     }
 
+    fn with_tour(tour: Tour) -> Config {
+        let mut cfg = Config::embedded().unwrap();
+        cfg.dataset.tour = tour;
+        cfg
+    }
+
+    fn mean_gap(cfg: &Config, n: usize, probes: &PoseSet) -> f64 {
+        let (a, _) = plan_angles(cfg, &spec(n, Mode::Sequence));
+        let seen = PoseSet::from_poses(3, a.iter().map(|q| q.as_slice()));
+        coverage(&seen, probes).unwrap().mean_deg
+    }
+
     #[test]
     fn sequences_stay_in_range_move_smoothly_and_are_reproducible() {
-        let cfg = Config::embedded().unwrap();
-        let (a, configs) = plan_angles(&cfg, &spec(640, Mode::Sequence));
+        for tour in [Tour::Cover, Tour::Random] {
+            check_sequence(&with_tour(tour));
+        }
+    }
+
+    fn check_sequence(cfg: &Config) {
+        let (a, configs) = plan_angles(cfg, &spec(640, Mode::Sequence));
         assert_eq!(a.len(), 640);
         assert_eq!(configs, 20);
         let dt = 1.0 / cfg.sim.fps;
@@ -234,7 +275,25 @@ mod tests {
             moving > 320,
             "the arm should move most of the time, moved in {moving}"
         );
-        assert_eq!(plan_angles(&cfg, &spec(640, Mode::Sequence)).0, a);
+        for q in &a {
+            assert!(collision::check(&cfg.arm, &cfg.arm.full_joints(q)).is_none());
+        }
+        assert_eq!(plan_angles(cfg, &spec(640, Mode::Sequence)).0, a);
+    }
+
+    #[test]
+    fn the_cover_tour_leaves_smaller_gaps_than_random_targets() {
+        let cfg = Config::embedded().unwrap();
+        let mut probe_spec = spec(500, Mode::Random);
+        probe_spec.seed = 7;
+        let probes = plan_angles(&cfg, &probe_spec).0;
+        let probes = PoseSet::from_poses(3, probes.iter().map(|q| q.as_slice()));
+        let cover = mean_gap(&with_tour(Tour::Cover), 1280, &probes);
+        let random = mean_gap(&with_tour(Tour::Random), 1280, &probes);
+        assert!(
+            cover < 0.8 * random,
+            "mean distance to the nearest frame: cover {cover:.2}°, random {random:.2}°"
+        );
     }
 
     #[test]
