@@ -165,14 +165,23 @@ fn obstacle_masks_block_a_node_inside_the_box_and_plots_are_written() {
         .iter()
         .find(|q| touches_box(arm, &arm.full_joints(q), &WORKSPACE_BOX))
         .expect("the dataset reaches into the box");
-    let away: Vec<&&[f64]> = nodes
+    let away = |q: &[f64]| {
+        let caps = forward(arm, &arm.full_joints(q)).capsules(&arm.radii_m);
+        caps.iter().all(|c| c.a.x.max(c.b.x) + c.radius < 0.1)
+    };
+    // Both ends on one stretch of the tour that stays away from the box (the
+    // nodes are in filming order), so a free path between them exists: a
+    // small tour's other stretches may sit behind nodes the box blocks.
+    let stretch: Vec<&&[f64]> = nodes
         .iter()
-        .filter(|q| {
-            let caps = forward(arm, &arm.full_joints(q)).capsules(&arm.radii_m);
-            caps.iter().all(|c| c.a.x.max(c.b.x) + c.radius < 0.1)
-        })
+        .skip_while(|q| !away(q))
+        .take_while(|q| away(q))
         .collect();
-    assert!(away.len() >= 2, "{} configurations lean away", away.len());
+    assert!(
+        stretch.len() >= 2,
+        "{} configurations lean away",
+        stretch.len()
+    );
     let deg = |q: &[f64]| {
         q.iter()
             .map(|a| format!("{a}"))
@@ -184,7 +193,7 @@ fn obstacle_masks_block_a_node_inside_the_box_and_plots_are_written() {
     let (m0, m1) = (masks[0].to_str().unwrap(), masks[1].to_str().unwrap());
     let plots = tmp.path().join("plots");
     let p = plots.to_str().unwrap();
-    let (a, b) = (deg(away[0]), deg(away[away.len() - 1]));
+    let (a, b) = (deg(stretch[0]), deg(stretch[stretch.len() - 1]));
     let out = ok(&visroad(&[
         "plan",
         "--model",

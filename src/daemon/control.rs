@@ -20,6 +20,7 @@ use visroad_ipc::{
     MAX_JOINTS, Mode, RejectReason, StatusMsg, validate_goal,
 };
 
+use super::divergence::DivergenceWatch;
 use super::estimator::{Estimate, EstimatorEvent};
 use super::goal_input::{GoalAngles, Refusal, goal_angles, plan_goal};
 use super::health::Health;
@@ -115,7 +116,7 @@ pub struct Control {
     active: Option<Active>,
     readings: VecDeque<Reading>,
     last_estimate: Option<(Estimate, Instant)>,
-    diverged_since: Option<u64>,
+    divergence: DivergenceWatch,
     /// When the last fault or halt happened: readings before it are not fresh.
     fault_ns: u64,
     next_plan: u64,
@@ -148,7 +149,7 @@ impl Control {
             active: None,
             readings: VecDeque::new(),
             last_estimate: None,
-            diverged_since: None,
+            divergence: DivergenceWatch::default(),
             fault_ns: 0,
             next_plan: 1,
             arm_state: ArmState::Idle,
@@ -334,7 +335,7 @@ impl Control {
             return self.respond(g.ticket, self.response(GoalEvent::Aborted, &a), true);
         }
         self.arm_state = ArmState::Moving;
-        self.diverged_since = None;
+        self.divergence.reset();
         self.active = Some(active);
     }
 
@@ -549,11 +550,11 @@ impl Control {
     /// Compares the estimate with the controller; halts on a held divergence.
     fn supervise(&mut self, e: &Estimate) {
         if self.active.is_none() {
-            self.diverged_since = None;
+            self.divergence.reset();
             return;
         }
-        // An uncertain estimate is no evidence either way: it neither starts
-        // nor ends a divergence (the arm may pass poses the model never saw).
+        // An uncertain estimate is no evidence either way (the arm may pass
+        // poses the model never saw); the watch bridges it only briefly.
         if e.sigma
             .iter()
             .any(|&s| s.is_nan() || s > self.settings.max_goal_sigma_deg)
@@ -571,14 +572,18 @@ impl Control {
             .zip(&e.mean)
             .map(|(&i, m)| (m - q[i]).abs())
             .fold(0.0, f64::max);
-        if worst <= self.settings.divergence_deg {
-            self.diverged_since = None;
-            return;
+        if worst > self.settings.divergence_deg {
+            tracing::debug!(worst, "estimate and controller disagree");
         }
-        let since = *self.diverged_since.get_or_insert(e.t_ns());
-        let held = Duration::from_nanos(e.t_ns().saturating_sub(since));
-        tracing::debug!(worst, ?held, "estimate and controller disagree");
-        if held > self.settings.divergence && self.settings.supervise {
+        let Some(held) = self.divergence.observe(
+            e.t_ns(),
+            worst,
+            self.settings.divergence_deg,
+            self.settings.divergence,
+        ) else {
+            return;
+        };
+        if self.settings.supervise {
             self.last_error = format!(
                 "the estimate and the controller disagreed by up to {worst:.1}° for {held:.1?}"
             );

@@ -10,6 +10,7 @@
 
 pub mod client;
 pub mod control;
+pub mod divergence;
 pub mod dry_run;
 pub mod estimator;
 pub mod goal_input;
