@@ -1,9 +1,9 @@
-//! `visroad dataset synth` and `visroad sim render` through the binary:
+//! `visroad dataset synth`, `dataset coverage` and `visroad sim render`
 //! layouts, limits, byte-identical reruns, and exit codes on bad configs.
 
 mod common;
 
-use common::visroad;
+use common::{ok, visroad};
 
 use std::path::Path;
 
@@ -183,6 +183,12 @@ fn broken_configs_exit_2_naming_the_key() {
             "arm.joints[2].limits_deg",
         ),
         ("learned = [0, 1, 2]", "learned = [0, 1, 9]", "arm.learned"),
+        (
+            "cover_candidates = 32",
+            "cover_candidates = 0",
+            "dataset.cover_candidates",
+        ),
+        ("tour = \"cover\"", "tour = \"spiral\"", "spiral"),
     ];
     for (from, to, key) in cases {
         let cfg = broken_config(tmp.path(), from, to);
@@ -204,6 +210,61 @@ fn broken_configs_exit_2_naming_the_key() {
         );
     }
     assert!(!out.exists(), "nothing is written with a broken config");
+}
+
+#[test]
+fn coverage_reports_nearest_training_pose_distances_and_names_a_missing_dataset() {
+    let tmp = tempfile::tempdir().unwrap();
+    let synth = |name: &str, seed: &str| {
+        let dir = tmp.path().join(name);
+        let d = dir.to_str().unwrap();
+        ok(&visroad(&[
+            "-q", "dataset", "synth", "--out", d, "--n", "6", "--mode", "random", "--seed", seed,
+        ]));
+        dir
+    };
+    let (a, b) = (synth("a", "1"), synth("b", "2"));
+    let (a, b) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let json = |x: &str, y: &str| -> serde_json::Value {
+        let out = ok(&visroad(&[
+            "-q",
+            "dataset",
+            "coverage",
+            "--dataset",
+            x,
+            "--against",
+            y,
+            "--json",
+        ]));
+        serde_json::from_str(&out).unwrap()
+    };
+    assert_eq!(json(a, a)["max_deg"], 0.0, "every pose is its own nearest");
+    let v = json(a, b);
+    let (mean, median, p90, max) = (
+        v["mean_deg"].as_f64().unwrap(),
+        v["median_deg"].as_f64().unwrap(),
+        v["p90_deg"].as_f64().unwrap(),
+        v["max_deg"].as_f64().unwrap(),
+    );
+    assert!(
+        mean > 0.0 && median <= p90 && p90 <= max && mean <= max,
+        "{v}"
+    );
+    assert_eq!(
+        (v["n_train"].as_u64(), v["n_test"].as_u64()),
+        (Some(6), Some(6))
+    );
+    let missing = tmp.path().join("nowhere");
+    let o = visroad(&[
+        "dataset",
+        "coverage",
+        "--dataset",
+        a,
+        "--against",
+        missing.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nowhere"));
 }
 
 #[test]
