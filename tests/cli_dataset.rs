@@ -1,5 +1,6 @@
 //! `visroad dataset synth`, `dataset coverage` and `visroad sim render`
-//! layouts, limits, byte-identical reruns, and exit codes on bad configs.
+//! through the binary: layouts, limits, byte-identical reruns, and exit
+//! codes on bad configs.
 
 mod common;
 
