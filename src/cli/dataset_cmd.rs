@@ -25,7 +25,7 @@ pub enum DatasetCommand {
     Export(ExportArgs),
     /// Write an image-folder dataset as a recording (one pair per frame period).
     Import(ImportArgs),
-    /// How near each pose of a test dataset is to the nearest pose of a
+    /// How far each pose of a test dataset is from the nearest pose of a
     /// training dataset (learned joints, degrees): how far a learned model
     /// must interpolate.
     Coverage(CoverageArgs),
