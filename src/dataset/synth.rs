@@ -95,11 +95,16 @@ fn sequence(cfg: &Config, spec: &SynthSpec, rng: &mut impl Rng) -> (Vec<Vec<f64>
         .configurations
         .unwrap_or_else(|| spec.n.div_ceil(d.frames_per_configuration as usize))
         .clamp(1, spec.n.max(1));
-    let limits = |f: fn(&crate::config::JointConfig) -> f64, fraction: f64| -> Vec<f64> {
-        cfg.arm.learned_joints().map(|j| f(j) * fraction).collect()
-    };
-    let speed = limits(|j| j.max_speed_deg_s, d.speed_fraction);
-    let accel = limits(|j| j.max_accel_deg_s2, d.accel_fraction);
+    let speed: Vec<f64> = cfg
+        .arm
+        .learned_joints()
+        .map(|j| j.max_speed_deg_s * d.speed_fraction)
+        .collect();
+    let accel: Vec<f64> = cfg
+        .arm
+        .learned_joints()
+        .map(|j| j.max_accel_deg_s2 * d.accel_fraction)
+        .collect();
     let dt = 1.0 / cfg.sim.fps;
     let candidates = match d.tour {
         Tour::Random => 1,
@@ -114,7 +119,7 @@ fn sequence(cfg: &Config, spec: &SynthSpec, rng: &mut impl Rng) -> (Vec<Vec<f64>
         let end = (c + 1) * spec.n / configs;
         let budget = (end - start) as f64 * dt - d.dwell_s;
         let mut fitting =
-            std::iter::from_fn(|| Some(fitting_move(cfg, &current, budget, &speed, &accel, rng)))
+            std::iter::repeat_with(|| fitting_move(cfg, &current, budget, &speed, &accel, rng))
                 .take(64 * candidates)
                 .flatten();
         let mv = match d.tour {
