@@ -90,6 +90,7 @@ pub fn fit_kernel(
                     restart = r,
                     lml = -m.f,
                     iters = m.iters,
+                    stop = %m.stop,
                     "GP hyperparameter restart"
                 );
                 if best.as_ref().is_none_or(|b| -m.f > b.log_likelihood) {

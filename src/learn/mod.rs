@@ -51,7 +51,7 @@ pub use lle::Lle;
 pub use method::{AnyMethod, Method, Pipeline};
 pub use model::{Model, ModelError};
 pub use neighbors::{Neighbor, knn_graph, nearest};
-pub use optim::{LbfgsSettings, Minimum, minimize, minimize_bounded};
+pub use optim::{LbfgsSettings, Minimum, Stop, minimize, minimize_bounded};
 pub use pca::{Pca, Randomized};
 pub use points::{Points, sq_dist};
 pub use reducer::{AnyReducer, PcaReducer, Reducer, ReducerKind};

@@ -27,6 +27,32 @@ impl Default for LbfgsSettings {
     }
 }
 
+/// Why a minimisation ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// It ran its iteration cap.
+    MaxIters,
+    /// The gradient (or the search direction) vanished.
+    Gradient,
+    /// An iteration changed the objective (and, for SCG, the point) by less
+    /// than the tolerances.
+    Tolerance,
+    /// No trial step decreased the objective: before the cap and without
+    /// meeting a tolerance, so the point is not known to be a minimum.
+    NoProgress,
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::MaxIters => "iteration cap",
+            Self::Gradient => "gradient vanished",
+            Self::Tolerance => "change below tolerance",
+            Self::NoProgress => "no step decreased the objective",
+        })
+    }
+}
+
 /// The result of a minimisation.
 #[derive(Debug, Clone)]
 pub struct Minimum {
@@ -34,6 +60,7 @@ pub struct Minimum {
     pub f: f64,
     pub iters: usize,
     pub evals: usize,
+    pub stop: Stop,
 }
 
 struct Box_<'a> {
@@ -117,8 +144,10 @@ pub fn minimize<E>(
     let mut s_hist: Vec<Vec<f64>> = Vec::new();
     let mut y_hist: Vec<Vec<f64>> = Vec::new();
     let mut iters = 0;
+    let mut stop = Stop::MaxIters;
     while iters < settings.max_iters {
         if g.iter().all(|v| v.abs() < settings.grad_tol) {
+            stop = Stop::Gradient;
             break;
         }
         iters += 1;
@@ -151,7 +180,10 @@ pub fn minimize<E>(
             }
             step *= 0.5;
         }
-        let Some((un, fn_, gn)) = accepted else { break };
+        let Some((un, fn_, gn)) = accepted else {
+            stop = Stop::NoProgress;
+            break;
+        };
         let s: Vec<f64> = un.iter().zip(&u).map(|(a, b)| a - b).collect();
         let y: Vec<f64> = gn.iter().zip(&g).map(|(a, b)| a - b).collect();
         let improvement = fx - fn_;
@@ -168,6 +200,7 @@ pub fn minimize<E>(
         g = gn;
         on_iter(iters, fx);
         if improvement < settings.f_tol * fx.abs().max(1.0) {
+            stop = Stop::Tolerance;
             break;
         }
     }
@@ -176,6 +209,7 @@ pub fn minimize<E>(
         f: fx,
         iters,
         evals,
+        stop,
     })
 }
 
@@ -233,6 +267,38 @@ pub(crate) mod tests {
             "{:?}",
             m
         );
+        assert!(matches!(m.stop, Stop::Gradient | Stop::Tolerance), "{m:?}");
+    }
+
+    #[test]
+    fn says_why_it_stopped() {
+        let run = |max_iters, f_tol| {
+            let settings = LbfgsSettings {
+                max_iters,
+                f_tol,
+                ..Default::default()
+            };
+            minimize(rosenbrock, &[-1.2, 1.0], &settings, &mut |_, _| {}).unwrap()
+        };
+        assert_eq!(run(3, 1e-10).stop, Stop::MaxIters);
+        // An improvement below 10 % of |f| ends the run early, far from the minimum.
+        let m = run(500, 0.1);
+        assert_eq!((m.stop, m.iters < 500), (Stop::Tolerance, true), "{m:?}");
+        // A quadratic's minimum is reached: the gradient vanishes.
+        let quad =
+            |x: &[f64]| -> Result<(f64, Vec<f64>), ()> { Ok((x[0] * x[0], vec![2.0 * x[0]])) };
+        let m = minimize(quad, &[3.0], &LbfgsSettings::default(), &mut |_, _| {}).unwrap();
+        assert_eq!(m.stop, Stop::Gradient, "{m:?}");
+        // Every step fails to evaluate: the start is kept and reported as no progress.
+        let hole = |x: &[f64]| -> Result<(f64, Vec<f64>), ()> {
+            if x[0] == 3.0 {
+                Ok((x[0], vec![1.0]))
+            } else {
+                Err(())
+            }
+        };
+        let m = minimize(hole, &[3.0], &LbfgsSettings::default(), &mut |_, _| {}).unwrap();
+        assert_eq!((m.stop, m.x[0]), (Stop::NoProgress, 3.0), "{m:?}");
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! (a kernel matrix that is not positive definite) counts as a rejected
 //! step, so β grows and the next step is shorter.
 
-use super::optim::Minimum;
+use super::optim::{Minimum, Stop};
 
 /// Iteration cap and convergence tolerances.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,6 +58,7 @@ pub fn scg<E>(
     let mut beta = 1.0;
     let (mut mu, mut kappa, mut theta) = (0.0, 0.0, 0.0);
     let mut iters = 0;
+    let mut stop = Stop::MaxIters;
     while iters < settings.max_iters {
         iters += 1;
         if success {
@@ -68,12 +69,14 @@ pub fn scg<E>(
             }
             kappa = dot(&d, &d);
             if kappa < f64::EPSILON {
+                stop = Stop::Gradient;
                 break;
             }
             let sigma = SIGMA0 / kappa.sqrt();
             evals += 1;
             let Ok((_, g_plus)) = f(&axpy(&x, sigma, &d)) else {
                 tracing::warn!("SCG: the curvature probe failed to evaluate; stopping");
+                stop = Stop::NoProgress;
                 break;
             };
             theta = d
@@ -111,7 +114,12 @@ pub fn scg<E>(
             success = false;
         }
         on_iter(iters, f_old);
-        if converged || (success && dot(&g_new, &g_new) == 0.0) {
+        if converged {
+            stop = Stop::Tolerance;
+            break;
+        }
+        if success && dot(&g_new, &g_new) == 0.0 {
+            stop = Stop::Gradient;
             break;
         }
         if ratio < 0.25 {
@@ -138,6 +146,7 @@ pub fn scg<E>(
         f: f_old,
         iters,
         evals,
+        stop,
     })
 }
 
@@ -158,6 +167,26 @@ mod tests {
             (m.x[0] - 1.0).abs() < 1e-4 && (m.x[1] - 1.0).abs() < 1e-4,
             "{m:?}"
         );
+        assert!(matches!(m.stop, Stop::Gradient | Stop::Tolerance), "{m:?}");
+        let capped = ScgSettings { max_iters: 3, ..s };
+        assert_eq!(
+            scg(f, &[-1.2, 1.0], &capped, &mut |_, _| {}).unwrap().stop,
+            Stop::MaxIters
+        );
+    }
+
+    #[test]
+    fn a_failed_curvature_probe_is_no_progress() {
+        // Defined only at the start: the probe at x + σd fails.
+        let f = |x: &[f64]| -> Result<(f64, Vec<f64>), ()> {
+            if x[0] == 3.0 {
+                Ok((x[0], vec![1.0]))
+            } else {
+                Err(())
+            }
+        };
+        let m = scg(f, &[3.0], &ScgSettings::default(), &mut |_, _| {}).unwrap();
+        assert_eq!((m.stop, m.x[0]), (Stop::NoProgress, 3.0), "{m:?}");
     }
 
     #[test]

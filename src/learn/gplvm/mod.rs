@@ -328,6 +328,7 @@ pub fn optimise(
         iters = m.iters,
         evals = m.evals,
         objective = m.f,
+        stop = %m.stop,
         "GPLVM fitted"
     );
     Ok(m.x)
