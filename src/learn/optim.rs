@@ -254,6 +254,15 @@ pub(crate) mod tests {
         Ok((v, g))
     }
 
+    /// `f(x) = x`, defined only at x = 3: every step away from it fails.
+    pub fn only_at_3(x: &[f64]) -> Result<(f64, Vec<f64>), ()> {
+        if x[0] == 3.0 {
+            Ok((x[0], vec![1.0]))
+        } else {
+            Err(())
+        }
+    }
+
     #[test]
     fn minimises_rosenbrock_inside_bounds() {
         let f = rosenbrock;
@@ -290,14 +299,7 @@ pub(crate) mod tests {
         let m = minimize(quad, &[3.0], &LbfgsSettings::default(), &mut |_, _| {}).unwrap();
         assert_eq!(m.stop, Stop::Gradient, "{m:?}");
         // Every step fails to evaluate: the start is kept and reported as no progress.
-        let hole = |x: &[f64]| -> Result<(f64, Vec<f64>), ()> {
-            if x[0] == 3.0 {
-                Ok((x[0], vec![1.0]))
-            } else {
-                Err(())
-            }
-        };
-        let m = minimize(hole, &[3.0], &LbfgsSettings::default(), &mut |_, _| {}).unwrap();
+        let m = minimize(only_at_3, &[3.0], &LbfgsSettings::default(), &mut |_, _| {}).unwrap();
         assert_eq!((m.stop, m.x[0]), (Stop::NoProgress, 3.0), "{m:?}");
     }
 

@@ -178,13 +178,7 @@ mod tests {
     #[test]
     fn a_failed_curvature_probe_is_no_progress() {
         // Defined only at the start: the probe at x + σd fails.
-        let f = |x: &[f64]| -> Result<(f64, Vec<f64>), ()> {
-            if x[0] == 3.0 {
-                Ok((x[0], vec![1.0]))
-            } else {
-                Err(())
-            }
-        };
+        let f = crate::learn::optim::tests::only_at_3;
         let m = scg(f, &[3.0], &ScgSettings::default(), &mut |_, _| {}).unwrap();
         assert_eq!((m.stop, m.x[0]), (Stop::NoProgress, 3.0), "{m:?}");
     }
