@@ -2,6 +2,10 @@
 //! person would run them: the simulator prints its pty path first, the
 //! arm commands home the arm and stream a waypoint file.
 
+mod common;
+
+use common::fails;
+
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -114,7 +118,7 @@ fn stream_a_waypoint_file_against_the_simulated_controller() {
 
     // Outside the limits: refused before sending, exit 2.
     let out = arm(&config, &port, &["move", "--joints", "0,95,0"]);
-    assert_eq!(out.status.code(), Some(2));
+    fails(&out);
     // A malformed file: exit 2, naming the line.
     std::fs::write(&csv, "j0_deg,j1_deg,j2_deg\n1,2\n").unwrap();
     let out = arm(
@@ -122,8 +126,7 @@ fn stream_a_waypoint_file_against_the_simulated_controller() {
         &port,
         &["stream", "--waypoints", csv.to_str().unwrap()],
     );
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("w.csv:2"));
+    assert!(fails(&out).contains("w.csv:2"));
 }
 
 #[test]

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{ok, visroad};
+use common::{fails, ok, visroad};
 
 use std::path::Path;
 
@@ -82,8 +82,7 @@ fn synth_writes_a_complete_dataset_within_limits() {
         "--n",
         "3",
     ]);
-    assert_eq!(again.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert!(fails(&again).contains("--force"));
 }
 
 #[test]
@@ -150,8 +149,7 @@ fn render_writes_four_pngs() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(bad.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("expected 3"));
+    assert!(fails(&bad).contains("expected 3"));
     let outside = visroad(&[
         "sim",
         "render",
@@ -160,8 +158,7 @@ fn render_writes_four_pngs() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(outside.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&outside.stderr).contains("shoulder"));
+    assert!(fails(&outside).contains("shoulder"));
 }
 
 fn broken_config(tmp: &Path, from: &str, to: &str) -> String {
@@ -264,8 +261,7 @@ fn coverage_reports_nearest_training_pose_distances_and_names_a_missing_dataset(
         "--against",
         missing.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("nowhere"));
+    assert!(fails(&o).contains("nowhere"));
 }
 
 #[test]

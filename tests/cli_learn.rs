@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{ok, visroad};
+use common::{fails, ok, visroad};
 
 use std::path::Path;
 
@@ -243,8 +243,7 @@ fn train_eval_estimate_and_bench_a_model() {
         "--model",
         bad.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = fails(&o);
     assert!(err.contains("bad.vrm") && err.contains("corrupt"), "{err}");
 
     // A dataset of two learned joints against a three-joint model: exit 2.
@@ -266,8 +265,7 @@ fn train_eval_estimate_and_bench_a_model() {
         "--model",
         m,
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = fails(&o);
     assert!(
         err.contains("m.vrm")
             && err.contains("3 learned joints")
@@ -287,9 +285,7 @@ fn train_refuses_bad_arguments_clearly() {
         "--out",
         "x.vrm",
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("none"));
+    assert!(fails(&o).contains("none"));
     let o = visroad(&["-q", "eval", "--dataset", "x", "--compare", "knn,magic"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("magic"));
+    assert!(fails(&o).contains("magic"));
 }

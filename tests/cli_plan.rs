@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{ok, trained_model, visroad};
+use common::{fails, ok, trained_model, visroad};
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -98,8 +98,7 @@ fn refusals_exit_with_2_and_say_why() {
         "--to-joints",
         "0,95,0",
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = fails(&o);
     assert!(
         err.contains("goal shoulder = 95° is outside its limits"),
         "{err}"
@@ -129,11 +128,9 @@ fn refusals_exit_with_2_and_say_why() {
         ])
     };
     let o = run("-30,0,0", "30,0,0");
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("unreachable"));
+    assert!(fails(&o).contains("unreachable"));
     let o = run("0,0,0", "30,0,0");
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = fails(&o);
     assert!(
         err.contains("start is in a blocked region") && err.contains("keep-out"),
         "{err}"
@@ -224,8 +221,7 @@ fn obstacle_masks_block_a_node_inside_the_box_and_plots_are_written() {
         m0,
         m1,
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = fails(&o);
     assert!(err.contains("goal is in a blocked region"), "{err}");
 }
 

@@ -4,14 +4,9 @@
 
 mod common;
 
-use common::visroad;
+use common::{fails, ok, visroad};
 
 use std::path::Path;
-use std::process::Output;
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
@@ -20,7 +15,7 @@ fn s(p: &Path) -> &str {
 #[test]
 fn cameras_list_runs_and_names_absent_configured_cameras() {
     let o = visroad(&["cameras", "list"]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ok(&o);
     let out = String::from_utf8_lossy(&o.stdout);
     // The embedded config's by-id names are placeholders no machine has.
     assert!(out.contains("cameras[0] (front): /dev/v4l/by-id/"), "{out}");
@@ -40,8 +35,8 @@ fn record_names_a_missing_or_unsuitable_camera_and_writes_nothing() {
         "--cam0",
         "/nonexistent/video9",
     ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("/nonexistent/video9") && stderr(&o).contains("no such device"));
+    let err = fails(&o);
+    assert!(err.contains("/nonexistent/video9") && err.contains("no such device"));
     assert!(!rec.exists());
     // --cam1 overrides the second camera the same way (cam0 given something that is no camera).
     let not_a_camera = tmp.path().join("video0");
@@ -55,16 +50,16 @@ fn record_names_a_missing_or_unsuitable_camera_and_writes_nothing() {
         "--cam1",
         "/nonexistent/video8",
     ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("not a V4L2 device"), "{}", stderr(&o));
+    let err = fails(&o);
+    assert!(err.contains("not a V4L2 device"), "{}", err);
     let o = visroad(&["record", "--out", s(&rec), "--duration", "0"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--duration"));
+    let err = fails(&o);
+    assert!(err.contains("--duration"));
 }
 
 fn synth(dir: &Path, n: &str) {
     let o = visroad(&["-q", "dataset", "synth", "--out", s(dir), "--n", n]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ok(&o);
 }
 
 #[test]
@@ -77,10 +72,10 @@ fn import_then_export_reproduces_a_dataset() {
     );
     synth(&src, "8");
     let o = visroad(&["-q", "dataset", "import", s(&src), "--out", s(&rec)]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ok(&o);
     assert!(String::from_utf8_lossy(&o.stdout).contains("wrote 8 frame pairs"));
     let o = visroad(&["-q", "dataset", "export", s(&rec), "--out", s(&out)]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ok(&o);
     assert!(String::from_utf8_lossy(&o.stdout).contains("wrote 8 labelled frame pairs"));
     assert_eq!(
         std::fs::read(src.join("joints.csv")).unwrap(),
@@ -98,8 +93,8 @@ fn import_then_export_reproduces_a_dataset() {
     }
     // Existing outputs are kept unless --force.
     let o = visroad(&["-q", "dataset", "import", s(&src), "--out", s(&rec)]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("--force"));
+    let err = fails(&o);
+    assert!(err.contains("--force"));
 }
 
 #[test]
@@ -123,7 +118,7 @@ fn a_truncated_recording_fails_with_its_offset_unless_salvaged() {
         "--out",
         s(&rec),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ok(&o);
     let bytes = std::fs::read(&rec).unwrap();
     let cut = bytes.len() / 2;
     std::fs::write(&rec, &bytes[..cut]).unwrap();
@@ -135,11 +130,11 @@ fn a_truncated_recording_fails_with_its_offset_unless_salvaged() {
         "--out",
         s(&tmp.path().join("o1")),
     ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = fails(&o);
     assert!(
-        stderr(&o).contains(&format!("at byte {cut}")) && stderr(&o).contains("truncated"),
+        err.contains(&format!("at byte {cut}")) && err.contains("truncated"),
         "{}",
-        stderr(&o)
+        err
     );
     let o = visroad(&[
         "-q",
@@ -150,7 +145,7 @@ fn a_truncated_recording_fails_with_its_offset_unless_salvaged() {
         "--out",
         s(&tmp.path().join("o2")),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ok(&o);
     let stdout = String::from_utf8_lossy(&o.stdout);
     let pairs: usize = stdout.split_whitespace().nth(1).unwrap().parse().unwrap();
     assert!(pairs > 5 && pairs < 40, "{stdout}");
@@ -170,8 +165,8 @@ fn import_of_a_dataset_with_a_missing_frame_exits_2_naming_it() {
         "--out",
         s(&tmp.path().join("r.mcap")),
     ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("cam0"), "{}", stderr(&o));
+    let err = fails(&o);
+    assert!(err.contains("cam0"), "{}", err);
     let o = visroad(&[
         "dataset",
         "export",
@@ -179,8 +174,8 @@ fn import_of_a_dataset_with_a_missing_frame_exits_2_naming_it() {
         "--out",
         s(&tmp.path().join("o")),
     ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("none.mcap"));
+    let err = fails(&o);
+    assert!(err.contains("none.mcap"));
 }
 
 /// The embedded config at the model's image size, so the test renders little.
@@ -213,7 +208,7 @@ fn record_sim_films_the_simulated_arm_with_its_w2_readings() {
         "--out",
         s(&rec),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ok(&o);
     let mut reader = RecordingReader::open(&rec).unwrap();
     assert_eq!(reader.info().unwrap().source, "sim");
     let (mut frames, mut joints) = ([vec![], vec![]], vec![]);
@@ -319,19 +314,19 @@ fn every_command_that_opens_the_controller_takes_port_the_same_way() {
         vec!["--config", s(&cfg), "record", "--out", s(&rec), "--joints"],
     ] {
         let o = visroad(&args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let err = fails(&o);
         assert!(
-            stderr(&o).contains(&format!("cannot open serial port {port}")),
+            err.contains(&format!("cannot open serial port {port}")),
             "{args:?}: {}",
-            stderr(&o)
+            err
         );
     }
     assert!(!rec.exists() && !dir.join("recording.mcap").exists());
     // The simulator replaces every device.
     for cmd in ["record", "collect"] {
         let o = visroad(&[cmd, "--out", s(&rec), "--sim", "--port", "/dev/null"]);
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-        assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));
+        let err = fails(&o);
+        assert!(err.contains("cannot be used with"), "{}", err);
     }
 }
 
@@ -353,7 +348,7 @@ fn collect_sim_needs_only_the_binary_and_labels_stationary_by_default() {
         "--out",
         s(&out),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    ok(&o);
     assert!(out.join("recording.mcap").is_file());
     // Stationary labels carry no uncertainty file; interpolated ones do.
     assert!(!out.join("labels_sigma.csv").exists());

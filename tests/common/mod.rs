@@ -21,6 +21,14 @@ pub fn ok(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
+/// The run's stderr, after asserting it failed with exit code 2 (bad input).
+#[track_caller]
+pub fn fails(o: &Output) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    err
+}
+
 /// A dataset of `n` simulated pairs in `tmp/ds` and a model trained on it
 /// (`train` with `train_args` added) in `tmp/m.vrm`; returns the folder, the
 /// model's path and what `train` printed.
