@@ -11,8 +11,8 @@ use std::time::Duration;
 use criterion::{Bencher, Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use visroad::cli::cpu_clock::thread_cpu_time;
 use visroad::config::{Config, PostFilterStep, SubtractorKind};
+use visroad::cpu_clock::thread_cpu_time;
 use visroad::dataset::synth::{Mode, SynthSpec, plan_angles};
 use visroad::sim::{RenderedPair, Renderer};
 use visroad::vision::{

@@ -15,17 +15,25 @@
 //! - [`learn`]: reducers, GP regression, the model file;
 //! - [`record`]: MCAP recordings (write, read, play back, convert to datasets);
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
-//! - [`daemon`]: the online daemon (threads, IPC, supervision);
-//! - [`cli`]: the `visroad` command line.
+//! - [`rig`]: the arm and the cameras, real or simulated, opened in one place;
+//! - [`bundle`]: a model file as planning uses it (model, config, roadmap);
+//! - [`daemon`]: the online daemon (threads, IPC, supervision).
+//!
+//! Modules import downward in this list: drivers (the `visroad-*` crates)
+//! know nothing of this crate; the command line is the binary's own
+//! (`src/cli`), and nothing here imports it.
 
-pub mod cli;
+pub mod bundle;
 pub mod config;
+pub mod cpu_clock;
 pub mod daemon;
 pub mod dataset;
+pub mod error;
 pub mod imageio;
 pub mod kinematics;
 pub mod learn;
 pub mod plan;
 pub mod record;
+pub mod rig;
 pub mod sim;
 pub mod vision;

@@ -1,5 +1,7 @@
-//! The `visroad` binary: parses the command line and hands over to the library.
+//! The `visroad` binary: the command line ([`cli`]) over the library.
+
+mod cli;
 
 fn main() -> std::process::ExitCode {
-    visroad::cli::main()
+    cli::main()
 }

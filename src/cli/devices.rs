@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::config::Config;
+use visroad::config::Config;
 
 /// Device overrides, flattened into each command that opens cameras.
 #[derive(Debug, Clone, Default, Args)]

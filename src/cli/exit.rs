@@ -3,19 +3,15 @@
 
 use visroad_camera::FrameError;
 
-use crate::config::ConfigError;
-use crate::dataset::DatasetError;
-use crate::imageio::ImageError;
-use crate::learn::ModelError;
-use crate::learn::features::FeatureError;
-use crate::plan::{PlanError, RoadmapError};
-use crate::record::{ConvertError, RecordError};
-use crate::vision::VisionError;
-
-/// An error in what the user asked for (arguments that parse but make no sense).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct BadInput(pub String);
+use visroad::config::ConfigError;
+use visroad::dataset::DatasetError;
+pub use visroad::error::BadInput;
+use visroad::imageio::ImageError;
+use visroad::learn::ModelError;
+use visroad::learn::features::FeatureError;
+use visroad::plan::{PlanError, RoadmapError};
+use visroad::record::{ConvertError, RecordError};
+use visroad::vision::VisionError;
 
 fn image_is_bad_input(e: &ImageError) -> bool {
     matches!(

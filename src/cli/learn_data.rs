@@ -8,10 +8,10 @@ use std::time::Instant;
 use anyhow::Context as _;
 
 use super::progress;
-use crate::config::Config;
-use crate::dataset::Dataset;
-use crate::learn::features::{self, FeatureSet, Source};
-use crate::learn::{Basis, Points};
+use visroad::config::Config;
+use visroad::dataset::Dataset;
+use visroad::learn::features::{self, FeatureSet, Source};
+use visroad::learn::{Basis, Points};
 
 /// Opens `dir` and computes (or reads cached) features of all its pairs.
 pub fn dataset_features(

@@ -2,36 +2,27 @@
 //! the mapping of failures to exit codes (0 success, 2 bad usage or bad
 //! input, 1 runtime failure).
 
-mod arm_cmd;
-pub mod arm_setup;
-mod bench_cmd;
-mod bench_daemon;
-mod bench_model;
-mod bench_plan;
-mod bench_sim;
-mod bench_vision;
-mod cameras_cmd;
-mod collect_cmd;
-pub mod cpu_clock;
-mod daemon_cmd;
-mod dataset_cmd;
+mod arm;
+mod bench;
+mod cameras;
+mod collect;
+mod daemon;
+mod dataset;
 mod devices;
-mod estimate_cmd;
-mod eval_cmd;
-mod eval_points;
+mod estimate;
+mod eval;
 pub mod exit;
-mod goal_cmd;
-mod halt_cmd;
+mod goal;
+mod halt;
 mod learn_data;
-mod plan_cmd;
-pub mod plan_setup;
-pub(crate) mod progress;
-mod record_cmd;
-mod silhouettes_cmd;
-mod sim_cmd;
-mod sim_controller;
-mod train_cmd;
-mod watch_cmd;
+mod plan;
+mod progress;
+mod record;
+mod silhouettes;
+mod sim;
+mod stats;
+mod train;
+mod watch;
 mod waypoints_csv;
 
 use std::path::PathBuf;
@@ -39,7 +30,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use crate::config::Config;
+use visroad::config::Config;
 
 /// Moves a CRS robot arm by sight: two cameras, learned joint estimates,
 /// roadmap planning.
@@ -63,42 +54,42 @@ pub struct Cli {
 enum Command {
     /// Labelled datasets in the image-folder format.
     #[command(subcommand)]
-    Dataset(dataset_cmd::DatasetCommand),
+    Dataset(dataset::DatasetCommand),
     /// The simulated arm and cameras.
     #[command(subcommand)]
-    Sim(sim_cmd::SimCommand),
+    Sim(sim::SimCommand),
     /// Background subtraction over a dataset: writes the masks, scores them
     /// against the ground truth.
-    Silhouettes(silhouettes_cmd::SilhouettesArgs),
+    Silhouettes(silhouettes::SilhouettesArgs),
     /// Fit the PCA basis, a reducer and the GP on a labelled dataset; write a model file.
-    Train(train_cmd::TrainArgs),
+    Train(train::TrainArgs),
     /// Accuracy of methods or of a model on held-out data (the report's Table 3.1).
-    Eval(eval_cmd::EvalArgs),
+    Eval(eval::EvalArgs),
     /// Joint angles ± σ from one image pair through a model.
-    Estimate(estimate_cmd::EstimateArgs),
+    Estimate(estimate::EstimateArgs),
     /// A collision-free path through a model's roadmap, as timed waypoints.
-    Plan(plan_cmd::PlanArgs),
+    Plan(plan::PlanArgs),
     /// Speed measurements of each stage (`--json` for scripts).
     #[command(subcommand)]
-    Bench(bench_cmd::BenchCommand),
+    Bench(bench::BenchCommand),
     /// Bring-up of the CRS arm controller over its serial port.
-    Arm(arm_cmd::ArmArgs),
+    Arm(arm::ArmArgs),
     /// The V4L2 cameras of this machine.
     #[command(subcommand)]
-    Cameras(cameras_cmd::CamerasCommand),
+    Cameras(cameras::CamerasCommand),
     /// Record both cameras to an MCAP file (Foxglove opens it).
-    Record(record_cmd::RecordArgs),
+    Record(record::RecordArgs),
     /// Drive the arm through random configurations, record both cameras,
     /// and write a dataset labelled from the controller's W2 readings.
-    Collect(collect_cmd::CollectArgs),
+    Collect(collect::CollectArgs),
     /// The online daemon: estimates from the cameras, goals over IPC, supervised motion.
-    Daemon(daemon_cmd::DaemonArgs),
+    Daemon(daemon::DaemonArgs),
     /// Send a goal (image pair or joint angles) to the running daemon.
-    Goal(goal_cmd::GoalArgs),
+    Goal(goal::GoalArgs),
     /// Print the running daemon's joint-angle estimates.
-    Watch(watch_cmd::WatchArgs),
+    Watch(watch::WatchArgs),
     /// Stop the arm now and abort the daemon's current goal.
-    Halt(halt_cmd::HaltArgs),
+    Halt(halt::HaltArgs),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -113,6 +104,7 @@ pub struct Context {
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     init_logging(cli.verbose, cli.quiet);
+    visroad::learn::progress::observe(Box::new(progress::Bars { quiet: cli.quiet }));
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
@@ -127,7 +119,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     let config = Config::load(cli.config.as_deref())?;
     let config_text = match &cli.config {
         Some(p) => std::fs::read_to_string(p)?,
-        None => crate::config::DEFAULT_TOML.to_string(),
+        None => visroad::config::DEFAULT_TOML.to_string(),
     };
     let ctx = Context {
         config,
@@ -135,22 +127,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         quiet: cli.quiet,
     };
     match cli.command {
-        Command::Dataset(cmd) => dataset_cmd::run(&ctx, cmd),
-        Command::Sim(cmd) => sim_cmd::run(&ctx, cmd),
-        Command::Silhouettes(args) => silhouettes_cmd::run(&ctx, args),
-        Command::Train(args) => train_cmd::run(&ctx, args),
-        Command::Eval(args) => eval_cmd::run(&ctx, args),
-        Command::Estimate(args) => estimate_cmd::run(&ctx, args),
-        Command::Plan(args) => plan_cmd::run(&ctx, args),
-        Command::Bench(cmd) => bench_cmd::run(&ctx, cmd),
-        Command::Arm(args) => arm_cmd::run(&ctx, args),
-        Command::Cameras(cmd) => cameras_cmd::run(&ctx, cmd),
-        Command::Record(args) => record_cmd::run(&ctx, args),
-        Command::Collect(args) => collect_cmd::run(&ctx, args),
-        Command::Daemon(args) => daemon_cmd::run(&ctx, args),
-        Command::Goal(args) => goal_cmd::run(&ctx, args),
-        Command::Watch(args) => watch_cmd::run(&ctx, args),
-        Command::Halt(args) => halt_cmd::run(&ctx, args),
+        Command::Dataset(cmd) => dataset::run(&ctx, cmd),
+        Command::Sim(cmd) => sim::run(&ctx, cmd),
+        Command::Silhouettes(args) => silhouettes::run(&ctx, args),
+        Command::Train(args) => train::run(&ctx, args),
+        Command::Eval(args) => eval::run(&ctx, args),
+        Command::Estimate(args) => estimate::run(&ctx, args),
+        Command::Plan(args) => plan::run(&ctx, args),
+        Command::Bench(cmd) => bench::run(&ctx, cmd),
+        Command::Arm(args) => arm::run(&ctx, args),
+        Command::Cameras(cmd) => cameras::run(&ctx, cmd),
+        Command::Record(args) => record::run(&ctx, args),
+        Command::Collect(args) => collect::run(&ctx, args),
+        Command::Daemon(args) => daemon::run(&ctx, args),
+        Command::Goal(args) => goal::run(&ctx, args),
+        Command::Watch(args) => watch::run(&ctx, args),
+        Command::Halt(args) => halt::run(&ctx, args),
     }
 }
 

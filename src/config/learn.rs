@@ -4,8 +4,8 @@
 
 use serde::Deserialize;
 
+use super::methods::{GplvmSettings, LengthScales, ReducerKind, SgplvmSettings};
 use super::validate::{Violation, fail};
-use crate::learn::{GplvmSettings, LengthScales, ReducerKind, SgplvmSettings};
 
 /// `[learn]`
 #[derive(Debug, Clone, Deserialize)]

@@ -3,7 +3,6 @@
 //! simulated CRS A465 (`calibration/sim-a465.toml`), so every command works
 //! without a file; `--config FILE` replaces it entirely.
 
-mod arm;
 mod camera;
 mod capture;
 mod crs;
@@ -11,6 +10,7 @@ mod daemon;
 mod dataset;
 mod learn;
 mod locate;
+mod methods;
 mod plan;
 mod record;
 mod seeds;
@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-pub use arm::{ArmConfig, JointConfig, LinkLengths};
+pub use crate::kinematics::{ArmConfig, JointConfig, LinkLengths};
 pub use camera::CameraConfig;
 pub use capture::{CaptureConfig, CaptureFormat};
 pub use crs::{
@@ -33,6 +33,7 @@ pub use crs::{
 pub use daemon::DaemonConfig;
 pub use dataset::{DatasetConfig, Tour};
 pub use learn::LearnConfig;
+pub use methods::{GplvmSettings, LengthScales, Optimizer, ReducerKind, SgplvmSettings};
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};
 pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;

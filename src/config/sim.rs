@@ -35,3 +35,13 @@ pub struct BoxObstacle {
     /// Grey level of the box's faces under full light.
     pub albedo: f64,
 }
+
+impl BoxObstacle {
+    /// The box as the collision checks see it.
+    pub fn aabb(&self) -> crate::kinematics::collision::Aabb {
+        crate::kinematics::collision::Aabb {
+            min_m: self.min_m,
+            max_m: self.max_m,
+        }
+    }
+}

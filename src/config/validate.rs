@@ -98,10 +98,13 @@ impl Config {
     fn validate_arm(&self) -> Result<(), Violation> {
         let arm = &self.arm;
         let n = arm.joints.len();
-        if n == 0 || n > visroad_ipc::MAX_JOINTS {
+        if n == 0 || n > crate::kinematics::MAX_JOINTS {
             return fail(
                 "arm.joints",
-                format!("expected 1 to {} joints, got {n}", visroad_ipc::MAX_JOINTS),
+                format!(
+                    "expected 1 to {} joints, got {n}",
+                    crate::kinematics::MAX_JOINTS
+                ),
             );
         }
         if n < 5 {

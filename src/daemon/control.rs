@@ -27,7 +27,7 @@ use super::health::Health;
 use super::ipc_server::{FromIpc, IncomingGoal, Ticket, ToIpc, rejection};
 use super::notify::Notifier;
 use super::serial::{ArmCmd, ArmEvent, Reading};
-use crate::cli::plan_setup::Planning;
+use crate::bundle::Planning;
 use crate::config::Config;
 use crate::plan::ExecutionModel;
 

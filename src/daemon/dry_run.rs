@@ -26,14 +26,15 @@ use visroad_ipc::{PixelCode, ValidGoal};
 
 use super::estimator::Estimator;
 use super::goal_input::{GoalAngles, goal_angles, plan_goal};
-use super::rig::sim_arm;
-use crate::cli::exit::BadInput;
-use crate::cli::plan_setup::{Planning, execution_model};
+use crate::bundle::Planning;
 use crate::config::Config;
+use crate::error::BadInput;
 use crate::imageio;
 use crate::learn::Method as _;
 use crate::plan::Plan;
 use crate::record::Playback;
+use crate::rig::crs::execution_model;
+use crate::rig::sim_arm;
 
 /// What a dry run reads and writes.
 #[derive(Debug, Clone)]

@@ -8,7 +8,7 @@ use visroad_camera::{Frame, PixelFormat};
 use visroad_ipc::{PixelCode, RejectReason, ValidGoal};
 
 use super::estimator::{front_end, predict};
-use crate::cli::plan_setup::Planning;
+use crate::bundle::Planning;
 use crate::config::Config;
 use crate::learn::Model;
 use crate::plan::{ExecutionModel, Obstacles, Plan, PlanError, Planner};

@@ -1,6 +1,6 @@
 //! `visroad daemon`: where cameras, learning, planning and the arm meet.
 //!
-//! Threads: one per camera ([`rig`]), one for estimation ([`estimator`]),
+//! Threads: one per camera ([`crate::rig`] opens them), one for estimation ([`estimator`]),
 //! one owning the serial port ([`serial`]), one owning the iceoryx2 node
 //! ([`ipc_server`]); tokio runs the control plane between them
 //! ([`control`]) over bounded channels. [`health`] gates the systemd
@@ -18,6 +18,9 @@ pub mod health;
 pub mod ipc_server;
 pub mod notify;
 pub mod recorder;
-pub mod rig;
 pub mod run;
 pub mod serial;
+
+// Estimates and goals cross the wire in fixed arrays: the wire crate's
+// length must hold every arm the program can describe.
+const _: () = assert!(visroad_ipc::MAX_JOINTS >= crate::kinematics::MAX_JOINTS);

@@ -2,9 +2,10 @@
 //! of its own, so writing never holds up estimation or the serial line.
 //! Both cameras' frames (`/cam0/image`, `/cam1/image`, as `visroad record`
 //! writes them), every estimate (`/estimate`, JSON) and the serial traffic
-//! byte for byte in both directions (`/serial`, JSON, through a [`Tap`] on
-//! the driver's transport). A full queue drops what it cannot hold and
-//! counts it; the file is finished when every sender has gone.
+//! byte for byte in both directions (`/serial`, JSON: the [`Recorder`] is
+//! the sink of a [`visroad_crs::Tap`] on the driver's transport). A full
+//! queue drops what it cannot hold and counts it; the file is finished when
+//! every sender has gone.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -15,7 +16,7 @@ use std::time::Duration;
 use serde_json::json;
 use visroad_camera::Frame;
 use visroad_camera::clock::monotonic_ns;
-use visroad_crs::transport::{Transport, TransportError};
+use visroad_crs::Direction;
 
 use super::estimator::Estimate;
 use crate::config::Config;
@@ -147,37 +148,12 @@ fn write_all(
     writer.finish()
 }
 
-/// A transport that copies every byte written and read to the recorder.
-pub struct Tap<T> {
-    inner: T,
-    recorder: Recorder,
-}
-
-impl<T> Tap<T> {
-    pub fn new(inner: T, recorder: Recorder) -> Self {
-        Self { inner, recorder }
-    }
-}
-
-impl<T: Transport> Transport for Tap<T> {
-    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        self.recorder.record(RecordItem::Serial {
+impl visroad_crs::TapSink for Recorder {
+    fn bytes(&self, dir: Direction, bytes: &[u8]) {
+        self.record(RecordItem::Serial {
             t_ns: monotonic_ns(),
-            sent: true,
+            sent: dir == Direction::Sent,
             bytes: bytes.to_vec(),
         });
-        self.inner.write_all(bytes)
-    }
-
-    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        let n = self.inner.read(buf, timeout)?;
-        if n > 0 {
-            self.recorder.record(RecordItem::Serial {
-                t_ns: monotonic_ns(),
-                sent: false,
-                bytes: buf[..n].to_vec(),
-            });
-        }
-        Ok(n)
     }
 }

@@ -21,10 +21,11 @@ use super::health::Health;
 use super::ipc_server::{self, IpcSettings};
 use super::notify::Notifier;
 use super::recorder::Recording;
-use super::rig::Rig;
 use super::serial::{self, SerialSettings};
-use crate::cli::plan_setup::{Planning, execution_model, load};
+use crate::bundle::{Planning, load};
 use crate::config::Config;
+use crate::rig::Rig;
+use crate::rig::crs::execution_model;
 
 /// Largest MJPEG goal image accepted.
 const MAX_COMPRESSED_GOAL: usize = 8 << 20;

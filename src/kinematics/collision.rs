@@ -5,8 +5,15 @@
 
 use nalgebra::{Point3, Vector3};
 
+use super::ArmConfig;
 use super::{Capsule, forward};
-use crate::config::{ArmConfig, BoxObstacle};
+
+/// An axis-aligned box in world coordinates, in metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aabb {
+    pub min_m: [f64; 3],
+    pub max_m: [f64; 3],
+}
 
 /// Clearance kept above the floor and between links, in metres.
 pub const CLEARANCE_M: f64 = 0.01;
@@ -116,7 +123,7 @@ impl Margins {
 }
 
 /// Distance from a point to an axis-aligned box (0 inside).
-fn point_box_distance(p: &Point3<f64>, b: &BoxObstacle) -> f64 {
+fn point_box_distance(p: &Point3<f64>, b: &Aabb) -> f64 {
     let d = Vector3::from_fn(|k, _| (b.min_m[k] - p[k]).max(p[k] - b.max_m[k]).max(0.0));
     d.norm()
 }
@@ -125,7 +132,7 @@ fn point_box_distance(p: &Point3<f64>, b: &BoxObstacle) -> f64 {
 /// when they meet). The squared distance along the segment is a sum of
 /// per-axis quadratics that switch where the segment crosses a face plane;
 /// between those crossings it is one quadratic, minimised in closed form.
-pub fn segment_box_distance(a: Point3<f64>, b: Point3<f64>, bx: &BoxObstacle) -> f64 {
+pub fn segment_box_distance(a: Point3<f64>, b: Point3<f64>, bx: &Aabb) -> f64 {
     let d = b - a;
     let at = |t: f64| a + d * t;
     let mut cuts = vec![0.0, 1.0];
@@ -169,7 +176,7 @@ pub fn segment_box_distance(a: Point3<f64>, b: Point3<f64>, bx: &BoxObstacle) ->
 }
 
 /// Whether any link capsule of the arm at all joints `q_deg` penetrates the box.
-pub fn touches_box(arm: &ArmConfig, q_deg: &[f64], bx: &BoxObstacle) -> bool {
+pub fn touches_box(arm: &ArmConfig, q_deg: &[f64], bx: &Aabb) -> bool {
     forward(arm, q_deg)
         .capsules(&arm.radii_m)
         .iter()
@@ -240,10 +247,9 @@ mod tests {
     #[test]
     fn segment_box_distance_known_cases() {
         let p = |x, y, z| Point3::new(x, y, z);
-        let b = BoxObstacle {
+        let b = Aabb {
             min_m: [0.0, 0.0, 0.0],
             max_m: [1.0, 1.0, 1.0],
-            albedo: 0.0,
         };
         // Passing over the top face, 0.5 above.
         let d = segment_box_distance(p(-1.0, 0.5, 1.5), p(2.0, 0.5, 1.5), &b);
@@ -284,17 +290,15 @@ mod tests {
         let cfg = Config::embedded().unwrap();
         let l = cfg.arm.links;
         let top = l.base_m + l.upper_arm_m + l.forearm_m + l.tool_m;
-        let above = BoxObstacle {
+        let above = Aabb {
             min_m: [-0.1, -0.1, top - 0.05],
             max_m: [0.1, 0.1, top + 0.2],
-            albedo: 0.0,
         };
         assert!(touches_box(&cfg.arm, &[0.0; 6], &above));
         // Turning the waist to 90 with the shoulder forward swings the arm away from +x.
-        let front = BoxObstacle {
+        let front = Aabb {
             min_m: [0.4, -0.1, 0.0],
             max_m: [0.6, 0.1, 0.6],
-            albedo: 0.0,
         };
         assert!(touches_box(
             &cfg.arm,

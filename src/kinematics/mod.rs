@@ -5,11 +5,12 @@
 //!
 //! Angles come in degrees (the program's interface unit); radians stay inside.
 
+mod arm;
 pub mod collision;
 
-use nalgebra::{Point3, Rotation3, Vector3};
+pub use arm::{ArmConfig, JointConfig, LinkLengths, MAX_JOINTS};
 
-use crate::config::ArmConfig;
+use nalgebra::{Point3, Rotation3, Vector3};
 
 /// A line segment with a radius: how every link is modelled.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -4,6 +4,7 @@
 //! Hyperparameters live in log space, `θ = [ln ℓ…, ln σf², ln σn²]`, so the
 //! optimiser works unconstrained and every gradient is with respect to them.
 
+pub use crate::config::LengthScales;
 use faer::{Mat, MatRef};
 
 use super::points::{Points, sq_dist};
@@ -76,15 +77,6 @@ fn exp_neg_poly<const FMA: bool>(x: f64) -> f64 {
     // The low bits of `shifted` hold k (−1022 ≤ k ≤ 0): 2^k from its exponent bits.
     let scale = f64::from_bits(shifted.to_bits().wrapping_add(1023) << 52);
     if x > 708.0 { 0.0 } else { p * scale }
-}
-
-/// One length scale for all inputs, or one per input (automatic relevance
-/// determination).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LengthScales {
-    Iso,
-    Ard,
 }
 
 /// Squared exponential + white noise, log hyperparameters.

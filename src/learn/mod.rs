@@ -30,6 +30,7 @@ mod optim;
 mod pca;
 pub mod plots;
 mod points;
+pub mod progress;
 mod reducer;
 mod scg;
 pub mod setup;

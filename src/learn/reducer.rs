@@ -8,6 +8,7 @@ use super::isomap::Isomap;
 use super::lle::Lle;
 use super::pca::Pca;
 use super::points::Points;
+pub use crate::config::ReducerKind;
 
 /// A non-linear (or linear) dimensionality reduction with an out-of-sample mapping.
 pub trait Reducer {
@@ -65,20 +66,6 @@ impl Reducer for PcaReducer {
     fn dim(&self) -> usize {
         self.dims
     }
-}
-
-/// Which reducer (`[learn] reducer`, `--reducer`); `sgplvm`, the shared
-/// GPLVM, is a method of its own rather than a reducer + GP pipeline.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "kebab-case")]
-pub enum ReducerKind {
-    Pca,
-    Isomap,
-    Lle,
-    GplvmPca,
-    GplvmLle,
-    GplvmIsomap,
-    Sgplvm,
 }
 
 impl ReducerKind {

@@ -23,7 +23,7 @@ use super::visual::{VisualBlock, VisualObstacle};
 use crate::config::{ArmConfig, GraphKind, KeepOutBox, PlanConfig};
 use crate::learn::Silhouettes;
 
-const MAX_JOINTS: usize = visroad_ipc::MAX_JOINTS;
+use crate::kinematics::MAX_JOINTS;
 
 /// Re-runs of the report graph's search after finding a blocked hop.
 const REPORT_REPAIRS: usize = 256;

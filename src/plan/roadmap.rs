@@ -282,7 +282,7 @@ impl Roadmap {
     /// The node nearest to `q` (learned joints, degrees), valid or not: the
     /// one whose stored silhouette stands for `q`.
     pub fn nearest_node(&self, q: &[f64]) -> u32 {
-        let mut s = [0.0; visroad_ipc::MAX_JOINTS];
+        let mut s = [0.0; crate::kinematics::MAX_JOINTS];
         self.scale_into(q, &mut s);
         self.tree
             .nearest(&s[..self.dim], |_, _| true)
@@ -450,7 +450,7 @@ fn decode(bytes: &[u8]) -> Result<Roadmap, String> {
     }
     let dim = r.u32("joint count")? as usize;
     let n = r.u32("node count")? as usize;
-    if dim == 0 || dim > visroad_ipc::MAX_JOINTS || n == 0 {
+    if dim == 0 || dim > crate::kinematics::MAX_JOINTS || n == 0 {
         return Err(format!("{n} nodes of {dim} joints"));
     }
     let weights = r.f64s(dim, "joint weights")?;

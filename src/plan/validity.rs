@@ -124,7 +124,7 @@ impl<'a> StaticCheck<'a> {
     }
 
     fn margins(&self, q: &[f64]) -> collision::Margins {
-        let mut full = [0.0; visroad_ipc::MAX_JOINTS];
+        let mut full = [0.0; crate::kinematics::MAX_JOINTS];
         let n = self.arm.joints.len();
         for (f, j) in full.iter_mut().zip(&self.arm.joints) {
             *f = j.fixed_deg;
@@ -172,7 +172,7 @@ impl<'a> StaticCheck<'a> {
             .sum();
         let speed = self.reach_m * turn;
         let min_step = sampling.check_step_deg / widest;
-        let mut q = [0.0; visroad_ipc::MAX_JOINTS];
+        let mut q = [0.0; crate::kinematics::MAX_JOINTS];
         let q = &mut q[..a.len()];
         let mut t = 0.0;
         loop {

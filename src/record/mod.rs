@@ -22,7 +22,6 @@ pub mod export;
 pub mod foxglove;
 pub mod import;
 mod joints;
-pub mod live;
 mod playback;
 mod reader;
 mod writer;

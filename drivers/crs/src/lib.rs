@@ -9,7 +9,8 @@
 //! - [`model`]: joint limits and per-model pulse tables;
 //! - [`arm`]: the [`Arm`] trait a daemon drives (with `MockArm` under the
 //!   `mocks` feature), and [`driver::CrsArm`], its Profile N implementation;
-//! - [`transport`]: the byte pipe, over `serialport`;
+//! - [`transport`]: the byte pipe, over `serialport`; [`tap`] shows its
+//!   bytes to a recorder or a test;
 //! - [`sim`]: a simulated controller on a pseudo-terminal, paced at the baud
 //!   rate, with fault injection;
 //! - [`fixtures`]: the captured transcripts both ends are tested against.
@@ -28,6 +29,7 @@ pub mod model;
 pub mod settings;
 pub mod sim;
 pub mod state;
+pub mod tap;
 pub mod transport;
 pub mod units;
 
@@ -43,5 +45,6 @@ pub use model::{ArmModel, Coupling, JointSpec, LimitError, ModelError, PulseTabl
 pub use serialport;
 pub use settings::{AciMode, Completion, DeadlineModel, DriverSettings};
 pub use state::State;
+pub use tap::{Direction, Tap, TapSink};
 pub use transport::{LineSettings, SerialTransport, Transport, TransportError};
 pub use units::{Degrees, Percent, Pulses};

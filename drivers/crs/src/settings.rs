@@ -73,6 +73,9 @@ pub struct DriverSettings {
 
 /// Bytes of a `W2` reply including echo and prompt (the captured 6-axis reply).
 pub const W2_REPLY_BYTES: usize = 400;
+/// Bytes of a `STATUS` reply including echo and prompt (the captured G3000
+/// reply), for timing estimates; the driver's deadline allows for more.
+pub const STATUS_REPLY_BYTES: usize = 681;
 
 impl DriverSettings {
     /// The note's proposal at `baud`.
@@ -144,6 +147,18 @@ mod tests {
     fn w2_reply_size_is_the_captured_one() {
         let body: usize = crate::fixtures::W2_G3000.iter().map(|l| l.len() + 2).sum();
         assert_eq!(W2_REPLY_BYTES, "W2".len() + body + "\r\n>>".len());
+    }
+
+    #[test]
+    fn status_reply_size_is_the_captured_one() {
+        let body: usize = crate::fixtures::STATUS_G3000
+            .iter()
+            .map(|l| l.len() + 2)
+            .sum();
+        assert_eq!(
+            STATUS_REPLY_BYTES,
+            "STATUS\r\n".len() + body + "\r\n>>".len()
+        );
     }
 
     #[test]

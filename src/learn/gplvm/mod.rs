@@ -26,6 +26,7 @@ pub mod shared;
 pub mod shared_objective;
 pub mod sparse;
 
+pub use crate::config::{GplvmSettings, Optimizer};
 use faer::Mat;
 use faer::linalg::solvers::Llt;
 use rand::SeedableRng;
@@ -43,48 +44,6 @@ use super::scg::{ScgSettings, scg};
 use super::standardise::Standardiser;
 
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
-
-/// Which optimiser fits the GPLVM (`[learn.gplvm] optimizer`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Optimizer {
-    Scg,
-    Lbfgs,
-}
-
-/// How a GPLVM is fitted (`[learn.gplvm]`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GplvmSettings {
-    /// Latent dimension Q.
-    pub dims: usize,
-    /// Columns of the target factor Ŷ.
-    pub rank: usize,
-    pub optimizer: Optimizer,
-    pub max_iters: usize,
-    /// Relative objective change that ends the optimisation.
-    pub f_tol: f64,
-    /// Exact objective up to this many training points, sparse above.
-    pub exact_max: usize,
-    /// Inducing points of the sparse bound.
-    pub inducing: usize,
-    /// Leading basis coordinates the back constraint's kernel sees.
-    pub bc_dims: usize,
-    /// Back-constraint kernel width, in median nearest-neighbour distances.
-    pub bc_width: f64,
-    /// Ridge of the back constraint's initial fit to the start embedding.
-    pub bc_ridge: f64,
-    /// L-BFGS iterations refining a new input's latent point by its
-    /// likelihood (0: the back constraint alone).
-    #[serde(default)]
-    pub refine_iters: usize,
-    /// Leading input coordinates that likelihood explains.
-    #[serde(default)]
-    pub refine_dims: usize,
-    /// Training latents nearest the start that its posterior conditions on.
-    #[serde(default)]
-    pub refine_neighbors: usize,
-}
 
 /// The centred targets as a factor `Ŷ` (N × r) and the true column count D.
 pub struct Targets {
@@ -284,8 +243,8 @@ pub fn initial_kernel(q: usize, t: &Targets, n: usize) -> ArdBias {
 }
 
 /// Minimises `f` from `p0` with `optimizer` (at most `max_iters` iterations,
-/// relative tolerance `f_tol`), with a progress bar labelled `label` showing
-/// the current log likelihood.
+/// relative tolerance `f_tol`), reporting progress labelled `label` with the
+/// current log likelihood.
 pub fn optimise(
     label: &str,
     optimizer: Optimizer,
@@ -294,10 +253,11 @@ pub fn optimise(
     f: impl Fn(&[f64]) -> Result<(f64, Vec<f64>), LearnError>,
     p0: &[f64],
 ) -> Result<Vec<f64>, LearnError> {
-    let bar = crate::cli::progress::bar(max_iters as u64, label, false);
+    let task = crate::learn::progress::start(label, max_iters as u64);
     let mut on_iter = |i: usize, f: f64| {
-        bar.set_position(i as u64);
-        bar.set_message(format!("{label} L {:.4e}", -f));
+        if let Some(t) = &task {
+            t.set(i as u64, &format!("{label} L {:.4e}", -f));
+        }
     };
     let m = match optimizer {
         Optimizer::Scg => scg(
@@ -322,7 +282,9 @@ pub fn optimise(
             &mut on_iter,
         )?,
     };
-    bar.finish_and_clear();
+    if let Some(t) = &task {
+        t.finish();
+    }
     tracing::info!(
         label,
         iters = m.iters,

@@ -25,41 +25,14 @@ use super::backconstraint::{BackConstraint, BcGram};
 use super::kernel::ArdBias;
 use super::posterior::ViewPosterior;
 use super::shared_objective::{Layout, SharedProblem, hcat};
-use super::{Optimizer, Targets, initial_kernel, optimise};
+use super::{Targets, initial_kernel, optimise};
+pub use crate::config::SgplvmSettings;
 use crate::learn::error::{LearnError, check_dim};
 use crate::learn::gp::Prediction;
 use crate::learn::method::Method;
 use crate::learn::pca::Pca;
 use crate::learn::points::{Points, sq_dist};
 use crate::learn::standardise::Standardiser;
-
-/// How the shared GPLVM is fitted (`[learn.sgplvm]`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SgplvmSettings {
-    /// Latent dimensions both views share.
-    pub shared: usize,
-    /// Latent dimensions only the image view sees.
-    pub private_image: usize,
-    /// Latent dimensions only the angle view sees.
-    pub private_angles: usize,
-    /// Leading basis coordinates forming the image view.
-    pub image_dims: usize,
-    pub optimizer: Optimizer,
-    pub max_iters: usize,
-    /// Relative objective change that ends the optimisation.
-    pub f_tol: f64,
-    /// Exact objectives up to this many training points, sparse above.
-    pub exact_max: usize,
-    /// Inducing points per view of the sparse bound.
-    pub inducing: usize,
-    /// Leading basis coordinates the back constraint's kernel sees.
-    pub bc_dims: usize,
-    /// Back-constraint kernel width, in median nearest-neighbour distances.
-    pub bc_width: f64,
-    /// Ridge of the back constraint's initial fit to the start latents.
-    pub bc_ridge: f64,
-}
 
 impl SgplvmSettings {
     pub fn layout(&self) -> Layout {

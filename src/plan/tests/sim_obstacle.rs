@@ -56,7 +56,7 @@ fn a_rendered_box_blocks_every_colliding_node_and_forces_a_detour() {
         visual: Some(visual),
     };
     let planner = Planner::new(&rm, &cfg.arm, &cfg.plan, obstacles, model(&cfg)).unwrap();
-    let collides = |q: &[f64]| touches_box(&cfg.arm, &cfg.arm.full_joints(q), &BOX);
+    let collides = |q: &[f64]| touches_box(&cfg.arm, &cfg.arm.full_joints(q), &BOX.aabb());
 
     // Every node whose geometry meets the box is blocked.
     let blocked: Vec<u32> = planner.blocked_nodes().iter().map(|&(i, _)| i).collect();

@@ -10,8 +10,8 @@ use std::time::Duration;
 use visroad_crs::codec::Command;
 use visroad_crs::sim::{Received, SimController, SimHandle, SimSettings};
 use visroad_crs::{
-    Arm, ArmModel, CrsArm, DriverSettings, JointSpec, Percent, PulseTable, SerialTransport,
-    Transport, TransportError,
+    Arm, ArmModel, CrsArm, Direction, DriverSettings, JointSpec, Percent, PulseTable,
+    SerialTransport, Tap, TapSink,
 };
 
 /// Fast enough that pacing costs little; pacing itself is tested at 9600.
@@ -60,26 +60,20 @@ pub fn driver_settings() -> DriverSettings {
     d
 }
 
-/// A transport that records every byte the driver sends.
-pub struct Tap {
-    inner: SerialTransport,
-    pub sent: Arc<Mutex<Vec<u8>>>,
-}
+/// Collects the bytes the driver sends.
+struct SentBytes(Arc<Mutex<Vec<u8>>>);
 
-impl Transport for Tap {
-    fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
-        self.sent.lock().unwrap().extend_from_slice(bytes);
-        self.inner.write_all(bytes)
-    }
-
-    fn read(&mut self, buf: &mut [u8], timeout: Duration) -> Result<usize, TransportError> {
-        self.inner.read(buf, timeout)
+impl TapSink for SentBytes {
+    fn bytes(&self, dir: Direction, bytes: &[u8]) {
+        if dir == Direction::Sent {
+            self.0.lock().unwrap().extend_from_slice(bytes);
+        }
     }
 }
 
 pub struct Rig {
     pub sim: SimController,
-    pub arm: CrsArm<Tap>,
+    pub arm: CrsArm<Tap<SerialTransport>>,
     pub sent: Arc<Mutex<Vec<u8>>>,
 }
 
@@ -94,10 +88,10 @@ impl Rig {
             SimController::pair(sim, None).unwrap()
         };
         let sent = Arc::new(Mutex::new(Vec::new()));
-        let tap = Tap {
-            inner: SerialTransport::from_port(slave, Duration::from_millis(500)),
-            sent: sent.clone(),
-        };
+        let tap = Tap::new(
+            SerialTransport::from_port(slave, Duration::from_millis(500)),
+            Box::new(SentBytes(sent.clone())),
+        );
         Self {
             sim,
             arm: CrsArm::new(tap, host, driver),

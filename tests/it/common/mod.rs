@@ -1,0 +1,49 @@
+//! What the integration tests that run the `visroad` binary share.
+
+use std::process::{Command, Output};
+
+/// Runs the binary under test with `args`.
+pub fn visroad(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args(args)
+        .output()
+        .expect("run visroad")
+}
+
+/// The run's stdout, after asserting it succeeded (its stderr otherwise).
+pub fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The run's stderr, after asserting it failed with exit code 2 (bad input).
+#[track_caller]
+pub fn fails(o: &Output) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "stderr: {err}");
+    err
+}
+
+/// A dataset of `n` simulated pairs in `tmp/ds` and a model trained on it
+/// (`train` with `train_args` added) in `tmp/m.vrm`; returns the folder, the
+/// model's path and what `train` printed.
+pub fn trained_model(
+    n: usize,
+    train_args: &[&str],
+) -> (tempfile::TempDir, std::path::PathBuf, String) {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = tmp.path().join("ds");
+    let m = tmp.path().join("m.vrm");
+    let (ds_s, m_s, n_s) = (ds.to_str().unwrap(), m.to_str().unwrap(), n.to_string());
+    ok(&visroad(&[
+        "-q", "dataset", "synth", "--out", ds_s, "--n", &n_s,
+    ]));
+    let mut args = vec!["-q", "train", "--dataset", ds_s, "--out", m_s];
+    args.extend_from_slice(train_args);
+    let printed = ok(&visroad(&args));
+    (tmp, m, printed)
+}

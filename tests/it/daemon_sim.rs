@@ -1,0 +1,532 @@
+//! The daemon end to end in sim mode: the simulated controller on a pty,
+//! the simulator's cameras rendering its true state, iceoryx2 with a
+//! unique prefix per test, clients in this process and in child processes.
+//! One daemon runs at a time (the machine renders, estimates and paces the
+//! serial line for it in real time).
+
+use crate::common::{ok, trained_model, visroad};
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use visroad::config::{Config, ConfigSource, DEFAULT_TOML};
+use visroad::daemon::client::{GoalStream, IpcClient, image_goal, joint_goal};
+use visroad::daemon::notify::Notifier;
+use visroad::daemon::recorder::Recording;
+use visroad::daemon::run::{Daemon, Signals, load_model};
+use visroad::dataset::Dataset;
+use visroad::rig::Rig;
+use visroad::sim::Renderer;
+use visroad_crs::sim::{Fault, SimHandle, Trigger};
+use visroad_ipc::{
+    AbortReason, GoalEvent, GoalResponse, ImageDesc, PixelCode, RejectReason, WireCode,
+};
+
+/// A model trained on a simulated sequence, shared by the tests.
+fn model() -> &'static (tempfile::TempDir, PathBuf) {
+    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let (tmp, m, _) = trained_model(600, &[]);
+        (tmp, m)
+    })
+}
+
+/// One daemon at a time.
+fn serial() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn config(tag: &str) -> (Config, String) {
+    let prefix = format!("vrsim_{tag}_{}_", std::process::id());
+    // The build machine is shared, so the estimator may be starved for a
+    // moment; staleness is not what these tests check, so it gets slack.
+    let text = DEFAULT_TOML
+        .replace(
+            "ipc_prefix = \"visroad_\"",
+            &format!("ipc_prefix = \"{prefix}\""),
+        )
+        .replace("estimate_stale_s = 0.5", "estimate_stale_s = 2.0");
+    assert!(
+        text.contains(&prefix) && text.contains("estimate_stale_s = 2.0"),
+        "the embedded config names its ipc_prefix and estimate_stale_s"
+    );
+    (
+        Config::from_toml(&text, ConfigSource::Embedded).unwrap(),
+        text,
+    )
+}
+
+/// `text` as a config file the binary's `--config` can read.
+fn config_file(text: &str) -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("visroad.toml");
+    std::fs::write(&path, text).unwrap();
+    (tmp, path)
+}
+
+fn start(cfg: &Config) -> Daemon {
+    let planning = load_model(&model().1).unwrap();
+    let rig = Rig::sim(cfg, None).unwrap();
+    let d = Daemon::start(
+        cfg,
+        planning,
+        rig,
+        Notifier::from_env(),
+        Signals::Ignore,
+        None,
+    )
+    .unwrap();
+    wait_streaming(cfg);
+    d
+}
+
+/// Returns once the daemon in `cfg`'s domain reports its cameras streaming
+/// (it refuses goals before that).
+fn wait_streaming(cfg: &Config) {
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let status = client.status().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        while let Some(s) = status.receive().unwrap() {
+            if s.camera_state == visroad_ipc::CameraState::Streaming as u32 {
+                return;
+            }
+        }
+        assert!(Instant::now() < deadline, "the cameras never streamed");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn learned(cfg: &Config, q: &[f64]) -> Vec<f64> {
+    cfg.arm.learned.iter().map(|&i| q[i]).collect()
+}
+
+/// Every response until the goal's last (Rejected, Done or Aborted).
+fn follow(stream: &GoalStream) -> Vec<GoalResponse> {
+    let mut out = Vec::new();
+    loop {
+        let r = stream
+            .next(Duration::from_secs(60))
+            .unwrap()
+            .expect("a response within 60 s");
+        out.push(r);
+        if matches!(
+            GoalEvent::try_from(r.event),
+            Ok(GoalEvent::Rejected | GoalEvent::Done | GoalEvent::Aborted)
+        ) {
+            return out;
+        }
+    }
+}
+
+fn events(rs: &[GoalResponse]) -> Vec<GoalEvent> {
+    rs.iter()
+        .map(|r| GoalEvent::try_from(r.event).unwrap())
+        .collect()
+}
+
+/// A configuration on the training sequence between two of its samples:
+/// not a training configuration, inside what the model has seen.
+fn unseen_configuration(cfg: &Config, seed: u64) -> Vec<f64> {
+    let ds = Dataset::open(&model().0.path().join("ds"), cfg).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let k = rng.random_range(50..ds.len() - 1);
+    let f: f64 = rng.random_range(0.25..0.75);
+    let (a, b) = (ds.angles(k), ds.angles(k + 1));
+    a.iter().zip(b).map(|(x, y)| x + f * (y - x)).collect()
+}
+
+#[test]
+fn an_image_goal_is_reached_within_two_degrees() {
+    let _one = serial();
+    let (cfg, _) = config("image");
+    let daemon = start(&cfg);
+    let goal = unseen_configuration(&cfg, 11);
+    let pair = Renderer::new(&cfg).render(&cfg.arm.full_joints(&goal), 7);
+    let (header, payload) = image_goal(1, [&pair.frames[0], &pair.frames[1]]);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let stream = client
+        .send_goal(header, &payload)
+        .unwrap()
+        .expect("a daemon");
+    let rs = follow(&stream);
+    let ev = events(&rs);
+    let why = AbortReason::describe(rs.last().unwrap().reason);
+    assert_eq!(ev.first(), Some(&GoalEvent::Accepted), "{ev:?}");
+    assert_eq!(ev.last(), Some(&GoalEvent::Done), "{ev:?} ({why})");
+    assert!(ev.contains(&GoalEvent::Progress), "{ev:?}");
+    let truth = learned(&cfg, &daemon.sim().unwrap().joints_deg());
+    for (j, (t, g)) in truth.iter().zip(&goal).enumerate() {
+        assert!(
+            (t - g).abs() <= 2.0,
+            "joint {j}: the arm is at {t:.2}°, the goal was {g:.2}° (estimated {:?})",
+            &rs[0].goal_deg[..3]
+        );
+    }
+}
+
+#[test]
+fn bad_goals_are_rejected_with_their_codes() {
+    let _one = serial();
+    let (cfg, _) = config("reject");
+    let _daemon = start(&cfg);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let reason = |rs: &[GoalResponse]| {
+        assert_eq!(events(rs), vec![GoalEvent::Rejected]);
+        RejectReason::try_from(rs[0].reason).unwrap()
+    };
+    // Beyond the elbow's limit.
+    let s = client
+        .send_goal(joint_goal(1, &[0.0, 0.0, 500.0]), &[])
+        .unwrap()
+        .unwrap();
+    assert_eq!(reason(&follow(&s)), RejectReason::OutOfLimits);
+    // An MJPEG frame that is not a JPEG.
+    let cam = &cfg.cameras[0];
+    let mut header = joint_goal(2, &[]);
+    header.kind = visroad_ipc::GoalKind::Images as u32;
+    header.n_joints = 0;
+    let garbage: Vec<u8> = (0..4000u32).map(|i| (i * 7919 % 251) as u8).collect();
+    for d in &mut header.images {
+        *d = ImageDesc {
+            width: cam.width,
+            height: cam.height,
+            pixel_format: PixelCode::Mjpeg as u32,
+            byte_len: 2000,
+        };
+    }
+    let s = client.send_goal(header, &garbage).unwrap().unwrap();
+    assert_eq!(reason(&follow(&s)), RejectReason::BadRequest);
+    // Image lengths that do not add up to the payload.
+    header.images[1].byte_len = 1999;
+    let s = client.send_goal(header, &garbage).unwrap().unwrap();
+    assert_eq!(reason(&follow(&s)), RejectReason::BadRequest);
+}
+
+/// Returns once the simulated arm has left where it stands.
+fn wait_until_moving(sim: &SimHandle) {
+    let start = sim.joints_deg();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while sim.joints_deg() == start {
+        assert!(Instant::now() < deadline, "the arm never moved");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A joint goal far from the start, so the arm moves for a while.
+fn far_goal(cfg: &Config, daemon: &Daemon) -> Vec<f64> {
+    let at = learned(cfg, &daemon.sim().unwrap().joints_deg());
+    let ds = Dataset::open(&model().0.path().join("ds"), cfg).unwrap();
+    (0..ds.len())
+        .map(|k| ds.angles(k).to_vec())
+        .max_by(|a, b| {
+            let d = |q: &[f64]| q.iter().zip(&at).map(|(x, y)| (x - y).abs()).sum::<f64>();
+            d(a).total_cmp(&d(b))
+        })
+        .unwrap()
+}
+
+#[test]
+fn controller_silence_mid_path_halts_and_aborts_with_driver_fault() {
+    let _one = serial();
+    let (cfg, _) = config("silence");
+    let daemon = start(&cfg);
+    let sim = daemon.sim().unwrap().clone();
+    let goal = far_goal(&cfg, &daemon);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let moves_before = sim
+        .received()
+        .iter()
+        .filter(|r| r.line.starts_with("MOVE"))
+        .count();
+    sim.schedule(
+        Trigger::after("MOVE", moves_before + 2, Duration::from_millis(100)),
+        Fault::Silence,
+    );
+    let s = client
+        .send_goal(joint_goal(3, &goal), &[])
+        .unwrap()
+        .unwrap();
+    let rs = follow(&s);
+    let ev = events(&rs);
+    assert_eq!(ev.first(), Some(&GoalEvent::Accepted), "{ev:?}");
+    assert_eq!(ev.last(), Some(&GoalEvent::Aborted), "{ev:?}");
+    assert_eq!(
+        AbortReason::try_from(rs.last().unwrap().reason),
+        Ok(AbortReason::DriverFault)
+    );
+    let halted = sim
+        .received()
+        .iter()
+        .any(|r| r.line.trim().eq_ignore_ascii_case("HALT"));
+    assert!(halted, "the driver sent HALT to the silent controller");
+}
+
+#[test]
+fn visroad_halt_stops_a_moving_arm() {
+    let _one = serial();
+    let (cfg, text) = config("halt");
+    let (_tmp, cfg_path) = config_file(&text);
+    let daemon = start(&cfg);
+    let sim = daemon.sim().unwrap().clone();
+    let goal = far_goal(&cfg, &daemon);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let s = client
+        .send_goal(joint_goal(4, &goal), &[])
+        .unwrap()
+        .unwrap();
+    let accepted = s.next(Duration::from_secs(30)).unwrap().unwrap();
+    assert_eq!(GoalEvent::try_from(accepted.event), Ok(GoalEvent::Accepted));
+    wait_until_moving(&sim);
+    let out = ok(&visroad(&["--config", cfg_path.to_str().unwrap(), "halt"]));
+    assert!(out.contains("halted"), "{out}");
+    let rs = follow(&s);
+    let last = rs.last().unwrap();
+    assert_eq!(GoalEvent::try_from(last.event), Ok(GoalEvent::Aborted));
+    assert_eq!(AbortReason::try_from(last.reason), Ok(AbortReason::Halted));
+    // HALT decelerates the arm; it must come to rest and stay there.
+    let deadline = Instant::now() + Duration::from_secs(3);
+    let mut a = sim.joints_deg();
+    loop {
+        std::thread::sleep(Duration::from_millis(200));
+        let b = sim.joints_deg();
+        if a == b {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the arm still moves 3 s after the halt"
+        );
+        a = b;
+    }
+    std::thread::sleep(Duration::from_millis(400));
+    assert_eq!(
+        a,
+        sim.joints_deg(),
+        "the arm moved again after coming to rest"
+    );
+    let off: f64 = learned(&cfg, &a)
+        .iter()
+        .zip(&goal)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(off > 1.0, "the arm was stopped before its goal");
+}
+
+#[test]
+fn a_client_killed_mid_request_does_not_stall_the_daemon() {
+    let _one = serial();
+    let (cfg, text) = config("kill");
+    let (_tmp, cfg_path) = config_file(&text);
+    let daemon = start(&cfg);
+    let sim = daemon.sim().unwrap().clone();
+    let goal = far_goal(&cfg, &daemon);
+    let joints = goal
+        .iter()
+        .map(|a| format!("{a:.3}"))
+        .collect::<Vec<_>>()
+        .join(",");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args([
+            "-q",
+            "--config",
+            cfg_path.to_str().unwrap(),
+            "goal",
+            "--wait",
+            "--joints",
+            &joints,
+        ])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_until_moving(&sim);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // The daemon takes the next goal at once (preempting the orphaned one).
+    let back = unseen_configuration(&cfg, 23);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let sent = Instant::now();
+    let s = client
+        .send_goal(joint_goal(5, &back), &[])
+        .unwrap()
+        .unwrap();
+    let first = s.next(Duration::from_secs(10)).unwrap().expect("an answer");
+    assert_eq!(GoalEvent::try_from(first.event), Ok(GoalEvent::Accepted));
+    assert!(
+        sent.elapsed() < Duration::from_secs(8),
+        "{:?}",
+        sent.elapsed()
+    );
+    let rs = follow(&s);
+    assert_eq!(events(&rs).last(), Some(&GoalEvent::Done));
+}
+
+#[test]
+fn a_dry_run_gives_a_byte_identical_log() {
+    let _one = serial();
+    let tmp = tempfile::tempdir().unwrap();
+    let p = |name: &str| tmp.path().join(name).to_str().unwrap().to_string();
+    ok(&visroad(&[
+        "-q",
+        "record",
+        "--sim",
+        "--duration",
+        "2",
+        "--out",
+        &p("rec.mcap"),
+    ]));
+    let (cfg, _) = config("dry");
+    let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+    let q = |k: usize| {
+        ds.angles(k)
+            .iter()
+            .map(|a| format!("{a:.3}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let pair = Renderer::new(&cfg).render(&cfg.arm.full_joints(ds.angles(300)), 3);
+    visroad::imageio::write_gray(&tmp.path().join("g0.png"), &pair.frames[0]).unwrap();
+    visroad::imageio::write_gray(&tmp.path().join("g1.png"), &pair.frames[1]).unwrap();
+    std::fs::write(
+        tmp.path().join("goals.csv"),
+        format!(
+            "t_s,goal\n0.2,{}\n0.6,{}\n1.0,g0.png,g1.png\n1.2,0,0,900\n",
+            q(100),
+            q(400)
+        ),
+    )
+    .unwrap();
+    let m = model().1.to_str().unwrap().to_string();
+    let run = |log: &str| {
+        ok(&visroad(&[
+            "-q",
+            "daemon",
+            "--model",
+            &m,
+            "--dry-run",
+            "--recording",
+            &p("rec.mcap"),
+            "--goals",
+            &p("goals.csv"),
+            "--out",
+            &p(log),
+        ]))
+    };
+    let summary = run("a.jsonl");
+    assert!(summary.contains("4 goals"), "{summary}");
+    run("b.jsonl");
+    let a = std::fs::read(p("a.jsonl")).unwrap();
+    assert_eq!(
+        a,
+        std::fs::read(p("b.jsonl")).unwrap(),
+        "the two logs differ"
+    );
+    let text = String::from_utf8(a).unwrap();
+    let count = |needle: &str| text.lines().filter(|l| l.contains(needle)).count();
+    assert!(count("\"angles_deg\"") >= 40, "estimates logged");
+    assert_eq!(
+        count("\"plan\""),
+        2 + usize::from(text.contains("\"goal\":2,\"goal_deg\""))
+    );
+    assert!(count("\"serial\":\"POINT") >= 2, "motion commands logged");
+    assert!(count("\"reached\"") >= 2, "waypoints reached logged");
+    assert!(
+        text.contains("OutOfLimits"),
+        "the goal beyond the limits is rejected"
+    );
+    assert!(
+        count("\"divergence_deg\"") > 0,
+        "divergence from the commanded arm logged"
+    );
+}
+
+#[test]
+fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
+    let _one = serial();
+    let (cfg, text) = config("record");
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("session.mcap");
+    let recording = Recording::create(&path, &cfg, &text, "sim", cfg.sim.fps, false).unwrap();
+    let rig = Rig::sim(&cfg, Some(Box::new(recording.recorder()))).unwrap();
+    let planning = load_model(&model().1).unwrap();
+    let daemon = Daemon::start(
+        &cfg,
+        planning,
+        rig,
+        Notifier::from_env(),
+        Signals::Ignore,
+        Some(recording),
+    )
+    .unwrap();
+    wait_streaming(&cfg);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let goal = unseen_configuration(&cfg, 5);
+    let s = client
+        .send_goal(joint_goal(6, &goal), &[])
+        .unwrap()
+        .unwrap();
+    assert_eq!(events(&follow(&s)).last(), Some(&GoalEvent::Done));
+    daemon.shutdown();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut topics = std::collections::BTreeMap::<String, usize>::new();
+    let mut serial = String::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        *topics.entry(m.channel.topic.clone()).or_default() += 1;
+        if m.channel.topic == "/serial" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            serial.push_str(v["text"].as_str().unwrap());
+        }
+    }
+    let n = |t: &str| topics.get(t).copied().unwrap_or(0);
+    assert!(n("/cam0/image") > 10 && n("/cam1/image") > 10, "{topics:?}");
+    assert!(n("/estimate") > 10, "{topics:?}");
+    assert!(
+        serial.contains("POINT") && serial.contains("W2"),
+        "{serial}"
+    );
+}
+
+#[test]
+fn sigterm_halts_answers_the_goal_flushes_the_recording_and_exits_0() {
+    let _one = serial();
+    let (cfg, text) = config("term");
+    let (tmp, cfg_path) = config_file(&text);
+    let rec = tmp.path().join("term.mcap");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args(["--config", cfg_path.to_str().unwrap(), "daemon", "--sim"])
+        .args(["--model", model().1.to_str().unwrap()])
+        .args(["--record", rec.to_str().unwrap()])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+    let far = ds.angles(ds.len() - 1).to_vec();
+    wait_streaming(&cfg);
+    let stream = client
+        .send_goal(joint_goal(7, &far), &[])
+        .unwrap()
+        .expect("a daemon");
+    let first = stream.next(Duration::from_secs(30)).unwrap().unwrap();
+    assert_eq!(GoalEvent::try_from(first.event), Ok(GoalEvent::Accepted));
+    std::thread::sleep(Duration::from_millis(300));
+    // SAFETY: signalling our own child by its pid.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    let status = child.wait().unwrap();
+    assert!(status.success(), "exit status {status:?}");
+    let rs = follow(&stream);
+    let last = rs.last().unwrap();
+    assert_eq!(GoalEvent::try_from(last.event), Ok(GoalEvent::Aborted));
+    assert_eq!(AbortReason::try_from(last.reason), Ok(AbortReason::Halted));
+    let bytes = std::fs::read(&rec).unwrap();
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a finished recording");
+    assert!(summary.stats.unwrap().message_count > 10);
+}

@@ -1,0 +1,15 @@
+//! The integration tests, one binary so that `make test` links once: the
+//! `visroad` binary on the simulator (datasets, learning, planning,
+//! recordings, the daemon over IPC, the arm on a pseudo-terminal) and the
+//! installed systemd units. Shared set-up is in [`common`].
+
+mod arm_cli;
+mod cli_dataset;
+mod cli_learn;
+mod cli_plan;
+mod cli_record;
+mod common;
+mod daemon_ipc;
+mod daemon_sim;
+mod sim_coverage;
+mod systemd_units;
