@@ -12,6 +12,7 @@ mod devices;
 mod estimate;
 mod eval;
 pub mod exit;
+mod generate;
 mod goal;
 mod halt;
 mod learn_data;
@@ -90,6 +91,9 @@ enum Command {
     Watch(watch::WatchArgs),
     /// Stop the arm now and abort the daemon's current goal.
     Halt(halt::HaltArgs),
+    /// Man pages and shell completions (for packaging; `make` runs it).
+    #[command(subcommand, hide = true)]
+    Generate(generate::GenerateCommand),
 }
 
 /// What every subcommand gets: the loaded configuration and output settings.
@@ -143,6 +147,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Goal(args) => goal::run(&ctx, args),
         Command::Watch(args) => watch::run(&ctx, args),
         Command::Halt(args) => halt::run(&ctx, args),
+        Command::Generate(cmd) => generate::run(cmd),
     }
 }
 

@@ -5,11 +5,14 @@
 
 mod arm_cli;
 mod cli_dataset;
+mod cli_docs;
 mod cli_learn;
 mod cli_plan;
 mod cli_record;
 mod common;
+mod crs_conformance;
 mod daemon_ipc;
 mod daemon_sim;
+mod frame_sources;
 mod sim_coverage;
 mod systemd_units;

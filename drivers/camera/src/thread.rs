@@ -207,6 +207,26 @@ mod tests {
     }
 
     #[test]
+    fn a_finite_source_on_its_thread_keeps_the_contract() {
+        let mut t = CaptureThread::spawn("cam-test", 4, || {
+            Ok(Counter {
+                n: 0,
+                limit: 20,
+                fail_at: None,
+            })
+        })
+        .unwrap();
+        let promise = crate::contract::Promise {
+            width: 1,
+            height: 1,
+            format: PixelFormat::Gray8,
+            frames: 100,
+        };
+        let seen = crate::contract::check(&mut t, &promise).unwrap();
+        assert_eq!((seen.frames, seen.ended), (20, true));
+    }
+
+    #[test]
     fn open_and_read_errors_reach_the_consumer() {
         let e = CaptureThread::spawn::<Counter, _>("cam-test", 4, || {
             Err(FrameError::Source {

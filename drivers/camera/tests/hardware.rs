@@ -61,6 +61,21 @@ fn yuyv_frames_are_monotonic_and_sized() {
 }
 
 #[test]
+fn the_camera_keeps_the_frame_source_contract() {
+    use visroad_camera::contract::{Promise, check};
+    let path = device("VISROAD_TEST_CAMERA", Some("/dev/video0")).unwrap();
+    let mut cam = V4l2Camera::open(&path, &spec(PixelFormat::Yuyv)).unwrap();
+    let promise = Promise {
+        width: 640,
+        height: 480,
+        format: PixelFormat::Yuyv,
+        frames: 30,
+    };
+    let seen = check(&mut cam, &promise).unwrap();
+    assert_eq!((seen.frames, seen.ended), (30, false));
+}
+
+#[test]
 fn mjpeg_frames_are_jpegs() {
     let path = device("VISROAD_TEST_CAMERA", Some("/dev/video0")).unwrap();
     let Ok(mut cam) = V4l2Camera::open(&path, &spec(PixelFormat::Mjpeg)) else {
