@@ -14,7 +14,7 @@ SYSCONFDIR ?= /etc
 DESTDIR ?=
 BIN ?=
 
-.PHONY: all build demo test deps fmt clippy bench clean install
+.PHONY: all build demo test deps fmt clippy bench clean install docs
 
 all: build
 
@@ -51,6 +51,13 @@ install: $(if $(BIN),,build)
 	install -Dm0644 systemd/visroad.conf $(DESTDIR)$(PREFIX)/lib/tmpfiles.d/visroad.conf
 	install -Dm0644 systemd/visroad.sysusers $(DESTDIR)$(PREFIX)/lib/sysusers.d/visroad.conf
 	install -Dm0644 README.md $(DESTDIR)$(PREFIX)/share/doc/visroad/README.md
+	cp -r docs $(DESTDIR)$(PREFIX)/share/doc/visroad/
+	$(or $(BIN),target/release/visroad) generate man --out $(DESTDIR)$(PREFIX)/share/man/man1
+	@tmp=$$(mktemp -d) && $(or $(BIN),target/release/visroad) generate completions --out $$tmp && \
+	  install -Dm0644 $$tmp/visroad.bash $(DESTDIR)$(PREFIX)/share/bash-completion/completions/visroad && \
+	  install -Dm0644 $$tmp/_visroad $(DESTDIR)$(PREFIX)/share/zsh/vendor-completions/_visroad && \
+	  install -Dm0644 $$tmp/visroad.fish $(DESTDIR)$(PREFIX)/share/fish/vendor_completions.d/visroad.fish && \
+	  rm -r $$tmp
 	@conf=$(DESTDIR)$(SYSCONFDIR)/visroad/visroad.toml; \
 	if [ -e $$conf ]; then \
 	  install -Dm0644 calibration/sim-a465.toml $$conf.new; \
@@ -62,6 +69,10 @@ install: $(if $(BIN),,build)
 
 fmt:
 	$(CARGO) fmt --all --check
+
+# docs/cli.md from the binary's --help (a test fails when they disagree).
+docs: build
+	./scripts/cli-docs.sh ./target/release/visroad
 
 clippy: deps
 	$(CARGO) clippy --workspace --all-targets -- -D warnings

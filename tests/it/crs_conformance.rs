@@ -8,8 +8,8 @@
 //!   cargo test --test it crs_conformance -- --test-threads=1
 //! ```
 //!
-//! The real arm must be homed and powered, with room for a 10° waist move
-//! either side of where it stands: the suite moves it (slowly, at the
+//! The real arm must be homed and powered, with room for a 40° waist move
+//! to one side of where it stands: the suite moves it (slowly, at the
 //! configured SPEED) and halts it once mid-move.
 
 use std::sync::{Arc, Mutex};
@@ -166,7 +166,8 @@ fn a_stream_reaches_every_waypoint() {
 #[test]
 fn a_halt_mid_move_is_sent_and_the_link_recovers() {
     let mut s = subject();
-    let far = waist_move(&mut s, 10.0);
+    let from = s.arm.position().unwrap().joints_deg[0];
+    let far = waist_move(&mut s, 40.0);
     let signal = s.arm.halt_signal();
     let raiser = std::thread::spawn(move || {
         std::thread::sleep(Duration::from_millis(300));
@@ -178,8 +179,9 @@ fn a_halt_mid_move_is_sent_and_the_link_recovers() {
     assert_eq!(s.sent.lines().last().map(String::as_str), Some("HALT"));
     let p = s.arm.position().unwrap();
     assert_eq!(s.arm.state(), State::Idle);
+    let (at, to) = (p.joints_deg[0], far.joints_deg[0]);
     assert!(
-        (p.joints_deg[0] - far.joints_deg[0]).abs() > 0.5,
-        "the halt did not stop the move short of its target"
+        (at - to).abs() > 1.0 && (at - from).abs() < (to - from).abs(),
+        "halted at {at}, moving from {from} to {to}: not stopped short of the target"
     );
 }

@@ -1,11 +1,11 @@
 //! Every injected fault ends in a clear error and a `HALT` (or a closed
 //! port), never a retried move, never a point outside the limits.
 
-mod common;
+
 
 use std::time::Duration;
 
-use common::*;
+use crate::common::*;
 use visroad_crs::sim::{EstopOutput, Fault, PromptMode, SimSettings, Trigger};
 use visroad_crs::{Arm, ArmError, DriverSettings, JointSpec, Progress, State, Waypoint};
 

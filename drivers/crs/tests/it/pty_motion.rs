@@ -3,11 +3,11 @@
 //! the host-side refusals, pacing at the baud rate, both completion rules,
 //! both prompt behaviours and a requested halt.
 
-mod common;
+
 
 use std::time::{Duration, Instant};
 
-use common::*;
+use crate::common::*;
 use visroad_crs::aci::Variant;
 use visroad_crs::sim::PromptMode;
 use visroad_crs::{

@@ -2,7 +2,6 @@
 //! simulated controller on a pty pair, a driver whose sent bytes are
 //! tapped, and the checks every fault test makes.
 
-#![allow(dead_code)] // each test binary uses its own part of this module
 
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
