@@ -1,5 +1,5 @@
 //! The serial line to the CRS controller. Profile N uses 8 data bits; the
-//! rest is configurable (crs-protocol.md §2 lists what real setups used).
+//! rest is configurable (docs/crs-protocol.md §2 lists what real setups used).
 
 use serde::Deserialize;
 

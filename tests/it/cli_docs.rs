@@ -1,6 +1,7 @@
 //! `docs/cli.md` against the binary: every command's `--help` is there as
 //! the binary prints it, and every command the binary has is there.
-//! `scripts/cli-docs.sh` regenerates the file after a change to the CLI.
+//! `make docs` (scripts/cli-docs.sh) regenerates the file after a change to
+//! the CLI; both take the help at 100 columns.
 
 use std::collections::BTreeSet;
 use std::process::Command;
@@ -33,7 +34,7 @@ fn help(path: &str) -> String {
     let o = Command::new(env!("CARGO_BIN_EXE_visroad"))
         .args(path.split_whitespace())
         .arg("--help")
-        .env_remove("COLUMNS")
+        .env("COLUMNS", "100")
         .output()
         .unwrap();
     assert!(o.status.success(), "visroad {path} --help failed");

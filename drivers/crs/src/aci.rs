@@ -1,4 +1,4 @@
-//! The fixed ACI → terminal handshake of a RAPL-II C500 (crs-protocol.md
+//! The fixed ACI → terminal handshake of a RAPL-II C500 (docs/crs-protocol.md
 //! §3.1), in the two captured variants. Built here from its fields; the
 //! golden tests check the bytes against the captures.
 

@@ -1,5 +1,5 @@
 //! The controller's replies as captured in the protocol note
-//! (`crs-protocol.md` §3.1, §5.2, §5.3), shared by the golden tests, the
+//! (`docs/crs-protocol.md` §3.1, §5.2, §5.3), shared by the golden tests, the
 //! simulated controller and the fuzz seeds, so that the driver and the
 //! simulator cannot drift into a private dialect.
 //!

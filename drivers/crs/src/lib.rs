@@ -1,6 +1,6 @@
 //! Everything that speaks to the CRS arm controller over RS-232.
 //!
-//! Profile N of `crs-protocol.md`: RAPL-II terminal mode on a C500 (echo,
+//! Profile N of `docs/crs-protocol.md`: RAPL-II terminal mode on a C500 (echo,
 //! CR-terminated upper-case lines, the `\r\n>>` prompt, `W2`/`STATUS`
 //! replies, absolute moves through `POINT`/`MOVE` in encoder pulses).
 //!

@@ -88,7 +88,7 @@ impl PulseTable {
         })
     }
 
-    /// The A255 table derived in crs-protocol.md §8 (S2's conversion:
+    /// The A255 table derived in docs/crs-protocol.md §8 (S2's conversion:
     /// θ2 and θ4 negated, J5 coupled to motor 4).
     pub fn a255() -> Self {
         Self::new(

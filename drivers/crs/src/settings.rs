@@ -1,6 +1,6 @@
 //! How the driver behaves on the line: speeds, tolerances, completion rule,
 //! timeouts and deadlines. The defaults are the protocol note's Profile N
-//! proposal (crs-protocol.md §10, §11); every one is configurable.
+//! proposal (docs/crs-protocol.md §10, §11); every one is configurable.
 
 use std::time::Duration;
 

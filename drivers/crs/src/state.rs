@@ -1,4 +1,4 @@
-//! The driver's connection state (crs-protocol.md §11). One command is in
+//! The driver's connection state (docs/crs-protocol.md §11). One command is in
 //! flight at a time, so the state is a plain value the driver sets as it
 //! goes: `Closed → Probing → AciHandshake → Syncing → Configuring → Idle ⇄
 //! Busy → Moving → Idle`, with the side states an error or the controller

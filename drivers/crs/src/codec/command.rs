@@ -10,7 +10,7 @@ use std::fmt;
 
 use crate::units::{Degrees, Percent, Pulses};
 
-/// Longest command line, without its CR (crs-protocol.md §10 assumption).
+/// Longest command line, without its CR (docs/crs-protocol.md §10 assumption).
 pub const MAX_LINE: usize = 80;
 
 /// A precision-point name: `#` and 1 to 7 letters or digits, starting with
@@ -35,7 +35,7 @@ impl fmt::Display for PointName {
     }
 }
 
-/// The commands this crate speaks (crs-protocol.md §4.1, §10).
+/// The commands this crate speaks (docs/crs-protocol.md §4.1, §10).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
     /// A bare CR: asks for a fresh prompt.

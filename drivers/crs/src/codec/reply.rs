@@ -12,7 +12,7 @@
 pub enum Prompt {
     /// `>>`, the interpreter's prompt.
     Ready,
-    /// `O>`, meaning unknown (crs-protocol.md §5.1).
+    /// `O>`, meaning unknown (docs/crs-protocol.md §5.1).
     Other,
 }
 

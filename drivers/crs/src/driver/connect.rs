@@ -1,4 +1,4 @@
-//! The connect sequence (crs-protocol.md §10): probe with a CR; if no
+//! The connect sequence (docs/crs-protocol.md §10): probe with a CR; if no
 //! prompt, the ACI → terminal handshake (either captured variant, never
 //! fatal); sync on a prompt; `NOHELP`; `STATUS`; `SPEED`; a first `W2`
 //! that checks the pulse table.

@@ -98,7 +98,7 @@ impl<T: Transport> CrsArm<T> {
                 .motion_deadline(&self.model.joints, &from, &wp.joints_deg, self.speed);
         let deadline = Instant::now() + budget;
         // The prompt may return at once or only when the move ends (unknown,
-        // crs-protocol.md §6), so it gets the whole motion budget.
+        // docs/crs-protocol.md §6), so it gets the whole motion budget.
         self.link
             .exchange(&Command::Move(name), budget + self.settings.query_timeout)?;
         self.state = State::Moving;
