@@ -98,7 +98,7 @@ fn vibe_silhouettes_match_the_ground_truth() {
     eprintln!("ViBe IoU after {WARMUP} warm-up frames: {got:?}; camouflage bound: {bound:?}");
     for c in 0..2 {
         // Measured: 0.99993 / 0.99989 (cam0 / cam1) on these 200 frames,
-        // 0.9999 / 0.9999 over 1000 (README); the issue asks for 0.95.
+        // 0.9999 / 0.9999 over 1000 (docs/results/front-end-studio.md); the issue asks for 0.95.
         assert!(got[c] >= 0.995, "camera {c}: IoU {:.4}", got[c]);
         assert!(
             got[c] <= bound[c] + 0.02,

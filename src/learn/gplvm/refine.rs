@@ -21,7 +21,7 @@
 //!
 //! On this project's data it does not help: steps of ≈ 0.7 in the 30-d
 //! latent space that barely change the input likelihood move the angle GP's
-//! prediction by degrees, even for inputs next to a training input (README,
+//! prediction by degrees, even for inputs next to a training input (docs/results/learning.md,
 //! Learning II).
 
 use faer::Mat;
