@@ -32,7 +32,8 @@ pub enum State {
     Fault(Option<u16>),
     /// The controller is not homed: only `HOME` moves it.
     NotHomed,
-    /// The port is gone or the controller fell silent; the port is closed.
+    /// The port is gone or the controller fell silent (or left a `HALT`
+    /// unconfirmed): `connect` again, on the same port while it is open.
     Disconnected,
 }
 

@@ -160,7 +160,7 @@ fn garbled_input_is_caught_by_the_echo_before_moving() {
 }
 
 #[test]
-fn silence_closes_the_port() {
+fn silence_leaves_the_link_disconnected_after_halt_retries() {
     let mut rig = connected(sim_settings(), slow());
     rig.handle().schedule(
         Trigger::after("MOVE", 2, Duration::from_millis(10)),
@@ -266,4 +266,67 @@ fn a_controller_limit_error_halts() {
     };
     assert_eq!(error.code, 61);
     assert_halted(&rig);
+}
+
+#[test]
+fn a_reply_late_past_its_timeout_is_recognised_and_the_link_recovers_by_itself() {
+    let mut rig = connected(sim_settings(), driver_settings());
+    // The W2 reply comes 0.5 s after its 0.3 s timeout, after the HALT was sent.
+    rig.handle()
+        .inject(Fault::LatePromptOnce(Duration::from_millis(800)));
+    let err = rig.arm.position().unwrap_err();
+    assert!(
+        matches!(err, ArmError::Timeout { ref command, .. } if command == "W2"),
+        "{err}"
+    );
+    assert_eq!(
+        rig.arm.state(),
+        State::Halted,
+        "the late W2 echo is not taken for a garbled HALT echo; sent {:?}, received {:?}",
+        rig.sent_lines(),
+        {
+            let log = rig.handle().received();
+            let t0 = log[5].at;
+            log.iter()
+                .skip(5)
+                .map(|r| (r.line.clone(), r.at.duration_since(t0)))
+                .collect::<Vec<_>>()
+        }
+    );
+    assert_halted(&rig);
+    rig.arm.position().unwrap();
+    rig.arm.stream(&wps(2), &mut |_: Progress| {}).unwrap();
+    assert_eq!(rig.arm.state(), State::Idle);
+}
+
+#[test]
+fn a_halt_cuts_a_query_short_and_is_on_the_line_at_once() {
+    let mut d = driver_settings();
+    // Room for the HALT's own slow prompt.
+    d.query_timeout = Duration::from_secs(1);
+    let mut rig = connected(sim_settings(), d);
+    rig.handle()
+        .inject(Fault::SlowPrompt(Duration::from_millis(250)));
+    let halt = rig.arm.halt_signal();
+    let raiser = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(60));
+        halt.raise();
+        std::time::Instant::now()
+    });
+    let err = rig.arm.position().unwrap_err();
+    let raised = raiser.join().unwrap();
+    assert_eq!(err, ArmError::HaltRequested);
+    let log = rig.handle().received();
+    let sent = log
+        .iter()
+        .find(|r| r.line == "HALT")
+        .expect("HALT reached the controller");
+    let after = sent.arrived.saturating_duration_since(raised);
+    assert!(
+        after < Duration::from_millis(50),
+        "HALT {after:?} after the request"
+    );
+    rig.handle().inject(Fault::Clear);
+    rig.arm.position().unwrap();
+    assert_eq!(rig.arm.state(), State::Idle);
 }

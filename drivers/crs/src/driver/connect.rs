@@ -24,6 +24,7 @@ impl<T: Transport> CrsArm<T> {
         let via_aci = match self.probe() {
             Ok(true) => false,
             Ok(false) if self.settings.aci != AciMode::Off => {
+                self.link.forget_owed();
                 self.state = State::AciHandshake;
                 self.aci_handshake().map_err(|e| self.gone(e))?;
                 true

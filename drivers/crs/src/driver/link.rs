@@ -1,6 +1,14 @@
 //! One command in flight: drain what the controller printed unasked, send
 //! the line, read until its prompt or the deadline, strip and check the
 //! echo, surface error lines. Raw byte I/O for the ACI handshake.
+//!
+//! A command whose reply was not read (a timeout, a halt cutting the wait
+//! short) leaves the line out of step: its reply may still come. The next
+//! command then resynchronises first (a bare CR, answered by its prompt
+//! once every earlier reply is out, since the controller answers in
+//! order), and late echoes are recognised as such ([`Stale`]) instead of
+//! being taken for a garbled echo. `HALT` alone skips the resync: it goes
+//! on the line at once, and late echoes ahead of its own are dropped.
 
 use std::time::{Duration, Instant};
 
@@ -9,10 +17,13 @@ use crate::codec::{Command, ErrorLine, RawReply, ReplyParser};
 use crate::error::ArmError;
 use crate::transport::{Transport, TransportError};
 
+use super::stale::Stale;
+
 /// Ctrl-Z: sends a C500 back to ACI and halts a C500C. Never written.
 const CTRL_Z: u8 = 0x1A;
-/// Longest single read wait, so deadlines are met closely.
-const READ_SLICE: Duration = Duration::from_millis(20);
+/// Longest single read wait, so deadlines are met closely and a halt is
+/// noticed within it.
+const READ_SLICE: Duration = Duration::from_millis(10);
 /// Most bytes one drain reads, in case the controller floods (`W1`).
 const DRAIN_LIMIT: usize = 64 * 1024;
 
@@ -28,6 +39,8 @@ pub struct Link<T> {
     /// Whether the controller echoes commands, once seen.
     pub echo: Option<bool>,
     unsolicited: Vec<String>,
+    /// Commands sent whose replies were not read.
+    stale: Stale,
     /// Interrupts the wait for a motion command's prompt, which may only
     /// come when the motion ends.
     halt: HaltSignal,
@@ -40,6 +53,7 @@ impl<T: Transport> Link<T> {
             parser: ReplyParser::new(),
             echo: None,
             unsolicited: Vec::new(),
+            stale: Stale::default(),
             halt,
         }
     }
@@ -120,7 +134,7 @@ impl<T: Transport> Link<T> {
         let deadline = Instant::now() + timeout;
         loop {
             if let Some(r) = self.parser.next_reply() {
-                self.keep_unsolicited(r.head.trim(), r.lines);
+                self.keep_unless_stale(r);
                 return Ok(true);
             }
             if Instant::now() >= deadline {
@@ -161,11 +175,41 @@ impl<T: Transport> Link<T> {
             }
         }
         while let Some(r) = self.parser.next_reply() {
-            self.keep_unsolicited(r.head.trim(), r.lines);
+            self.keep_unless_stale(r);
         }
-        let pending = self.parser.take_pending();
-        self.unsolicited.extend(pending);
+        // A late reply may be half in: leave it to be framed whole.
+        if self.stale.is_empty() {
+            let pending = self.parser.take_pending();
+            self.unsolicited.extend(pending);
+        }
         Ok(())
+    }
+
+    /// A framed reply nobody waits for: dropped when it answers an
+    /// unanswered command, else kept as unsolicited.
+    fn keep_unless_stale(&mut self, r: RawReply) {
+        let head = r.head.trim();
+        if self.stale.answers(head) {
+            tracing::debug!(echo = head, "late reply to an earlier command dropped");
+        } else {
+            self.keep_unsolicited(head, r.lines);
+        }
+    }
+
+    /// Forgets the replies owed: a controller found in ACI mode never
+    /// answered the probe, and never will.
+    pub fn forget_owed(&mut self) {
+        self.stale.clear();
+    }
+
+    /// Whether a command's reply is still owed (the next command resyncs).
+    pub fn out_of_step(&self) -> bool {
+        !self.stale.is_empty()
+    }
+
+    /// A bare CR answered by its prompt: every earlier reply is then in.
+    pub fn resync(&mut self, timeout: Duration) -> Result<(), ArmError> {
+        self.exchange(&Command::Empty, timeout).map(|_| ())
     }
 
     fn keep_unsolicited(&mut self, head: &str, lines: Vec<String>) {
@@ -180,16 +224,26 @@ impl<T: Transport> Link<T> {
         std::mem::take(&mut self.unsolicited)
     }
 
-    /// Sends `cmd` and waits up to `timeout` for its reply.
+    /// Sends `cmd` and waits up to `timeout` for its reply (resyncing
+    /// first, within the same timeout, when the line is out of step).
+    /// A halt raised meanwhile ends the wait, except for `HALT` and the
+    /// bare CR, which are part of halting.
     pub fn exchange(&mut self, cmd: &Command, timeout: Duration) -> Result<Reply, ArmError> {
         let bytes = cmd.encode()?;
         let text = cmd.line()?;
+        let halting = matches!(cmd, Command::Halt | Command::Empty);
+        if !halting && self.out_of_step() {
+            self.resync(timeout)?;
+        }
         self.drain()?;
         self.write_raw(&bytes)?;
         let deadline = Instant::now() + timeout;
         loop {
             while let Some(raw) = self.parser.next_reply() {
                 if let Some(reply) = self.classify(raw, &text)? {
+                    if text.is_empty() {
+                        self.stale.clear();
+                    }
                     if let Some(error) = reply.lines.iter().find_map(|l| ErrorLine::parse(l)) {
                         return Err(ArmError::Controller {
                             command: text,
@@ -199,10 +253,13 @@ impl<T: Transport> Link<T> {
                     return Ok(reply);
                 }
             }
-            if cmd.moves() && self.halt.take() {
+            if !halting && self.halt.take() {
+                // The caller sends HALT at once; this reply is owed.
+                self.stale.record(&text);
                 return Err(ArmError::HaltRequested);
             }
             if Instant::now() >= deadline {
+                self.stale.record(&text);
                 return Err(ArmError::Timeout {
                     command: if text.is_empty() { "<CR>".into() } else { text },
                     after: timeout,
@@ -216,7 +273,15 @@ impl<T: Transport> Link<T> {
     /// output nobody asked for (kept as unsolicited).
     fn classify(&mut self, raw: RawReply, text: &str) -> Result<Option<Reply>, ArmError> {
         let head = raw.head.trim();
+        if !head.eq_ignore_ascii_case(text) && self.stale.answers(head) {
+            tracing::debug!(echo = head, waiting_for = text, "late reply dropped");
+            return Ok(None);
+        }
         if text.is_empty() {
+            if head.is_empty() && self.stale.takes_bare_prompt() {
+                tracing::debug!("late prompt of an earlier bare CR dropped");
+                return Ok(None);
+            }
             // A bare CR echoes nothing; any text before the prompt is stale.
             self.keep_unsolicited(head, Vec::new());
             return Ok(Some(Reply { lines: raw.lines }));

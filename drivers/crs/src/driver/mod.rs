@@ -5,6 +5,7 @@
 mod connect;
 mod link;
 mod motion;
+mod stale;
 
 use std::time::{Duration, Instant};
 
@@ -25,6 +26,8 @@ const STATUS_REPLY_BYTES: usize = 1024;
 /// Largest |printed − table| in a `W2` before the table is called wrong:
 /// the print's rounding (0.00005°) with room to spare.
 const TABLE_TOLERANCE_DEG: f64 = 0.002;
+/// Tries of `HALT`, each after a resync but the first.
+const HALT_TRIES: u32 = 3;
 
 /// A CRS controller on a RAPL-II terminal line.
 pub struct CrsArm<T> {
@@ -156,8 +159,9 @@ impl<T: Transport> CrsArm<T> {
     }
 
     /// After any failure once something was sent: `HALT`, forget the
-    /// position, and settle the state. A controller that does not answer
-    /// the `HALT` is treated as gone and its port closed.
+    /// position, and settle the state. A controller that does not confirm
+    /// the `HALT` leaves the link `Disconnected` (the port stays open, so
+    /// `connect` can take it up again; closing a port stops no motion).
     fn halt_after(&mut self, err: ArmError) -> ArmError {
         self.position = None;
         if !self.link.is_open() || matches!(err, ArmError::Disconnected(_)) {
@@ -175,25 +179,43 @@ impl<T: Transport> CrsArm<T> {
                 };
             }
             Err(halt_err) => {
-                tracing::error!(%halt_err, "HALT got no answer; closing the port");
-                self.link.close();
+                tracing::error!(%halt_err, "HALT not confirmed; the link needs a reconnect");
                 self.state = State::Disconnected;
             }
         }
         err
     }
 
+    /// `HALT` at once (no resync first: motion may be under way); when its
+    /// echo does not come back, resync and try again.
     fn send_halt(&mut self) -> Result<(), ArmError> {
-        let t = self.query_timeout(64);
-        match self.link.exchange(&Command::Halt, t) {
-            // A controller error to HALT itself (e.g. after an e-stop) still
-            // means it heard us.
-            Ok(_) | Err(ArmError::Controller { .. }) => {
-                tracing::info!("HALT sent");
-                Ok(())
+        let t = self.settings.query_timeout / 2 + self.settings.transfer_time(64);
+        let mut last = ArmError::NoPrompt;
+        for attempt in 0..HALT_TRIES {
+            // A failed resync does not stop the next try: HALT is worth sending anyway.
+            if attempt > 0
+                && let Err(e) = self.link.resync(t)
+            {
+                if matches!(e, ArmError::Disconnected(_)) {
+                    return Err(e);
+                }
+                tracing::warn!(attempt, error = %e, "no prompt to a resync before HALT");
             }
-            Err(e) => Err(e),
+            match self.link.exchange(&Command::Halt, t) {
+                // A controller error to HALT itself (e.g. after an e-stop) still
+                // means it heard us.
+                Ok(_) | Err(ArmError::Controller { .. }) => {
+                    tracing::info!(attempt, "HALT confirmed");
+                    return Ok(());
+                }
+                Err(e @ ArmError::Disconnected(_)) => return Err(e),
+                Err(e) => {
+                    tracing::warn!(attempt, error = %e, "HALT not confirmed; resyncing");
+                    last = e;
+                }
+            }
         }
+        Err(last)
     }
 
     fn require_queries(&self) -> Result<(), ArmError> {
@@ -272,15 +294,21 @@ impl<T: Transport> Arm for CrsArm<T> {
     }
 
     fn halt(&mut self) -> Result<(), ArmError> {
-        self.require_queries()?;
+        // Tried whatever the state, as long as there is a port to write to.
+        if !self.link.is_open() {
+            return Err(ArmError::NotReady(self.state));
+        }
         self.position = None;
+        // The request is served by this HALT.
+        let _ = self.halt.take();
         match self.send_halt() {
             Ok(()) => {
-                self.state = State::Halted;
+                if self.state.allows_queries() {
+                    self.state = State::Halted;
+                }
                 Ok(())
             }
             Err(e) => {
-                self.link.close();
                 self.state = State::Disconnected;
                 Err(e)
             }

@@ -13,6 +13,9 @@ use crate::settings::Completion;
 use crate::state::State;
 use crate::transport::Transport;
 
+/// How often a wait between polls looks for a halt request.
+const HALT_CHECK: Duration = Duration::from_millis(5);
+
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
@@ -21,6 +24,21 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 }
 
 impl<T: Transport> CrsArm<T> {
+    /// Waits until `until`; `true` (and the request taken) as soon as a
+    /// halt is asked for, so a poll period never delays a `HALT`.
+    fn nap(&self, until: Instant) -> bool {
+        loop {
+            if self.halt.take() {
+                return true;
+            }
+            let left = until.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return false;
+            }
+            std::thread::sleep(left.min(HALT_CHECK));
+        }
+    }
+
     /// The state a move may start from; `NotHomed` and `Limp` say why not.
     fn require_motion_state(&self) -> Result<(), ArmError> {
         match self.state {
@@ -133,11 +151,10 @@ impl<T: Transport> CrsArm<T> {
                     last: prev.unwrap_or_default(),
                 });
             }
-            std::thread::sleep(next_poll.min(deadline).saturating_duration_since(now));
-            next_poll = Instant::now() + period;
-            if self.halt.take() {
+            if self.nap(next_poll.min(deadline)) {
                 return Err(ArmError::HaltRequested);
             }
+            next_poll = Instant::now() + period;
             match self.settings.completion {
                 Completion::StableW2 => {
                     let pos = self.read_w2()?;
@@ -270,7 +287,9 @@ impl<T: Transport> CrsArm<T> {
                         after: budget,
                     });
                 }
-                std::thread::sleep(self.settings.poll_period());
+                if self.nap(Instant::now() + self.settings.poll_period()) {
+                    return Err(ArmError::HaltRequested);
+                }
             }
             let pos = self.read_w2()?;
             self.state = State::Idle;

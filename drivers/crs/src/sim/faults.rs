@@ -21,6 +21,8 @@ pub enum Fault {
     Unsolicited(String),
     /// From now on, hold every prompt back this long.
     SlowPrompt(Duration),
+    /// Hold the next prompt only back this long (a reply late once).
+    LatePromptOnce(Duration),
     /// Lose the calibration (as after a power cycle): `HOMED` N.
     NotHomed,
     /// End every byte fault, the silence and the slow prompt.
@@ -56,4 +58,13 @@ pub struct ByteFaults {
     pub garble_in: f64,
     pub silent: bool,
     pub prompt_delay: Duration,
+    /// Added to the next prompt only.
+    pub prompt_delay_once: Duration,
+}
+
+impl ByteFaults {
+    /// How long the next prompt is held back; takes the one-off delay.
+    pub fn take_prompt_delay(&mut self) -> Duration {
+        self.prompt_delay + std::mem::take(&mut self.prompt_delay_once)
+    }
 }

@@ -4,7 +4,7 @@
 //! `STATUS` layouts (through the same codec the driver reads them with).
 
 use std::collections::{HashMap, VecDeque};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use super::aci::AciSide;
 use super::faults::{ByteFaults, Fault, Trigger};
@@ -17,7 +17,11 @@ use crate::units::Percent;
 /// One line the controller received.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Received {
+    /// When the line was executed (later than its arrival while the
+    /// prompt was held back).
     pub at: Instant,
+    /// When its CR arrived.
+    pub arrived: Instant,
     pub line: String,
     /// The line as a command, when it is one.
     pub command: Option<Command>,
@@ -47,7 +51,8 @@ pub struct Machine {
     last_error: Option<ErrorLine>,
     line: Vec<u8>,
     blocked: Option<Block>,
-    held: VecDeque<u8>,
+    /// Bytes typed ahead while the prompt is held, with their arrival.
+    held: VecDeque<(u8, Instant)>,
     out: Vec<u8>,
     unsolicited: VecDeque<String>,
     timed: Vec<(Instant, Fault)>,
@@ -136,6 +141,7 @@ impl Machine {
             Fault::Silence => self.faults.silent = true,
             Fault::Unsolicited(text) => self.unsolicited.push_back(text),
             Fault::SlowPrompt(d) => self.faults.prompt_delay = d,
+            Fault::LatePromptOnce(d) => self.faults.prompt_delay_once = d,
             Fault::NotHomed => {
                 self.homed = false;
                 self.homing = false;
@@ -186,19 +192,19 @@ impl Machine {
             return;
         }
         if self.blocked.is_some() {
-            self.held.push_back(b);
+            self.held.push_back((b, at));
             if b == b'\r' {
                 self.halt_if_held_halt(at);
             }
             return;
         }
-        self.take_byte(b, at);
+        self.take_byte(b, at, at);
     }
 
     /// While the prompt is held for a move, a typed-ahead `HALT` still
     /// stops the arm (assumption: confirm on hardware).
     fn halt_if_held_halt(&mut self, at: Instant) {
-        let text: Vec<u8> = self.held.iter().copied().collect();
+        let text: Vec<u8> = self.held.iter().map(|&(b, _)| b).collect();
         let last = text[..text.len() - 1]
             .rsplit(|&c| c == b'\r')
             .next()
@@ -211,12 +217,12 @@ impl Machine {
         }
     }
 
-    fn take_byte(&mut self, b: u8, at: Instant) {
+    fn take_byte(&mut self, b: u8, at: Instant, arrived: Instant) {
         match b {
             b'\r' => {
                 let text = String::from_utf8_lossy(&self.line).into_owned();
                 self.line.clear();
-                self.execute(&text, at);
+                self.execute(&text, at, arrived);
             }
             0x08 | 0x7f => self.backspace(),
             0x20..=0x7e if self.line.len() < 2 * MAX_LINE => {
@@ -236,11 +242,12 @@ impl Machine {
         }
     }
 
-    fn execute(&mut self, text: &str, at: Instant) {
+    fn execute(&mut self, text: &str, at: Instant, arrived: Instant) {
         let command = Command::parse(text).ok();
         let executed = !self.faults.silent;
         self.log.push(Received {
             at,
+            arrived,
             line: text.to_string(),
             command: command.clone(),
             executed,
@@ -302,10 +309,11 @@ impl Machine {
     }
 
     fn finish_prompt(&mut self, at: Instant) {
-        if self.faults.prompt_delay.is_zero() {
+        let delay = self.faults.take_prompt_delay();
+        if delay.is_zero() {
             self.prompt();
         } else {
-            self.blocked = Some(Block::Until(at + self.faults.prompt_delay));
+            self.blocked = Some(Block::Until(at + delay));
         }
     }
 
@@ -465,17 +473,22 @@ impl Machine {
         };
         if release {
             let was = self.blocked.take();
-            if was == Some(Block::MotionDone) && !self.faults.prompt_delay.is_zero() {
-                self.blocked = Some(Block::Until(now + self.faults.prompt_delay));
+            let delay = if was == Some(Block::MotionDone) {
+                self.faults.take_prompt_delay()
             } else {
+                Duration::ZERO
+            };
+            if delay.is_zero() {
                 self.prompt();
+            } else {
+                self.blocked = Some(Block::Until(now + delay));
             }
         }
         while self.blocked.is_none() {
-            let Some(b) = self.held.pop_front() else {
+            let Some((b, arrived)) = self.held.pop_front() else {
                 break;
             };
-            self.take_byte(b, now);
+            self.take_byte(b, now, arrived);
         }
         if self.blocked.is_none() && self.line.is_empty() && !self.faults.silent {
             while let Some(text) = self.unsolicited.pop_front() {
@@ -488,8 +501,6 @@ impl Machine {
 
 #[cfg(test)]
 mod tests {
-    use std::time::Duration;
-
     use super::*;
     use crate::codec::{ReplyParser, W2};
     use crate::model::{JointSpec, PulseTable};
