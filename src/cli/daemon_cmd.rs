@@ -101,7 +101,8 @@ pub fn run(ctx: &Context, args: DaemonArgs) -> anyhow::Result<()> {
         model_path.display(),
         cfg.daemon.ipc_prefix
     );
-    daemon.wait();
+    // Giving up on a fault that did not clear exits non-zero: systemd restarts us.
+    daemon.wait().context("the daemon gave up")?;
     eprintln!("visroad daemon stopped");
     Ok(())
 }

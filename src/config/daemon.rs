@@ -26,4 +26,11 @@ pub struct DaemonConfig {
     pub heartbeat_max_age_s: f64,
     /// The idle arm's position is read this often (supervision, fresh readings).
     pub position_poll_s: f64,
+    /// After a driver fault, the first wait before reconnecting; doubled
+    /// on each failed attempt up to `reconnect_backoff_max_s`.
+    pub reconnect_backoff_s: f64,
+    pub reconnect_backoff_max_s: f64,
+    /// A lost link (or lost cameras) for this long ends the process with a
+    /// non-zero exit, so that systemd restarts it.
+    pub fault_exit_s: f64,
 }

@@ -89,6 +89,9 @@ impl Config {
             ("daemon.position_fresh_s", d.position_fresh_s),
             ("daemon.heartbeat_max_age_s", d.heartbeat_max_age_s),
             ("daemon.position_poll_s", d.position_poll_s),
+            ("daemon.reconnect_backoff_s", d.reconnect_backoff_s),
+            ("daemon.reconnect_backoff_max_s", d.reconnect_backoff_max_s),
+            ("daemon.fault_exit_s", d.fault_exit_s),
         ] {
             positive(key, v)?;
         }

@@ -1,38 +1,39 @@
-//! `visroad daemon --dry-run`: the whole pipeline on a recording. Frame
-//! pairs are estimated as fast as they can be read, in recorded order;
-//! goals from a CSV fire when recorded time passes their `t_s`; each is
-//! planned from the simulated controller's position (on a pty, paced at the
-//! baud rate) and streamed to it. The recorded arm does not follow the
-//! commands, so divergence is logged, never acted on: each estimate while a
-//! plan is under way is compared with where the plan's timing puts the
-//! commanded arm at that recorded instant.
+//! `visroad daemon --dry-run`: the whole pipeline on a recording, through
+//! the daemon's own control plane ([`ControlCore`]). Frame pairs are
+//! estimated as fast as they can be read, in recorded order, and each
+//! pair's capture time is the control plane's `now`; goals (and halts)
+//! from a CSV fire when recorded time passes their `t_s`; the serial
+//! thread's part is played by a [`DryArm`] that follows each plan on its
+//! own timing in recorded time. So preemption, halts, position freshness
+//! and every refusal are decided exactly as online. The recorded arm does
+//! not follow the commands, so supervision is off: divergence is logged,
+//! never acted on (each estimate while a plan is under way is compared
+//! with where the commanded arm is at that recorded instant).
 //!
-//! The log is JSON lines of estimates, goals, plans, waypoints reached and
-//! the command lines the controller received. It holds nothing taken from
-//! the wall clock, and the position polls are left out (how many a move
-//! takes depends on the machine's timing), so the same recording, model
-//! and goals give a byte-identical log.
+//! The log is JSON lines of estimates, goals, plans, waypoints reached,
+//! halts and how each goal ended. Nothing in it comes from the wall clock,
+//! so the same recording, model and goals give a byte-identical log.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use serde_json::json;
 use visroad_camera::pairing::PairedSources;
 use visroad_camera::{FrameSource, GrayImage};
-use visroad_crs::{Arm, Progress, Waypoint};
-use visroad_ipc::{PixelCode, ValidGoal};
+use visroad_ipc::{Mode, PixelCode, ValidGoal};
 
+use super::control_core::{ControlCore, ControlSettings, Goal, Input};
+use super::dry_arm::DryArm;
+use super::dry_log::{Log, Planned};
 use super::estimator::Estimator;
-use super::goal_input::{GoalAngles, goal_angles, plan_goal};
-use super::rig::sim_arm;
+use super::goal_input::goal_angles;
 use crate::cli::exit::BadInput;
 use crate::cli::plan_setup::{Planning, execution_model};
 use crate::config::Config;
 use crate::imageio;
 use crate::learn::Method as _;
-use crate::plan::Plan;
 use crate::record::Playback;
 
 /// What a dry run reads and writes.
@@ -43,11 +44,13 @@ pub struct DryRunOptions {
     pub out: PathBuf,
 }
 
-/// A goal of the CSV.
+/// A line of the goals CSV.
 #[derive(Debug, Clone, PartialEq)]
 pub enum GoalSpec {
     Joints(Vec<f64>),
     Images([PathBuf; 2]),
+    /// `visroad halt` at that instant.
+    Halt,
 }
 
 /// A goal and when it fires (seconds from the recording's first pair).
@@ -57,9 +60,9 @@ pub struct TimedGoal {
     pub goal: GoalSpec,
 }
 
-/// Reads a goals CSV: `t_s,a,b,c` (learned joint angles, degrees) or
-/// `t_s,CAM0.png,CAM1.png` (paths relative to the CSV's folder), one goal
-/// per line, in time order; `#` comments, blank lines and a header line
+/// Reads a goals CSV: `t_s,a,b,c` (learned joint angles, degrees),
+/// `t_s,CAM0.png,CAM1.png` (paths relative to the CSV's folder) or
+/// `t_s,halt`, one a line, in time order; `#` comments, blank lines and a header line
 /// starting with `t_s` are skipped.
 pub fn read_goals(path: &Path, n_joints: usize) -> Result<Vec<TimedGoal>, BadInput> {
     let text = std::fs::read_to_string(path)
@@ -91,10 +94,11 @@ pub fn read_goals(path: &Path, n_joints: usize) -> Result<Vec<TimedGoal>, BadInp
                     q.len()
                 )));
             }
+            None if rest.len() == 1 && rest[0].eq_ignore_ascii_case("halt") => GoalSpec::Halt,
             None if rest.len() == 2 => GoalSpec::Images([dir.join(rest[0]), dir.join(rest[1])]),
             None => {
                 return Err(at(format!(
-                    "expected `t_s,{}` angles or `t_s,CAM0.png,CAM1.png`",
+                    "expected `t_s,{}` angles, `t_s,CAM0.png,CAM1.png` or `t_s,halt`",
                     n_joints
                 )));
             }
@@ -104,56 +108,10 @@ pub fn read_goals(path: &Path, n_joints: usize) -> Result<Vec<TimedGoal>, BadInp
     Ok(goals)
 }
 
-/// Lines the log writes, each a JSON object.
-struct Log {
-    out: BufWriter<File>,
-}
-
-impl Log {
-    fn line(&mut self, v: serde_json::Value) -> anyhow::Result<()> {
-        writeln!(self.out, "{v}")?;
-        Ok(())
-    }
-}
-
-/// Where the plan's timing puts the commanded arm `dt_s` after it started.
-fn commanded_at(start: &[f64], plan: &Plan, dt_s: f64) -> Vec<f64> {
-    let mut from = (0.0, start);
-    for w in &plan.waypoints {
-        if dt_s <= w.t_s {
-            let span = w.t_s - from.0;
-            let f = if span > 0.0 {
-                ((dt_s - from.0) / span).clamp(0.0, 1.0)
-            } else {
-                1.0
-            };
-            return from
-                .1
-                .iter()
-                .zip(&w.joints_deg)
-                .map(|(a, b)| a + f * (b - a))
-                .collect();
-        }
-        from = (w.t_s, &w.joints_deg);
-    }
-    from.1.to_vec()
-}
-
-/// A plan under way, for the divergence log.
-struct UnderWay {
-    start_t_ns: u64,
-    start: Vec<f64>,
-    plan: Plan,
-}
-
 /// Runs the dry run; returns a one-line summary.
 pub fn run(cfg: &Config, planning: &Planning, opts: &DryRunOptions) -> anyhow::Result<String> {
-    let n = cfg.n_learned();
-    let goals = read_goals(&opts.goals, n)?;
-    let exec = execution_model(cfg)?;
+    let goals = read_goals(&opts.goals, cfg.n_learned())?;
     let mut estimator = Estimator::new(planning.model.clone(), &planning.model_cfg, cfg)?;
-    let (controller, mut arm) = sim_arm(cfg)?;
-    let sim = controller.handle();
     let mut cams: [Box<dyn FrameSource>; 2] = [
         Box::new(Playback::open(&opts.recording, 0, None, false)?),
         Box::new(Playback::open(&opts.recording, 1, None, false)?),
@@ -167,9 +125,7 @@ pub fn run(cfg: &Config, planning: &Planning, opts: &DryRunOptions) -> anyhow::R
         PairedSources::new(c0.as_mut(), c1.as_mut(), cfg.capture.pair_tolerance_ns(fps));
     let file = File::create(&opts.out)
         .with_context(|| format!("creating the dry-run log {}", opts.out.display()))?;
-    let mut log = Log {
-        out: BufWriter::new(file),
-    };
+    let mut log = Log::new(BufWriter::new(file));
     log.line(json!({
         "dry_run": {
             "recording": opts.recording.display().to_string(),
@@ -177,33 +133,31 @@ pub fn run(cfg: &Config, planning: &Planning, opts: &DryRunOptions) -> anyhow::R
             "method": planning.model.pipeline.name(),
         }
     }))?;
+    let mut settings = ControlSettings::from_config(cfg, Mode::DryRun);
+    // The recorded arm does not follow the commands: nothing to supervise.
+    settings.supervise = false;
+    let planner = Planned::new(cfg, planning, execution_model(cfg)?);
+    let mut run = Run {
+        core: ControlCore::new(settings, cfg.arm.clone(), planner),
+        arm: DryArm::new(cfg.arm.clone(), cfg.crs.sim.start_deg.clone()),
+        log,
+    };
     let mut next_goal = 0;
-    let mut first_t = None;
-    let mut under_way: Option<UnderWay> = None;
-    let mut seen_lines = 0;
-    let (mut estimated, mut accepted, mut diverged) = (0u64, 0u64, 0u64);
+    let (mut first_t, mut last_t) = (None, 0);
+    let (mut estimated, mut diverged) = (0u64, 0u64);
     while let Some(pair) = pairs.next_pair()? {
         let t_ns = pair.t_ns();
+        last_t = t_ns;
         let t0 = *first_t.get_or_insert(t_ns);
         let t_s = (t_ns - t0) as f64 / 1e9;
+        let moved = run.arm.advance(t_ns);
+        run.arm_events(moved, t_ns)?;
+        let reading = run.arm.reading(t_ns);
+        run.feed(Input::Arm(super::serial::ArmEvent::Position(reading)), t_ns)?;
         while next_goal < goals.len() && goals[next_goal].t_s <= t_s {
-            let g = &goals[next_goal];
-            let plan = fire(cfg, planning, &exec, &mut arm, next_goal, g, &mut log)?;
-            for r in sim.received().iter().skip(seen_lines) {
-                let word = r.line.split_whitespace().next().unwrap_or("");
-                if !matches!(word.to_ascii_uppercase().as_str(), "W2" | "STATUS") {
-                    log.line(json!({ "serial": format!("{}\r", r.line) }))?;
-                }
-            }
-            seen_lines = sim.received().len();
-            if let Some((start, plan)) = plan {
-                accepted += 1;
-                under_way = Some(UnderWay {
-                    start_t_ns: t_ns,
-                    start,
-                    plan,
-                });
-            }
+            let input = goal_input(cfg, planning, next_goal, &goals[next_goal])?;
+            run.log.fired(next_goal, goals[next_goal].t_s);
+            run.feed(input, t_ns)?;
             next_goal += 1;
         }
         let e = estimator
@@ -215,31 +169,31 @@ pub fn run(cfg: &Config, planning: &Planning, opts: &DryRunOptions) -> anyhow::R
             "angles_deg": e.mean,
             "sigma_deg": e.sigma,
         });
-        if let Some(u) = &under_way {
-            let dt = (t_ns - u.start_t_ns) as f64 / 1e9;
-            if dt <= u.plan.duration_s {
-                let q = commanded_at(&u.start, &u.plan, dt);
-                let worst = q
-                    .iter()
-                    .zip(&e.mean)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
-                let over = worst > cfg.daemon.divergence_deg;
-                diverged += u64::from(over);
-                line["commanded_deg"] = json!(q);
-                line["divergence_deg"] = json!(worst);
-                line["diverged"] = json!(over);
-            } else {
-                under_way = None;
-            }
+        if let Some(q) = run.arm.commanded() {
+            let worst = q
+                .iter()
+                .zip(&e.mean)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let over = worst > cfg.daemon.divergence_deg;
+            diverged += u64::from(over);
+            line["commanded_deg"] = json!(q);
+            line["divergence_deg"] = json!(worst);
+            line["diverged"] = json!(over);
         }
-        log.line(line)?;
+        run.log.line(line)?;
+        run.feed(Input::Estimate(e), t_ns)?;
+        run.feed(Input::Tick, t_ns)?;
     }
     for (k, g) in goals.iter().enumerate().skip(next_goal) {
-        log.line(json!({ "goal": k, "t_s": g.t_s, "skipped": "after the recording's last pair" }))?;
+        run.log.line(
+            json!({ "goal": k, "t_s": g.t_s, "skipped": "after the recording's last pair" }),
+        )?;
     }
-    log.out.flush()?;
-    drop(controller);
+    // The end of the recording stops the daemon: the goal in flight is halted.
+    run.feed(Input::Shutdown, last_t)?;
+    let accepted = run.log.accepted();
+    run.log.finish()?;
     Ok(format!(
         "dry run: {estimated} pairs estimated, {} goals ({accepted} accepted), {diverged} estimates beyond daemon.divergence_deg of the commanded arm; log {}",
         goals.len(),
@@ -247,19 +201,82 @@ pub fn run(cfg: &Config, planning: &Planning, opts: &DryRunOptions) -> anyhow::R
     ))
 }
 
-/// Plans goal `k` from the controller's position and streams it; returns
-/// the start (learned joints) and the plan when it was accepted.
-fn fire(
-    cfg: &Config,
-    planning: &Planning,
-    exec: &crate::plan::ExecutionModel,
-    arm: &mut dyn Arm,
-    k: usize,
-    g: &TimedGoal,
-    log: &mut Log,
-) -> anyhow::Result<Option<(Vec<f64>, Plan)>> {
+/// The control plane, the dry arm and the log.
+struct Run<'a> {
+    core: ControlCore<Planned<'a>>,
+    arm: DryArm,
+    log: Log,
+}
+
+impl Run<'_> {
+    /// One input through the control plane, and every effect carried out
+    /// (the arm's answers fed back in, in order) at recorded time `t_ns`.
+    fn feed(&mut self, input: Input, t_ns: u64) -> anyhow::Result<()> {
+        let mut queue = std::collections::VecDeque::from([input]);
+        while let Some(i) = queue.pop_front() {
+            for effect in self.core.on(i, t_ns) {
+                let planned = self.core.planner().last();
+                self.log.effect(&effect, planned.as_ref())?;
+                queue.extend(
+                    self.arm_effect(effect, planned, t_ns)
+                        .into_iter()
+                        .map(Input::Arm),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn arm_events(
+        &mut self,
+        events: Vec<super::serial::ArmEvent>,
+        t_ns: u64,
+    ) -> anyhow::Result<()> {
+        for e in events {
+            self.feed(Input::Arm(e), t_ns)?;
+        }
+        Ok(())
+    }
+
+    /// What the serial thread would answer.
+    fn arm_effect(
+        &mut self,
+        effect: super::control_core::Effect,
+        planned: Option<super::dry_log::LastPlan>,
+        t_ns: u64,
+    ) -> Vec<super::serial::ArmEvent> {
+        use super::control_core::{ArmOut, Effect};
+        use super::serial::ArmEvent;
+        match effect {
+            Effect::Arm(ArmOut::Read) => vec![ArmEvent::Read(Ok(self.arm.reading(t_ns)))],
+            Effect::Arm(ArmOut::Execute { plan_id, .. }) => match planned {
+                Some(p) => self.arm.execute(plan_id, p.plan, t_ns),
+                None => vec![ArmEvent::Finished {
+                    plan_id,
+                    result: Err(visroad_crs::ArmError::NotReady(visroad_crs::State::Idle)),
+                    halted: false,
+                }],
+            },
+            Effect::Halt { token, .. } => {
+                let mut out = self.arm.halt(t_ns);
+                out.push(ArmEvent::Halted {
+                    token,
+                    result: Ok(()),
+                });
+                out
+            }
+            _ => Vec::new(),
+        }
+    }
+}
+
+/// Goal `k` of the CSV as the control plane's input (an image goal is
+/// estimated here: recorded time stands still meanwhile).
+fn goal_input(cfg: &Config, planning: &Planning, k: usize, g: &TimedGoal) -> anyhow::Result<Input> {
+    let (ticket, request_id) = (k as u64 + 1, k as u64 + 1);
     let images;
     let valid = match &g.goal {
+        GoalSpec::Halt => return Ok(Input::Halt { ticket, request_id }),
         GoalSpec::Joints(q) => ValidGoal::Joints(q.clone()),
         GoalSpec::Images(paths) => {
             images = [
@@ -276,71 +293,18 @@ fn fire(
         cfg,
         cfg.daemon.max_goal_sigma_deg,
     );
-    let GoalAngles { mean, sigma } = match goal {
-        Ok(a) => a,
-        Err(r) => {
-            log.line(
-                json!({ "goal": k, "t_s": g.t_s, "rejected": r.reason.name(), "why": r.message }),
-            )?;
-            return Ok(None);
-        }
-    };
-    let position = arm
-        .position()
-        .context("reading the simulated controller's position")?;
-    let start: Vec<f64> = cfg
-        .arm
-        .learned
-        .iter()
-        .map(|&i| position.joints_deg[i])
-        .collect();
-    let plan = match plan_goal(cfg, planning, exec, &start, &mean) {
-        Ok(p) => p,
-        Err(r) => {
-            log.line(json!({ "goal": k, "t_s": g.t_s, "goal_deg": mean, "rejected": r.reason.name(), "why": r.message }))?;
-            return Ok(None);
-        }
-    };
-    let waypoints: Vec<&[f64]> = plan
-        .waypoints
-        .iter()
-        .map(|w| w.joints_deg.as_slice())
-        .collect();
-    log.line(json!({
-        "goal": k,
-        "t_s": g.t_s,
-        "goal_deg": mean,
-        "goal_sigma_deg": sigma,
-        "start_deg": start,
-        "plan": {
-            "nodes": plan.nodes,
-            "waypoints": waypoints,
-            "length_deg": plan.length_deg,
-            "duration_s": plan.duration_s,
-            "graph": plan.graph.name(),
-        }
-    }))?;
-    let full: Vec<Waypoint> = plan
-        .waypoints
-        .iter()
-        .map(|w| Waypoint::new(cfg.arm.full_joints(&w.joints_deg)))
-        .collect();
-    let mut reached = Vec::new();
-    let result = arm.stream(&full, &mut |p: Progress| {
-        if let Progress::Reached {
-            index, position, ..
-        } = p
-        {
-            reached.push((index, position.joints_deg));
-        }
-    });
-    for (index, q) in reached {
-        log.line(json!({ "goal": k, "reached": index, "position_deg": q }))?;
-    }
-    if let Err(e) = result {
-        log.line(json!({ "goal": k, "aborted": "DriverFault", "why": e.to_string() }))?;
-    }
-    Ok(Some((start, plan)))
+    Ok(match goal {
+        Ok(angles) => Input::Goal(Goal {
+            ticket,
+            request_id,
+            angles,
+        }),
+        Err(refusal) => Input::GoalRefused {
+            ticket,
+            request_id,
+            refusal,
+        },
+    })
 }
 
 /// An image goal as the IPC would carry it: two gray frames.

@@ -147,3 +147,17 @@ pub fn plan_goal(
             _ => Refusal::new(RejectReason::NoPath, e.to_string()),
         })
 }
+
+/// The daemon's planner for the control plane: the model's roadmap with
+/// the configured obstacles and execution model.
+pub struct RoadmapPlanner {
+    pub cfg: Config,
+    pub planning: std::sync::Arc<Planning>,
+    pub exec: ExecutionModel,
+}
+
+impl super::control_core::GoalPlanner for RoadmapPlanner {
+    fn plan(&self, start: &[f64], goal: &[f64]) -> Result<Plan, Refusal> {
+        plan_goal(&self.cfg, &self.planning, &self.exec, start, goal)
+    }
+}

@@ -216,7 +216,9 @@ impl Ports {
                 Err(TrySendError::Full(_)) => {
                     reject(RejectReason::Busy, "control plane queue full")
                 }
-                Err(TrySendError::Disconnected(_)) => reject(RejectReason::Busy, "shutting down"),
+                Err(TrySendError::Disconnected(_)) => {
+                    reject(RejectReason::Unavailable, "shutting down")
+                }
             }
         }
     }

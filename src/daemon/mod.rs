@@ -2,18 +2,26 @@
 //!
 //! Threads: one per camera ([`rig`]), one for estimation ([`estimator`]),
 //! one owning the serial port ([`serial`]), one owning the iceoryx2 node
-//! ([`ipc_server`]); tokio runs the control plane between them
-//! ([`control`]) over bounded channels. [`health`] gates the systemd
+//! ([`ipc_server`]), one turning goal requests into goal angles
+//! ([`goal_worker`]); tokio runs the control plane between them
+//! ([`control`], deciding through the sans-IO [`control_core`]) over
+//! bounded channels, and halts reach the serial thread through the
+//! [`halt_gate`]. [`health`] gates the systemd
 //! watchdog ([`notify`]) on every thread's heartbeat; [`run`] starts and
 //! stops it all; [`client`] is the other end, for `visroad goal`, `watch`
 //! and `halt`.
 
 pub mod client;
 pub mod control;
+pub mod control_core;
 pub mod divergence;
+pub mod dry_arm;
+pub mod dry_log;
 pub mod dry_run;
 pub mod estimator;
 pub mod goal_input;
+pub mod goal_worker;
+pub mod halt_gate;
 pub mod health;
 pub mod ipc_server;
 pub mod notify;

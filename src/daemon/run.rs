@@ -15,8 +15,12 @@ use tokio::sync::{mpsc, oneshot};
 use visroad_crs::sim::SimHandle;
 use visroad_ipc::GoalLimits;
 
-use super::control::{Control, ControlSettings, Links};
+use super::control::{Control, Links};
+use super::control_core::{ControlSettings, ExitReason};
 use super::estimator::{self, Estimator};
+use super::goal_input::RoadmapPlanner;
+use super::goal_worker::GoalWorker;
+use super::halt_gate::{HaltGate, HaltRecord};
 use super::health::Health;
 use super::ipc_server::{self, IpcSettings};
 use super::notify::Notifier;
@@ -44,7 +48,8 @@ pub enum Signals {
 pub struct Daemon {
     stop: Arc<AtomicBool>,
     shutdown: Option<oneshot::Sender<()>>,
-    control: Option<JoinHandle<()>>,
+    control: Option<JoinHandle<Result<(), ExitReason>>>,
+    gate: HaltGate,
     threads: Vec<JoinHandle<()>>,
     sim: Option<SimHandle>,
     /// Kept alive as long as the daemon: the simulated controller's thread.
@@ -111,16 +116,37 @@ impl Daemon {
             fps,
             sim,
         } = rig;
-        let halt = arm.halt_signal();
+        let gate = HaltGate::new(arm.halt_signal());
         let (arm_tx, arm_rx) = sync_channel(QUEUE);
         let (arm_events_tx, arm_events) = mpsc::channel(QUEUE);
         let hb = health.register("serial");
         let s = stop.clone();
+        let d = &cfg.daemon;
         let serial_settings = SerialSettings {
-            idle_poll: Duration::from_secs_f64(cfg.daemon.position_poll_s),
+            idle_poll: Duration::from_secs_f64(d.position_poll_s),
+            backoff: (
+                Duration::from_secs_f64(d.reconnect_backoff_s),
+                Duration::from_secs_f64(d.reconnect_backoff_max_s),
+            ),
         };
+        let g = gate.clone();
         threads.push(spawn("serial", move || {
-            serial::run(arm, serial_settings, arm_rx, arm_events_tx, s, hb)
+            serial::run(arm, serial_settings, arm_rx, arm_events_tx, g, s, hb)
+        })?);
+
+        let worker = GoalWorker {
+            model: planning.model.clone(),
+            model_cfg: model_cfg.clone(),
+            cfg: cfg.clone(),
+            limits,
+            max_sigma_deg: d.max_goal_sigma_deg,
+        };
+        let (goals_tx, goals_rx) = sync_channel(QUEUE);
+        let (resolved_tx, resolved) = mpsc::channel(QUEUE);
+        let hb = health.register("goals");
+        let s = stop.clone();
+        threads.push(spawn("goals", move || {
+            worker.run(goals_rx, resolved_tx, s, hb)
         })?);
 
         let est = Estimator::new(planning.model.clone(), model_cfg, cfg)?;
@@ -152,17 +178,23 @@ impl Daemon {
 
         let links = Links {
             from_ipc,
+            goals: goals_tx,
+            resolved,
             estimates,
             arm_events,
             to_ipc,
             arm: arm_tx,
-            halt,
+            gate: gate.clone(),
+        };
+        let planner = RoadmapPlanner {
+            cfg: cfg.clone(),
+            planning: planning.clone(),
+            exec: execution_model(cfg)?,
         };
         let control = Control::new(
-            cfg.clone(),
-            planning.clone(),
-            execution_model(cfg)?,
-            ControlSettings::from_config(cfg, mode, limits),
+            ControlSettings::from_config(cfg, mode),
+            cfg.arm.clone(),
+            planner,
             links,
             health,
             notifier,
@@ -192,6 +224,7 @@ impl Daemon {
             stop,
             shutdown: Some(shutdown_tx),
             control: Some(control),
+            gate,
             threads,
             sim: sim_handle,
             _rig_sim: sim,
@@ -204,10 +237,23 @@ impl Daemon {
         self.sim.as_ref()
     }
 
-    /// Blocks until the control plane ends (a signal), then stops the rest.
-    pub fn wait(mut self) {
-        if let Some(c) = self.control.take() {
-            let _ = c.join();
+    /// Every halt decided so far and when its `HALT` went out (bounded).
+    pub fn halts(&self) -> Vec<HaltRecord> {
+        self.gate.history()
+    }
+
+    /// Whether the control plane has ended (a signal, or it gave up).
+    pub fn ended(&self) -> bool {
+        self.control.as_ref().is_none_or(JoinHandle::is_finished)
+    }
+
+    /// Blocks until the control plane ends (a signal), then stops the
+    /// rest; `Err` when it gave up on a fault that did not clear.
+    pub fn wait(mut self) -> Result<(), ExitReason> {
+        match self.control.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(ExitReason("the control plane panicked".into())),
+            None => Ok(()),
         }
     }
 
@@ -250,7 +296,10 @@ async fn terminated() {
     }
 }
 
-fn spawn(name: &str, f: impl FnOnce() + Send + 'static) -> anyhow::Result<JoinHandle<()>> {
+fn spawn<T: Send + 'static>(
+    name: &str,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> anyhow::Result<JoinHandle<T>> {
     std::thread::Builder::new()
         .name(name.to_string())
         .spawn(f)

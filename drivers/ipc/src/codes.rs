@@ -70,8 +70,14 @@ wire_enum! {
         OutOfLimits = 3,
         /// No collision-free path through the roadmap.
         NoPath = 4,
-        /// The daemon cannot take goals now.
+        /// The daemon is taking another goal (e.g. a newer one replaced this one before it started).
         Busy = 5,
+        /// The daemon cannot watch the arm now: the cameras are not streaming yet, or are lost, or it is stopping.
+        Unavailable = 6,
+        /// The link to the controller is down (reconnecting) or no fresh position could be read.
+        DriverFault = 7,
+        /// A camera's view is disturbed (occluded, moved, badly lit), so the arm cannot be watched.
+        ViewDisturbed = 8,
     }
 }
 
@@ -83,6 +89,8 @@ wire_enum! {
         CameraLost = 3,
         DriverFault = 4,
         Preempted = 5,
+        /// A camera's view became disturbed during the motion.
+        ViewDisturbed = 6,
     }
 }
 
