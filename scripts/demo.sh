@@ -5,6 +5,8 @@
 # rate, and the simulator's cameras rendering its true joint state), send
 # goal image pairs rendered at known configurations over iceoryx2, and print
 # per goal the estimated vs true goal angles, the path and the final error.
+# Exits non-zero, saying why, when any goal is not reached or the daemon
+# does not stop cleanly.
 # Usage: scripts/demo.sh VISROAD_BINARY OUT_DIR N_PAIRS
 set -euo pipefail
 bin=${1:?visroad binary}
@@ -48,12 +50,15 @@ for r in "${goal_rows[@]}"; do
         "$out/dataset/joints.csv")")
 done
 field() { sed -n "s/.*\"$1\":\[\([^]]*\)\].*/\1/p" | tail -n 1; }
+failed=()
 printf '\n%-24s %-24s %-18s %4s %-24s %8s\n' "true goal (deg)" "estimated (deg)" "± σ (deg)" "wps" "arm at Done (deg)" "max err"
 for g in "${goals[@]}"; do
     dir="$out/goal_${g//,/_}"
     "$bin" -q --config "$cfg" sim render --joints "$g" --out "$dir" > /dev/null
-    if ! "$bin" -q --config "$cfg" goal --images "$dir/cam0.png" "$dir/cam1.png" --wait --json > "$dir/responses.jsonl"; then
-        printf '%-24s %s\n' "$g" "$(tail -n 1 "$dir/responses.jsonl")"
+    if ! "$bin" -q --config "$cfg" goal --images "$dir/cam0.png" "$dir/cam1.png" --wait --json > "$dir/responses.jsonl" 2> "$dir/goal.err"; then
+        why="$(tail -n 1 "$dir/responses.jsonl") $(tail -n 1 "$dir/goal.err")"
+        printf '%-24s NOT REACHED: %s\n' "$g" "$why"
+        failed+=("goal $g: $why")
         continue
     fi
     est=$(grep '"Accepted"' "$dir/responses.jsonl" | field goal_deg)
@@ -70,8 +75,17 @@ echo "paths (roadmap nodes per plan, from the daemon's log):"
 grep "goal accepted" "$out/daemon.log" | sed 's/^.*goal accepted/ /; s/ goal=.*//' || true
 
 kill -TERM "$daemon"
-wait "$daemon" || true
+stopped=0
+wait "$daemon" || stopped=$?
 trap - EXIT
+if [ "$stopped" -ne 0 ]; then
+    failed+=("the daemon exited with status $stopped (log: $out/daemon.log): $(grep -E 'giving up|ERROR' "$out/daemon.log" | tail -n 1 || true)")
+fi
 elapsed=$(( $(date +%s) - started ))
 echo
-echo "demo done in ${elapsed} s ($n pairs, reducer $reducer): dataset $out/dataset, model $out/model.vrm, daemon log $out/daemon.log"
+if [ "${#failed[@]}" -gt 0 ]; then
+    echo "demo FAILED after ${elapsed} s: ${#failed[@]} problem(s) of ${#goals[@]} goals:" >&2
+    printf '  %s\n' "${failed[@]}" >&2
+    exit 1
+fi
+echo "demo done in ${elapsed} s ($n pairs, reducer $reducer): all ${#goals[@]} goals reached; dataset $out/dataset, model $out/model.vrm, daemon log $out/daemon.log"

@@ -3,6 +3,8 @@
 //! reach the control plane, responses stream back, halts are answered, and
 //! a client that disappears is reported instead of stalling anything.
 
+mod common;
+
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
@@ -31,7 +33,7 @@ impl Drop for Harness {
 }
 
 fn start(tag: &str) -> Harness {
-    let prefix = format!("vrd_{tag}_{}_", std::process::id());
+    let prefix = common::sim_daemon::unique_prefix("vrd", tag);
     let (to_control, from_ipc) = sync_channel(8);
     let (to_ipc, from_control) = sync_channel(64);
     let (ready_tx, ready_rx) = sync_channel(1);

@@ -6,149 +6,33 @@
 
 mod common;
 
-use common::{ok, trained_model, visroad};
+use common::sim_daemon::{
+    SimDaemon, config, config_file, events, follow, learned, model, one_at_a_time as serial,
+    unseen_configuration, wait_streaming, wait_until_moving,
+};
+use common::{ok, visroad};
 
-use std::path::PathBuf;
 use std::process::Command;
-use std::sync::{Mutex, MutexGuard, OnceLock};
 use std::time::{Duration, Instant};
 
-use rand::{Rng, SeedableRng};
-use rand_xoshiro::Xoshiro256PlusPlus;
-use visroad::config::{Config, ConfigSource, DEFAULT_TOML};
-use visroad::daemon::client::{GoalStream, IpcClient, image_goal, joint_goal};
+use visroad::daemon::client::{IpcClient, image_goal, joint_goal};
 use visroad::daemon::notify::Notifier;
 use visroad::daemon::recorder::Recording;
 use visroad::daemon::rig::Rig;
 use visroad::daemon::run::{Daemon, Signals, load_model};
 use visroad::dataset::Dataset;
 use visroad::sim::Renderer;
-use visroad_crs::sim::{Fault, SimHandle, Trigger};
+use visroad_crs::sim::{Fault, Trigger};
 use visroad_ipc::{
     AbortReason, GoalEvent, GoalResponse, ImageDesc, PixelCode, RejectReason, WireCode,
 };
 
-/// A model trained on a simulated sequence, shared by the tests.
-fn model() -> &'static (tempfile::TempDir, PathBuf) {
-    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
-    MODEL.get_or_init(|| {
-        let (tmp, m, _) = trained_model(600, &[]);
-        (tmp, m)
-    })
-}
-
-/// One daemon at a time.
-fn serial() -> MutexGuard<'static, ()> {
-    static LOCK: Mutex<()> = Mutex::new(());
-    LOCK.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-fn config(tag: &str) -> (Config, String) {
-    let prefix = format!("vrsim_{tag}_{}_", std::process::id());
-    // The build machine is shared, so the estimator may be starved for a
-    // moment; staleness is not what these tests check, so it gets slack.
-    let text = DEFAULT_TOML
-        .replace(
-            "ipc_prefix = \"visroad_\"",
-            &format!("ipc_prefix = \"{prefix}\""),
-        )
-        .replace("estimate_stale_s = 0.5", "estimate_stale_s = 2.0");
-    assert!(
-        text.contains(&prefix) && text.contains("estimate_stale_s = 2.0"),
-        "the embedded config names its ipc_prefix and estimate_stale_s"
-    );
-    (
-        Config::from_toml(&text, ConfigSource::Embedded).unwrap(),
-        text,
-    )
-}
-
-/// `text` as a config file the binary's `--config` can read.
-fn config_file(text: &str) -> (tempfile::TempDir, PathBuf) {
-    let tmp = tempfile::tempdir().unwrap();
-    let path = tmp.path().join("visroad.toml");
-    std::fs::write(&path, text).unwrap();
-    (tmp, path)
-}
-
-fn start(cfg: &Config) -> Daemon {
-    let planning = load_model(&model().1).unwrap();
-    let rig = Rig::sim(cfg, None).unwrap();
-    let d = Daemon::start(
-        cfg,
-        planning,
-        rig,
-        Notifier::from_env(),
-        Signals::Ignore,
-        None,
-    )
-    .unwrap();
-    wait_streaming(cfg);
-    d
-}
-
-/// Returns once the daemon in `cfg`'s domain reports its cameras streaming
-/// (it refuses goals before that).
-fn wait_streaming(cfg: &Config) {
-    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
-    let status = client.status().unwrap();
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        while let Some(s) = status.receive().unwrap() {
-            if s.camera_state == visroad_ipc::CameraState::Streaming as u32 {
-                return;
-            }
-        }
-        assert!(Instant::now() < deadline, "the cameras never streamed");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-fn learned(cfg: &Config, q: &[f64]) -> Vec<f64> {
-    cfg.arm.learned.iter().map(|&i| q[i]).collect()
-}
-
-/// Every response until the goal's last (Rejected, Done or Aborted).
-fn follow(stream: &GoalStream) -> Vec<GoalResponse> {
-    let mut out = Vec::new();
-    loop {
-        let r = stream
-            .next(Duration::from_secs(60))
-            .unwrap()
-            .expect("a response within 60 s");
-        out.push(r);
-        if matches!(
-            GoalEvent::try_from(r.event),
-            Ok(GoalEvent::Rejected | GoalEvent::Done | GoalEvent::Aborted)
-        ) {
-            return out;
-        }
-    }
-}
-
-fn events(rs: &[GoalResponse]) -> Vec<GoalEvent> {
-    rs.iter()
-        .map(|r| GoalEvent::try_from(r.event).unwrap())
-        .collect()
-}
-
-/// A configuration on the training sequence between two of its samples:
-/// not a training configuration, inside what the model has seen.
-fn unseen_configuration(cfg: &Config, seed: u64) -> Vec<f64> {
-    let ds = Dataset::open(&model().0.path().join("ds"), cfg).unwrap();
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let k = rng.random_range(50..ds.len() - 1);
-    let f: f64 = rng.random_range(0.25..0.75);
-    let (a, b) = (ds.angles(k), ds.angles(k + 1));
-    a.iter().zip(b).map(|(x, y)| x + f * (y - x)).collect()
-}
-
 #[test]
 fn an_image_goal_is_reached_within_two_degrees() {
-    let _one = serial();
-    let (cfg, _) = config("image");
-    let daemon = start(&cfg);
-    let goal = unseen_configuration(&cfg, 11);
+    let d = SimDaemon::start("image", &[]);
+    let cfg = &d.cfg;
+    let daemon = &d.daemon;
+    let goal = unseen_configuration(cfg, 11);
     let pair = Renderer::new(&cfg).render(&cfg.arm.full_joints(&goal), 7);
     let (header, payload) = image_goal(1, [&pair.frames[0], &pair.frames[1]]);
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
@@ -162,7 +46,7 @@ fn an_image_goal_is_reached_within_two_degrees() {
     assert_eq!(ev.first(), Some(&GoalEvent::Accepted), "{ev:?}");
     assert_eq!(ev.last(), Some(&GoalEvent::Done), "{ev:?} ({why})");
     assert!(ev.contains(&GoalEvent::Progress), "{ev:?}");
-    let truth = learned(&cfg, &daemon.sim().unwrap().joints_deg());
+    let truth = learned(cfg, &daemon.sim().unwrap().joints_deg());
     for (j, (t, g)) in truth.iter().zip(&goal).enumerate() {
         assert!(
             (t - g).abs() <= 2.0,
@@ -174,9 +58,9 @@ fn an_image_goal_is_reached_within_two_degrees() {
 
 #[test]
 fn bad_goals_are_rejected_with_their_codes() {
-    let _one = serial();
-    let (cfg, _) = config("reject");
-    let _daemon = start(&cfg);
+    let d = SimDaemon::start("reject", &[]);
+    let cfg = &d.cfg;
+    let _daemon = &d.daemon;
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
     let reason = |rs: &[GoalResponse]| {
         assert_eq!(events(rs), vec![GoalEvent::Rejected]);
@@ -210,36 +94,13 @@ fn bad_goals_are_rejected_with_their_codes() {
     assert_eq!(reason(&follow(&s)), RejectReason::BadRequest);
 }
 
-/// Returns once the simulated arm has left where it stands.
-fn wait_until_moving(sim: &SimHandle) {
-    let start = sim.joints_deg();
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while sim.joints_deg() == start {
-        assert!(Instant::now() < deadline, "the arm never moved");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// A joint goal far from the start, so the arm moves for a while.
-fn far_goal(cfg: &Config, daemon: &Daemon) -> Vec<f64> {
-    let at = learned(cfg, &daemon.sim().unwrap().joints_deg());
-    let ds = Dataset::open(&model().0.path().join("ds"), cfg).unwrap();
-    (0..ds.len())
-        .map(|k| ds.angles(k).to_vec())
-        .max_by(|a, b| {
-            let d = |q: &[f64]| q.iter().zip(&at).map(|(x, y)| (x - y).abs()).sum::<f64>();
-            d(a).total_cmp(&d(b))
-        })
-        .unwrap()
-}
-
 #[test]
 fn controller_silence_mid_path_halts_and_aborts_with_driver_fault() {
-    let _one = serial();
-    let (cfg, _) = config("silence");
-    let daemon = start(&cfg);
+    let d = SimDaemon::start("silence", &[]);
+    let cfg = &d.cfg;
+    let daemon = &d.daemon;
     let sim = daemon.sim().unwrap().clone();
-    let goal = far_goal(&cfg, &daemon);
+    let goal = d.far_goal();
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
     let moves_before = sim
         .received()
@@ -271,12 +132,11 @@ fn controller_silence_mid_path_halts_and_aborts_with_driver_fault() {
 
 #[test]
 fn visroad_halt_stops_a_moving_arm() {
-    let _one = serial();
-    let (cfg, text) = config("halt");
-    let (_tmp, cfg_path) = config_file(&text);
-    let daemon = start(&cfg);
+    let d = SimDaemon::start("halt", &[]);
+    let (cfg, daemon) = (&d.cfg, &d.daemon);
+    let (_tmp, cfg_path) = config_file(&d.text);
     let sim = daemon.sim().unwrap().clone();
-    let goal = far_goal(&cfg, &daemon);
+    let goal = d.far_goal();
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
     let s = client
         .send_goal(joint_goal(4, &goal), &[])
@@ -312,7 +172,7 @@ fn visroad_halt_stops_a_moving_arm() {
         sim.joints_deg(),
         "the arm moved again after coming to rest"
     );
-    let off: f64 = learned(&cfg, &a)
+    let off: f64 = learned(cfg, &a)
         .iter()
         .zip(&goal)
         .map(|(x, y)| (x - y).abs())
@@ -322,12 +182,11 @@ fn visroad_halt_stops_a_moving_arm() {
 
 #[test]
 fn a_client_killed_mid_request_does_not_stall_the_daemon() {
-    let _one = serial();
-    let (cfg, text) = config("kill");
-    let (_tmp, cfg_path) = config_file(&text);
-    let daemon = start(&cfg);
+    let d = SimDaemon::start("kill", &[]);
+    let (cfg, daemon) = (&d.cfg, &d.daemon);
+    let (_tmp, cfg_path) = config_file(&d.text);
     let sim = daemon.sim().unwrap().clone();
-    let goal = far_goal(&cfg, &daemon);
+    let goal = d.far_goal();
     let joints = goal
         .iter()
         .map(|a| format!("{a:.3}"))
@@ -350,7 +209,7 @@ fn a_client_killed_mid_request_does_not_stall_the_daemon() {
     child.kill().unwrap();
     child.wait().unwrap();
     // The daemon takes the next goal at once (preempting the orphaned one).
-    let back = unseen_configuration(&cfg, 23);
+    let back = unseen_configuration(cfg, 23);
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
     let sent = Instant::now();
     let s = client
@@ -382,7 +241,7 @@ fn a_dry_run_gives_a_byte_identical_log() {
         "--out",
         &p("rec.mcap"),
     ]));
-    let (cfg, _) = config("dry");
+    let (cfg, _) = config("dry", &[]);
     let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
     let q = |k: usize| {
         ds.angles(k)
@@ -397,7 +256,7 @@ fn a_dry_run_gives_a_byte_identical_log() {
     std::fs::write(
         tmp.path().join("goals.csv"),
         format!(
-            "t_s,goal\n0.2,{}\n0.6,{}\n1.0,g0.png,g1.png\n1.2,0,0,900\n",
+            "t_s,goal\n0.2,{}\n0.35,{}\n1.0,g0.png,g1.png\n1.2,0,0,900\n1.5,halt\n",
             q(100),
             q(400)
         ),
@@ -420,7 +279,7 @@ fn a_dry_run_gives_a_byte_identical_log() {
         ]))
     };
     let summary = run("a.jsonl");
-    assert!(summary.contains("4 goals"), "{summary}");
+    assert!(summary.contains("5 goals"), "{summary}");
     run("b.jsonl");
     let a = std::fs::read(p("a.jsonl")).unwrap();
     assert_eq!(
@@ -431,26 +290,48 @@ fn a_dry_run_gives_a_byte_identical_log() {
     let text = String::from_utf8(a).unwrap();
     let count = |needle: &str| text.lines().filter(|l| l.contains(needle)).count();
     assert!(count("\"angles_deg\"") >= 40, "estimates logged");
+    let accepted = count("\"plan\"");
+    assert!(accepted >= 2, "{text}");
     assert_eq!(
-        count("\"plan\""),
-        2 + usize::from(text.contains("\"goal\":2,\"goal_deg\""))
+        count("\"execute\""),
+        accepted,
+        "every plan accepted is streamed"
     );
-    assert!(count("\"serial\":\"POINT") >= 2, "motion commands logged");
-    assert!(count("\"reached\"") >= 2, "waypoints reached logged");
+    // Goal 0 is still moving when goal 1 comes: halted, aborted, replaced.
     assert!(
-        text.contains("OutOfLimits"),
+        text.contains("{\"halt_decided\":\"Preempted\",\"plan_id\":1}"),
+        "{text}"
+    );
+    assert!(
+        text.contains("\"goal\":0,\"aborted\":\"Preempted\""),
+        "{text}"
+    );
+    assert!(count("\"reached\"") >= 1, "waypoints reached logged");
+    assert!(
+        text.contains("\"goal\":3,\"t_s\":1.2,\"rejected\":\"OutOfLimits\""),
         "the goal beyond the limits is rejected"
+    );
+    // The halt at 1.5 s stops the goal then in flight and is answered.
+    assert!(text.contains("\"halt_decided\":\"Halted\""), "{text}");
+    assert!(text.contains("\"aborted\":\"Halted\""), "{text}");
+    assert!(
+        text.contains("{\"halt\":4,\"halted\":1,\"aborted_goal\":1}"),
+        "{text}"
     );
     assert!(
         count("\"divergence_deg\"") > 0,
         "divergence from the commanded arm logged"
+    );
+    assert!(
+        text.ends_with("{\"stopped\":true}\n"),
+        "the run ends stopped"
     );
 }
 
 #[test]
 fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
     let _one = serial();
-    let (cfg, text) = config("record");
+    let (cfg, text) = config("record", &[]);
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("session.mcap");
     let recording = Recording::create(&path, &cfg, &text, "sim", cfg.sim.fps, false).unwrap();
@@ -497,7 +378,7 @@ fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
 #[test]
 fn sigterm_halts_answers_the_goal_flushes_the_recording_and_exits_0() {
     let _one = serial();
-    let (cfg, text) = config("term");
+    let (cfg, text) = config("term", &[]);
     let (tmp, cfg_path) = config_file(&text);
     let rec = tmp.path().join("term.mcap");
     let mut child = Command::new(env!("CARGO_BIN_EXE_visroad"))

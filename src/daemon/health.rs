@@ -31,7 +31,8 @@ impl Heartbeat {
     }
 }
 
-/// All heartbeats of the daemon.
+/// All heartbeats of the daemon (a clone watches the same threads).
+#[derive(Clone)]
 pub struct Health {
     epoch: Instant,
     beats: Vec<Heartbeat>,

@@ -50,6 +50,8 @@ pub struct Daemon {
     shutdown: Option<oneshot::Sender<()>>,
     control: Option<JoinHandle<Result<(), ExitReason>>>,
     gate: HaltGate,
+    health: Health,
+    heartbeat_max_age: Duration,
     threads: Vec<JoinHandle<()>>,
     sim: Option<SimHandle>,
     /// Kept alive as long as the daemon: the simulated controller's thread.
@@ -191,6 +193,7 @@ impl Daemon {
             planning: planning.clone(),
             exec: execution_model(cfg)?,
         };
+        let watched = health.clone();
         let control = Control::new(
             ControlSettings::from_config(cfg, mode),
             cfg.arm.clone(),
@@ -225,6 +228,8 @@ impl Daemon {
             shutdown: Some(shutdown_tx),
             control: Some(control),
             gate,
+            health: watched,
+            heartbeat_max_age: Duration::from_secs_f64(cfg.daemon.heartbeat_max_age_s),
             threads,
             sim: sim_handle,
             _rig_sim: sim,
@@ -240,6 +245,11 @@ impl Daemon {
     /// Every halt decided so far and when its `HALT` went out (bounded).
     pub fn halts(&self) -> Vec<HaltRecord> {
         self.gate.history()
+    }
+
+    /// The first thread whose heartbeat is too old to feed the watchdog.
+    pub fn stale_thread(&self) -> Option<&'static str> {
+        self.health.stale(self.heartbeat_max_age)
     }
 
     /// Whether the control plane has ended (a signal, or it gave up).

@@ -1,6 +1,8 @@
 //! What the integration tests that run the `visroad` binary share.
 #![allow(dead_code)] // each test binary uses its own part of this module
 
+pub mod sim_daemon;
+
 use std::process::{Command, Output};
 
 /// Runs the binary under test with `args`.

@@ -1,0 +1,221 @@
+//! A daemon in sim mode inside the test process, for the tests that drive
+//! it over IPC: a unique iceoryx2 prefix per test, a configuration with
+//! the test's edits, a model trained once and shared, one daemon at a time
+//! (the machine renders, estimates and paces the serial line for it in
+//! real time), and helpers to send goals and follow their responses.
+
+use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use visroad::config::{Config, ConfigSource, DEFAULT_TOML};
+use visroad::daemon::client::{GoalStream, IpcClient, joint_goal};
+use visroad::daemon::notify::Notifier;
+use visroad::daemon::rig::Rig;
+use visroad::daemon::run::{Daemon, Signals, load_model};
+use visroad::dataset::Dataset;
+use visroad_crs::sim::SimHandle;
+use visroad_ipc::{GoalEvent, GoalResponse};
+
+use super::trained_model;
+
+/// An iceoryx2 prefix no other test or process uses.
+pub fn unique_prefix(kind: &str, tag: &str) -> String {
+    format!("{kind}_{tag}_{}_", std::process::id())
+}
+
+/// A model trained on a simulated sequence, shared by the tests.
+pub fn model() -> &'static (tempfile::TempDir, PathBuf) {
+    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let (tmp, m, _) = trained_model(600, &[]);
+        (tmp, m)
+    })
+}
+
+/// One daemon at a time.
+pub fn one_at_a_time() -> MutexGuard<'static, ()> {
+    static LOCK: Mutex<()> = Mutex::new(());
+    LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The embedded configuration with a prefix of its own and `edits`
+/// (`(old line, new line)`, each must be found), as a `Config` and as text.
+pub fn config(tag: &str, edits: &[(&str, &str)]) -> (Config, String) {
+    let prefix = unique_prefix("vrsim", tag);
+    // The build machine is shared, so the estimator may be starved for a
+    // moment; staleness is not what these tests check, so it gets slack.
+    let mut all = vec![
+        (
+            "ipc_prefix = \"visroad_\"",
+            format!("ipc_prefix = \"{prefix}\""),
+        ),
+        (
+            "estimate_stale_s = 0.5",
+            "estimate_stale_s = 2.0".to_string(),
+        ),
+    ];
+    all.extend(edits.iter().map(|(a, b)| (*a, b.to_string())));
+    let mut text = DEFAULT_TOML.to_string();
+    for (old, new) in &all {
+        assert!(text.contains(old), "the embedded config has `{old}`");
+        text = text.replace(old, new);
+    }
+    (
+        Config::from_toml(&text, ConfigSource::Embedded).unwrap(),
+        text,
+    )
+}
+
+/// `text` as a config file the binary's `--config` can read.
+pub fn config_file(text: &str) -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("visroad.toml");
+    std::fs::write(&path, text).unwrap();
+    (tmp, path)
+}
+
+/// A running daemon in sim mode and a client in its domain.
+pub struct SimDaemon {
+    pub cfg: Config,
+    pub text: String,
+    pub daemon: Daemon,
+    pub client: IpcClient,
+    _one: MutexGuard<'static, ()>,
+}
+
+impl SimDaemon {
+    /// Starts a daemon with `edits` to the configuration; returns once its
+    /// cameras stream (it refuses goals before that).
+    pub fn start(tag: &str, edits: &[(&str, &str)]) -> Self {
+        let one = one_at_a_time();
+        let (cfg, text) = config(tag, edits);
+        let planning = load_model(&model().1).unwrap();
+        let rig = Rig::sim(&cfg, None).unwrap();
+        let daemon = Daemon::start(
+            &cfg,
+            planning,
+            rig,
+            Notifier::from_env(),
+            Signals::Ignore,
+            None,
+        )
+        .unwrap();
+        wait_streaming(&cfg);
+        let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+        Self {
+            cfg,
+            text,
+            daemon,
+            client,
+            _one: one,
+        }
+    }
+
+    pub fn sim(&self) -> SimHandle {
+        self.daemon.sim().unwrap().clone()
+    }
+
+    /// Sends joint goal `id` (learned joints).
+    pub fn goal(&self, id: u64, q: &[f64]) -> GoalStream {
+        self.client
+            .send_goal(joint_goal(id, q), &[])
+            .unwrap()
+            .expect("a daemon")
+    }
+
+    /// The learned joints of the simulated arm now.
+    pub fn at(&self) -> Vec<f64> {
+        learned(&self.cfg, &self.sim().joints_deg())
+    }
+
+    /// A configuration of the training sequence far from where the arm is.
+    pub fn far_goal(&self) -> Vec<f64> {
+        let at = self.at();
+        let ds = Dataset::open(&model().0.path().join("ds"), &self.cfg).unwrap();
+        (0..ds.len())
+            .map(|k| ds.angles(k).to_vec())
+            .max_by(|a, b| {
+                let d = |q: &[f64]| q.iter().zip(&at).map(|(x, y)| (x - y).abs()).sum::<f64>();
+                d(a).total_cmp(&d(b))
+            })
+            .unwrap()
+    }
+
+    /// A configuration between two samples of the training sequence.
+    pub fn unseen(&self, seed: u64) -> Vec<f64> {
+        unseen_configuration(&self.cfg, seed)
+    }
+}
+
+/// Returns once the daemon in `cfg`'s domain reports its cameras streaming.
+pub fn wait_streaming(cfg: &Config) {
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let status = client.status().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        while let Some(s) = status.receive().unwrap() {
+            if s.camera_state == visroad_ipc::CameraState::Streaming as u32 {
+                return;
+            }
+        }
+        assert!(Instant::now() < deadline, "the cameras never streamed");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+pub fn learned(cfg: &Config, q: &[f64]) -> Vec<f64> {
+    cfg.arm.learned.iter().map(|&i| q[i]).collect()
+}
+
+/// Whether `r` ends its goal's stream.
+pub fn is_last(r: &GoalResponse) -> bool {
+    matches!(
+        GoalEvent::try_from(r.event),
+        Ok(GoalEvent::Rejected | GoalEvent::Done | GoalEvent::Aborted)
+    )
+}
+
+/// Every response until the goal's last (Rejected, Done or Aborted).
+pub fn follow(stream: &GoalStream) -> Vec<GoalResponse> {
+    let mut out = Vec::new();
+    loop {
+        let r = stream
+            .next(Duration::from_secs(60))
+            .unwrap()
+            .expect("a response within 60 s");
+        out.push(r);
+        if is_last(&r) {
+            return out;
+        }
+    }
+}
+
+pub fn events(rs: &[GoalResponse]) -> Vec<GoalEvent> {
+    rs.iter()
+        .map(|r| GoalEvent::try_from(r.event).unwrap())
+        .collect()
+}
+
+/// A configuration on the training sequence between two of its samples:
+/// not a training configuration, inside what the model has seen.
+pub fn unseen_configuration(cfg: &Config, seed: u64) -> Vec<f64> {
+    let ds = Dataset::open(&model().0.path().join("ds"), cfg).unwrap();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let k = rng.random_range(50..ds.len() - 1);
+    let f: f64 = rng.random_range(0.25..0.75);
+    let (a, b) = (ds.angles(k), ds.angles(k + 1));
+    a.iter().zip(b).map(|(x, y)| x + f * (y - x)).collect()
+}
+
+/// Returns once the simulated arm has left where it stands.
+pub fn wait_until_moving(sim: &SimHandle) {
+    let start = sim.joints_deg();
+    let deadline = Instant::now() + Duration::from_secs(20);
+    while sim.joints_deg() == start {
+        assert!(Instant::now() < deadline, "the arm never moved");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
