@@ -213,7 +213,11 @@ impl Run<'_> {
     /// (the arm's answers fed back in, in order) at recorded time `t_ns`.
     fn feed(&mut self, input: Input, t_ns: u64) -> anyhow::Result<()> {
         let mut queue = std::collections::VecDeque::from([input]);
+        // The arm answers at once in recorded time; a loop would never end.
+        let mut left = 10_000;
         while let Some(i) = queue.pop_front() {
+            left -= 1;
+            anyhow::ensure!(left > 0, "the control plane did not settle at {t_ns} ns");
             for effect in self.core.on(i, t_ns) {
                 let planned = self.core.planner().last();
                 self.log.effect(&effect, planned.as_ref())?;

@@ -30,11 +30,13 @@ impl Readings {
         self.kept.back()
     }
 
-    /// The latest reading when it was taken after `after_ns` and is at
-    /// most `max_age_ns` old at `now_ns`.
+    /// The latest reading when it was taken no earlier than `after_ns`
+    /// and is at most `max_age_ns` old at `now_ns`. (At the same instant
+    /// counts: on the monotonic clock a reading never shares the halt's
+    /// nanosecond, and in a dry run's recorded time the halt is instant.)
     pub fn fresh(&self, now_ns: u64, after_ns: u64, max_age_ns: u64) -> Option<&Reading> {
         self.latest()
-            .filter(|r| r.t_ns > after_ns && now_ns.saturating_sub(r.t_ns) <= max_age_ns)
+            .filter(|r| r.t_ns >= after_ns && now_ns.saturating_sub(r.t_ns) <= max_age_ns)
     }
 
     /// The position at `t_ns`, interpolated between the readings around it.
@@ -82,6 +84,7 @@ mod tests {
         assert_eq!(k.at(250), None, "after the last");
         assert!(k.fresh(250, 0, 100).is_some());
         assert!(k.fresh(350, 0, 100).is_none(), "too old");
-        assert!(k.fresh(250, 200, 100).is_none(), "not after the halt");
+        assert!(k.fresh(250, 201, 100).is_none(), "not after the halt");
+        assert!(k.fresh(250, 200, 100).is_some(), "at the halt's instant");
     }
 }
