@@ -303,19 +303,19 @@ fn a_dry_run_gives_a_byte_identical_log() {
         "{text}"
     );
     assert!(
-        text.contains("\"goal\":0,\"aborted\":\"Preempted\""),
+        text.contains("{\"aborted\":\"Preempted\",\"goal\":0,"),
         "{text}"
     );
     assert!(count("\"reached\"") >= 1, "waypoints reached logged");
     assert!(
-        text.contains("\"goal\":3,\"t_s\":1.2,\"rejected\":\"OutOfLimits\""),
+        text.contains("{\"goal\":3,\"rejected\":\"OutOfLimits\",\"t_s\":1.2}"),
         "the goal beyond the limits is rejected"
     );
     // The halt at 1.5 s stops the goal then in flight and is answered.
     assert!(text.contains("\"halt_decided\":\"Halted\""), "{text}");
     assert!(text.contains("\"aborted\":\"Halted\""), "{text}");
     assert!(
-        text.contains("{\"halt\":4,\"halted\":1,\"aborted_goal\":1}"),
+        text.contains("{\"aborted_goal\":1,\"halt\":4,\"halted\":1}"),
         "{text}"
     );
     assert!(
