@@ -7,7 +7,9 @@
 //! `HALT` line), the link must stay up and the next goal be reached.
 //!
 //! `VISROAD_RACE_RUNS` sets how often each race repeats (default 3; the
-//! 50-run figures in docs/results/control.md use 50).
+//! 50-run figures in docs/results/control.md use 50); with
+//! `VISROAD_RESULTS_DIR` each race and the soak write their figures there
+//! as JSON.
 
 mod common;
 
@@ -74,13 +76,27 @@ fn next_goal_is_reached(d: &SimDaemon, id: u64) {
     );
 }
 
-fn report(name: &str, delays: &[Duration]) {
+/// Prints the delays; with `VISROAD_RESULTS_DIR`, writes them as `{file}.json` there.
+fn report(name: &str, file: &str, delays: &[Duration]) {
     let max = delays.iter().max().copied().unwrap_or_default();
     let mean = delays.iter().sum::<Duration>() / delays.len().max(1) as u32;
     eprintln!(
         "{name}: {} halts, decision to HALT on the wire mean {mean:?} max {max:?}",
         delays.len()
     );
+    if let Ok(dir) = std::env::var("VISROAD_RESULTS_DIR") {
+        let v = serde_json::json!({
+            "test": name,
+            "runs": runs(),
+            "halts": delays.len(),
+            "limit_ms": HALT_WITHIN.as_secs_f64() * 1e3,
+            "mean_ms": mean.as_secs_f64() * 1e3,
+            "max_ms": max.as_secs_f64() * 1e3,
+            "delays_ms": delays.iter().map(|d| d.as_secs_f64() * 1e3).collect::<Vec<_>>(),
+        });
+        let path = std::path::Path::new(&dir).join(format!("{file}.json"));
+        std::fs::write(path, format!("{v:#}\n")).unwrap();
+    }
 }
 
 /// Waits for the first response of `s` (Accepted, or a rejection).
@@ -112,7 +128,7 @@ fn a_halt_right_after_a_goal_reply_is_on_the_wire_within_50_ms() {
         assert_eq!(AbortReason::try_from(reason), Ok(AbortReason::Halted));
         delays.extend(halts_on_the_wire(&d, from));
     }
-    report("halt after reply", &delays);
+    report("halt after reply", "halt_after_reply", &delays);
     next_goal_is_reached(&d, 900);
 }
 
@@ -147,7 +163,7 @@ fn a_halt_while_a_point_or_move_reply_is_on_the_line_is_on_the_wire_within_50_ms
         assert_eq!(event, GoalEvent::Aborted, "run {run} ({word})");
         delays.extend(halts_on_the_wire(&d, from));
     }
-    report("halt mid-reply", &delays);
+    report("halt mid-reply", "halt_mid_reply", &delays);
     next_goal_is_reached(&d, 901);
 }
 
@@ -184,7 +200,7 @@ fn a_burst_of_preempting_goals_halts_each_plan_within_50_ms_and_the_last_is_reac
         }
         delays.extend(halts_on_the_wire(&d, from));
     }
-    report("preemption burst", &delays);
+    report("preemption burst", "preemption_burst", &delays);
 }
 
 #[test]
@@ -278,7 +294,10 @@ fn soak_every_goal_is_answered_and_memory_stays_flat() {
     for k in 0..n {
         let q: Vec<f64> = limits
             .iter()
-            .map(|l| rng.random_range(l[0] * 0.8..l[1] * 0.8))
+            .map(|l| {
+                let margin = 0.1 * (l[1] - l[0]);
+                rng.random_range(l[0] + margin..l[1] - margin)
+            })
             .collect();
         let s = d.goal(k as u64 + 1, &q);
         let r = first(&s);
@@ -318,7 +337,8 @@ fn soak_every_goal_is_answered_and_memory_stays_flat() {
         "elapsed_s": started.elapsed().as_secs_f64(),
     });
     println!("{summary}");
-    if let Ok(path) = std::env::var("VISROAD_SOAK_JSON") {
+    if let Ok(dir) = std::env::var("VISROAD_RESULTS_DIR") {
+        let path = std::path::Path::new(&dir).join("soak.json");
         std::fs::write(path, format!("{summary:#}\n")).unwrap();
     }
     assert_eq!(answered, n, "every goal answered exactly once: {ends:?}");
