@@ -127,6 +127,11 @@ pub fn run(
             break;
         }
     }
+    // The control plane's last words (a goal aborted at shutdown) go out
+    // before the ports close.
+    while let Ok(msg) = from_control.try_recv() {
+        ports.send(msg, &mut goals, &mut halts);
+    }
 }
 
 fn open(settings: &IpcSettings) -> Result<(Node<ipc::Service>, Services<ipc::Service>), IpcError> {
