@@ -18,6 +18,13 @@ impl<T: Transport> CrsArm<T> {
         if !self.link.is_open() {
             return Err(ArmError::NotReady(State::Disconnected));
         }
+        self.link.connecting = true;
+        let r = self.connect_steps();
+        self.link.connecting = false;
+        r
+    }
+
+    fn connect_steps(&mut self) -> Result<ControllerInfo, ArmError> {
         self.position = None;
         self.link.echo = None;
         self.state = State::Probing;

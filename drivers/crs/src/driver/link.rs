@@ -41,6 +41,9 @@ pub struct Link<T> {
     unsolicited: Vec<String>,
     /// Commands sent whose replies were not read.
     stale: Stale,
+    /// While connecting, a halt request does not cut a bare CR short
+    /// (nothing moves yet, and a cut probe would read as a dead line).
+    pub connecting: bool,
     /// Interrupts the wait for a motion command's prompt, which may only
     /// come when the motion ends.
     halt: HaltSignal,
@@ -54,6 +57,7 @@ impl<T: Transport> Link<T> {
             echo: None,
             unsolicited: Vec::new(),
             stale: Stale::default(),
+            connecting: false,
             halt,
         }
     }
@@ -226,13 +230,14 @@ impl<T: Transport> Link<T> {
 
     /// Sends `cmd` and waits up to `timeout` for its reply (resyncing
     /// first, within the same timeout, when the line is out of step).
-    /// A halt raised meanwhile ends the wait, except for `HALT` and the
-    /// bare CR, which are part of halting.
+    /// A halt raised meanwhile ends the wait (the caller sends `HALT`),
+    /// except for `HALT` itself and a bare CR while connecting.
     pub fn exchange(&mut self, cmd: &Command, timeout: Duration) -> Result<Reply, ArmError> {
         let bytes = cmd.encode()?;
         let text = cmd.line()?;
-        let halting = matches!(cmd, Command::Halt | Command::Empty);
-        if !halting && self.out_of_step() {
+        let bare = matches!(cmd, Command::Empty);
+        let interruptible = !matches!(cmd, Command::Halt) && !(bare && self.connecting);
+        if !bare && !matches!(cmd, Command::Halt) && self.out_of_step() {
             self.resync(timeout)?;
         }
         self.drain()?;
@@ -253,7 +258,7 @@ impl<T: Transport> Link<T> {
                     return Ok(reply);
                 }
             }
-            if !halting && self.halt.take() {
+            if interruptible && self.halt.take() {
                 // The caller sends HALT at once; this reply is owed.
                 self.stale.record(&text);
                 return Err(ArmError::HaltRequested);
