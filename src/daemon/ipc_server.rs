@@ -127,6 +127,11 @@ pub fn run(
             break;
         }
     }
+    // The control plane's last words (a goal aborted at shutdown) go out
+    // before the ports close.
+    while let Ok(msg) = from_control.try_recv() {
+        ports.send(msg, &mut goals, &mut halts);
+    }
 }
 
 fn open(settings: &IpcSettings) -> Result<(Node<ipc::Service>, Services<ipc::Service>), IpcError> {
@@ -216,7 +221,9 @@ impl Ports {
                 Err(TrySendError::Full(_)) => {
                     reject(RejectReason::Busy, "control plane queue full")
                 }
-                Err(TrySendError::Disconnected(_)) => reject(RejectReason::Busy, "shutting down"),
+                Err(TrySendError::Disconnected(_)) => {
+                    reject(RejectReason::Unavailable, "shutting down")
+                }
             }
         }
     }

@@ -31,7 +31,7 @@ impl Drop for Harness {
 }
 
 fn start(tag: &str) -> Harness {
-    let prefix = format!("vrd_{tag}_{}_", std::process::id());
+    let prefix = crate::common::sim_daemon::unique_prefix("vrd", tag);
     let (to_control, from_ipc) = sync_channel(8);
     let (to_ipc, from_control) = sync_channel(64);
     let (ready_tx, ready_rx) = sync_channel(1);

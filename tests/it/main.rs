@@ -11,6 +11,7 @@ mod cli_plan;
 mod cli_record;
 mod common;
 mod crs_conformance;
+mod daemon_halts;
 mod daemon_ipc;
 mod daemon_sim;
 mod frame_sources;

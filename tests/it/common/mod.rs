@@ -1,5 +1,7 @@
 //! What the integration tests that run the `visroad` binary share.
 
+pub mod sim_daemon;
+
 use std::process::{Command, Output};
 
 /// Runs the binary under test with `args`.

@@ -18,12 +18,20 @@ impl<T: Transport> CrsArm<T> {
         if !self.link.is_open() {
             return Err(ArmError::NotReady(State::Disconnected));
         }
+        self.link.connecting = true;
+        let r = self.connect_steps();
+        self.link.connecting = false;
+        r
+    }
+
+    fn connect_steps(&mut self) -> Result<ControllerInfo, ArmError> {
         self.position = None;
         self.link.echo = None;
         self.state = State::Probing;
         let via_aci = match self.probe() {
             Ok(true) => false,
             Ok(false) if self.settings.aci != AciMode::Off => {
+                self.link.forget_owed();
                 self.state = State::AciHandshake;
                 self.aci_handshake().map_err(|e| self.gone(e))?;
                 true

@@ -3,8 +3,6 @@
 //! the host-side refusals, pacing at the baud rate, both completion rules,
 //! both prompt behaviours and a requested halt.
 
-
-
 use std::time::{Duration, Instant};
 
 use crate::common::*;

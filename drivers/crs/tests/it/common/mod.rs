@@ -2,7 +2,6 @@
 //! simulated controller on a pty pair, a driver whose sent bytes are
 //! tapped, and the checks every fault test makes.
 
-
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
