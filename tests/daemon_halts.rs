@@ -242,10 +242,20 @@ fn a_silent_controller_is_refused_as_a_driver_fault_and_the_daemon_gives_up_in_t
             silenced.elapsed() < Duration::from_secs(40),
             "the daemon did not give up"
         );
-        let rs = follow(&d.goal(id, &d.unseen(id)));
-        let (event, reason) = last_event(&rs);
-        assert_eq!(event, GoalEvent::Rejected, "{:?}", events(&rs));
-        reasons.push(RejectReason::try_from(reason).unwrap());
+        let s = d.goal(id, &d.unseen(id));
+        // The answer, unless the daemon gave up before the goal reached it.
+        let mut last = None;
+        while last.is_none() && !d.daemon.ended() {
+            last = s.next(Duration::from_millis(200)).unwrap().filter(is_last);
+        }
+        if let Some(r) = last {
+            assert_eq!(
+                GoalEvent::try_from(r.event),
+                Ok(GoalEvent::Rejected),
+                "{r:?}"
+            );
+            reasons.push(RejectReason::try_from(r.reason).unwrap());
+        }
         id += 1;
         std::thread::sleep(Duration::from_millis(300));
     }

@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use visroad_ipc::{CameraState, RejectReason, StatusMsg};
+use visroad_ipc::{AbortReason, CameraState, GoalEvent, RejectReason, StatusMsg};
 
 use super::{ControlCore, Effect, GoalPlanner, Link};
 use crate::daemon::goal_input::Refusal;
@@ -80,6 +80,13 @@ impl<P: GoalPlanner> ControlCore<P> {
         };
         tracing::error!(%why, "giving up");
         self.exited = true;
+        // Nobody is left waiting: the goal in flight and the next are answered first.
+        self.refuse_next(RejectReason::Unavailable, "the daemon is giving up");
+        if let Some(mut a) = self.active.take() {
+            a.abort = a.abort.or(Some((AbortReason::DriverFault, now_ns)));
+            let r = self.response(GoalEvent::Aborted, &a);
+            self.respond(a.ticket, r, true);
+        }
         self.out.push(Effect::Exit(ExitReason(why)));
     }
 

@@ -499,7 +499,24 @@ fn control_recovers_when_the_link_comes_back_and_gives_up_when_it_does_not() {
     t.on(Input::Arm(ArmEvent::LinkUp(up)), 3000 * MS);
     let fx = t.on(t.goal(2, [1.0; 3]), 3100 * MS);
     assert_eq!(answers(&fx)[0], (2, GoalEvent::Accepted, 0, false));
-    // Down for longer than daemon.fault_exit_s: give up, once.
+    // Down for longer than daemon.fault_exit_s: give up, once, answering
+    // the goal still in flight.
+    let mut t = T::streaming();
+    let p1 = t.moving(7, 1100 * MS);
+    t.on(
+        Input::Arm(ArmEvent::LinkDown(ArmError::NoPrompt)),
+        2000 * MS,
+    );
+    // (An estimate keeps supervision from halting it as stale first.)
+    let e = t.estimate([0.0; 3], 12_050 * MS);
+    t.on(Input::Estimate(e), 12_050 * MS);
+    let fx = t.on(Input::Tick, 12_100 * MS);
+    assert_eq!(
+        answers(&fx),
+        vec![(7, GoalEvent::Aborted, AbortReason::DriverFault as u32, true)],
+        "plan {p1}"
+    );
+    assert!(fx.iter().any(|e| matches!(e, Effect::Exit(_))));
     let mut t = T::streaming();
     t.on(
         Input::Arm(ArmEvent::LinkDown(ArmError::NoPrompt)),
