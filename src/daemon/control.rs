@@ -137,14 +137,14 @@ impl Control {
         }
     }
 
-    fn to_ipc(&self, msg: ToIpc) {
+    fn send_ipc(&self, msg: ToIpc) {
         if let Err(e) = self.links.to_ipc.try_send(msg) {
             tracing::warn!(error = %e, "IPC queue full; a message was dropped");
         }
     }
 
     /// The serial thread takes `cmd`, or `failed` is fed back as its answer.
-    fn to_arm(&mut self, cmd: ArmCmd, failed: impl FnOnce(ArmError) -> ArmEvent) {
+    fn send_arm(&mut self, cmd: ArmCmd, failed: impl FnOnce(ArmError) -> ArmEvent) {
         if let Err(e) = self.links.arm.try_send(cmd) {
             let why =
                 ArmError::Disconnected(format!("the serial thread is not taking commands: {e}"));
@@ -158,13 +158,13 @@ impl Control {
                 ticket,
                 response,
                 last,
-            } => self.to_ipc(ToIpc::Goal {
+            } => self.send_ipc(ToIpc::Goal {
                 ticket,
                 response,
                 last,
             }),
             Effect::HaltAnswer { ticket, response } => {
-                self.to_ipc(ToIpc::Halt { ticket, response })
+                self.send_ipc(ToIpc::Halt { ticket, response })
             }
             Effect::Halt {
                 plan_id,
@@ -175,14 +175,14 @@ impl Control {
                 self.links.gate.halt(plan_id, reason);
                 tracing::warn!(?plan_id, reason, "halt decided");
                 let asked = Instant::now();
-                self.to_arm(ArmCmd::Halt { token, asked }, |e| ArmEvent::Halted {
+                self.send_arm(ArmCmd::Halt { token, asked }, |e| ArmEvent::Halted {
                     token,
                     result: Err(e),
                 });
             }
-            Effect::Arm(ArmOut::Read) => self.to_arm(ArmCmd::Read, |e| ArmEvent::Read(Err(e))),
+            Effect::Arm(ArmOut::Read) => self.send_arm(ArmCmd::Read, |e| ArmEvent::Read(Err(e))),
             Effect::Arm(ArmOut::Execute { plan_id, waypoints }) => {
-                self.to_arm(ArmCmd::Execute { plan_id, waypoints }, |e| {
+                self.send_arm(ArmCmd::Execute { plan_id, waypoints }, |e| {
                     ArmEvent::Finished {
                         plan_id,
                         result: Err(e),
@@ -200,7 +200,7 @@ impl Control {
                         err.unwrap_or_default()
                     ));
                 }
-                self.to_ipc(ToIpc::Status(s));
+                self.send_ipc(ToIpc::Status(s));
             }
             Effect::Ready => self
                 .notifier

@@ -31,7 +31,7 @@ fn an_image_goal_is_reached_within_two_degrees() {
     let cfg = &d.cfg;
     let daemon = &d.daemon;
     let goal = unseen_configuration(cfg, 11);
-    let pair = Renderer::new(&cfg).render(&cfg.arm.full_joints(&goal), 7);
+    let pair = Renderer::new(cfg).render(&cfg.arm.full_joints(&goal), 7);
     let (header, payload) = image_goal(1, [&pair.frames[0], &pair.frames[1]]);
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
     let stream = client

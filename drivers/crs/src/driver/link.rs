@@ -236,7 +236,7 @@ impl<T: Transport> Link<T> {
         let bytes = cmd.encode()?;
         let text = cmd.line()?;
         let bare = matches!(cmd, Command::Empty);
-        let interruptible = !matches!(cmd, Command::Halt) && !(bare && self.connecting);
+        let interruptible = !(matches!(cmd, Command::Halt) || (bare && self.connecting));
         if !bare && !matches!(cmd, Command::Halt) && self.out_of_step() {
             self.resync(timeout)?;
         }
