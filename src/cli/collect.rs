@@ -15,6 +15,7 @@ use super::dataset::{LabelArgs, LabelKind};
 use super::devices::DeviceArgs;
 use super::exit::BadInput;
 use super::{Context, progress};
+use visroad::config::seconds;
 use visroad::record::collect::{CollectLabel, CollectOptions, Tour, collect};
 use visroad::record::export::LabelMode;
 use visroad::rig::cameras::QUEUE_FRAMES;
@@ -30,8 +31,8 @@ pub struct CollectArgs {
     #[command(flatten)]
     label: LabelArgs,
     /// Seconds the arm holds still at each configuration [default: dataset.dwell_s, at least 0.5].
-    #[arg(long, value_name = "S")]
-    hold: Option<f64>,
+    #[arg(long, value_name = "S", value_parser = |s: &str| seconds::HOLD.parse(s))]
+    hold: Option<Duration>,
     /// Seed of the configurations [default: seeds.dataset].
     #[arg(long)]
     seed: Option<u64>,
@@ -50,13 +51,9 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
     if args.configs == 0 || args.configs > 100_000 {
         return Err(BadInput(format!("--configs {}: expected 1 to 100000", args.configs)).into());
     }
-    let hold = args.hold.unwrap_or(ctx.config.dataset.dwell_s.max(0.5));
-    if !(hold > 0.0 && hold.is_finite()) {
-        return Err(BadInput(format!(
-            "--hold {hold}: expected a positive number of seconds"
-        ))
-        .into());
-    }
+    let hold = args
+        .hold
+        .unwrap_or(seconds::from_validated(ctx.config.dataset.dwell_s.max(0.5)));
     // The timing and the stillness tolerance are the controller's, known later.
     let label = match args.label.mode(LabelKind::Stationary, 0, 0.0)? {
         LabelMode::Stationary { .. } => CollectLabel::Stationary,
@@ -82,7 +79,7 @@ pub fn run(ctx: &Context, args: CollectArgs) -> anyhow::Result<()> {
         )
         .take(args.configs)
         .collect(),
-        hold: Duration::from_secs_f64(hold),
+        hold,
         label,
         overwrite: args.force,
         max_label_gap_ns: 1_000_000_000,

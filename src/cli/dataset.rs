@@ -287,11 +287,8 @@ fn export_cmd(ctx: &Context, args: ExportArgs) -> anyhow::Result<()> {
 
 fn import_cmd(ctx: &Context, args: ImportArgs) -> anyhow::Result<()> {
     let fps = args.fps.unwrap_or(ctx.config.capture.fps);
-    if !(fps > 0.0 && fps <= 1000.0) {
-        return Err(BadInput(format!(
-            "--fps {fps}: expected a frame rate within (0, 1000]"
-        ))
-        .into());
+    if let Err(m) = visroad::config::seconds::FRAME_RATE.period(fps) {
+        return Err(BadInput(format!("--fps {fps}: {m}")).into());
     }
     let bar = progress::bar(0, "importing", ctx.quiet);
     let counts = import::import(

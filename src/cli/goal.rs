@@ -11,6 +11,7 @@ use visroad_ipc::{AbortReason, GoalEvent, GoalResponse, RejectReason, WireCode};
 
 use super::exit::BadInput;
 use super::{Angles, Context, check_learned_count};
+use visroad::config::seconds;
 use visroad::daemon::client::{IpcClient, fresh_request_id, image_goal, joint_goal};
 use visroad::imageio;
 
@@ -30,8 +31,8 @@ pub struct GoalArgs {
     #[arg(long)]
     json: bool,
     /// Give up when no response arrives for this many seconds.
-    #[arg(long, value_name = "S", default_value_t = 120.0)]
-    timeout_s: f64,
+    #[arg(long, value_name = "S", default_value = "120", value_parser = |s: &str| seconds::GOAL_WAIT.parse(s))]
+    timeout_s: Duration,
 }
 
 pub fn run(ctx: &Context, args: GoalArgs) -> anyhow::Result<()> {
@@ -58,11 +59,14 @@ pub fn run(ctx: &Context, args: GoalArgs) -> anyhow::Result<()> {
             "no visroad daemon is serving goals in IPC domain `{prefix}` (is `visroad daemon` running with the same daemon.ipc_prefix?)"
         );
     };
-    let timeout = Duration::from_secs_f64(args.timeout_s.clamp(0.1, 86_400.0));
+    let timeout = args.timeout_s;
     let n = cfg.n_learned();
     loop {
         let Some(r) = stream.next(timeout)? else {
-            bail!("no response from the daemon within {:.0} s", args.timeout_s);
+            bail!(
+                "no response from the daemon within {:.1} s",
+                timeout.as_secs_f64()
+            );
         };
         print_response(&r, n, args.json);
         match GoalEvent::try_from(r.event) {

@@ -18,7 +18,7 @@ use visroad_crs::{Arm, CrsArm, SerialTransport};
 use super::devices::DeviceArgs;
 use super::exit::BadInput;
 use super::{Context, progress};
-use visroad::config::Config;
+use visroad::config::{Config, seconds};
 use visroad::record::collect::{Motion, Tour, feed as feed_joints};
 use visroad::record::{RecordingInfo, RecordingWriter};
 use visroad::rig::cameras::QUEUE_FRAMES;
@@ -29,8 +29,8 @@ pub struct RecordArgs {
     #[arg(long, value_name = "REC.mcap")]
     out: PathBuf,
     /// Seconds to record [default: until Ctrl-C].
-    #[arg(long, value_name = "S")]
-    duration: Option<f64>,
+    #[arg(long, value_name = "S", value_parser = |s: &str| seconds::RECORDING.parse(s))]
+    duration: Option<Duration>,
     /// Replace an existing file.
     #[arg(long)]
     force: bool,
@@ -69,14 +69,6 @@ pub(super) fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
 }
 
 pub fn run(ctx: &Context, args: RecordArgs) -> anyhow::Result<()> {
-    if let Some(d) = args.duration
-        && !(d > 0.0 && d.is_finite())
-    {
-        return Err(BadInput(format!(
-            "--duration {d}: expected a positive number of seconds"
-        ))
-        .into());
-    }
     if args.out.exists() && !args.force {
         return Err(BadInput(format!(
             "{} already exists; choose another --out or pass --force",
@@ -113,7 +105,7 @@ fn sim_session(cfg: &Config) -> anyhow::Result<Session> {
         .context("connecting to the simulated controller")?;
     let motion = Motion::Tour {
         tour: Box::new(Tour::new(cfg, cfg.seeds.dataset, &info.position.joints_deg)),
-        hold: Duration::from_secs_f64(cfg.dataset.dwell_s.max(0.5)),
+        hold: seconds::from_validated(cfg.dataset.dwell_s.max(0.5)),
     };
     let (cams, source, fps) = visroad::rig::cameras(cfg, Some(&controller), QUEUE_FRAMES)?;
     Ok(Session {
@@ -131,7 +123,7 @@ fn hardware_session(cfg: &Config, joints: bool) -> anyhow::Result<Session> {
         let mut arm = visroad::rig::crs::open_arm(cfg)?;
         arm.connect()
             .with_context(|| format!("connecting to the controller on {}", cfg.serial.port))?;
-        let period = Duration::from_secs_f64(1.0 / cfg.record.joints_hz);
+        let period = seconds::from_validated(1.0 / cfg.record.joints_hz);
         Some(JointsFeed {
             arm,
             motion: Motion::Watch { period },
@@ -176,7 +168,7 @@ fn record(
     let mut writer = RecordingWriter::create(&args.out, &cfg.record, &info, args.force)?;
     let mut seq = [SeqTracker::default(), SeqTracker::default()];
     let started = Instant::now();
-    let until = args.duration.map(Duration::from_secs_f64);
+    let until = args.duration;
     let bar = progress::spinner("recording", ctx.quiet);
     for (cam, f) in first.into_iter().enumerate() {
         if let Some(f) = f {

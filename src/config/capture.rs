@@ -7,7 +7,8 @@ use visroad_camera::PixelFormat;
 use visroad_camera::v4l2::CaptureSpec;
 
 use super::CameraConfig;
-use super::validate::Violation;
+use super::seconds;
+use super::validate::{Violation, rate_within};
 
 /// Pixel formats a V4L2 camera is asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -69,9 +70,7 @@ impl CaptureConfig {
                 message,
             })
         };
-        if !(self.fps > 0.0 && self.fps <= 1000.0) {
-            return fail("fps", format!("must be within (0, 1000], got {}", self.fps));
-        }
+        rate_within("capture.fps", self.fps, seconds::FRAME_RATE)?;
         if !(2..=32).contains(&self.buffers) {
             return fail(
                 "buffers",

@@ -5,7 +5,7 @@
 
 use serde::Deserialize;
 
-use super::validate::{Violation, fail, positive};
+use super::validate::{Violation, fail, millis, positive};
 
 /// `[crs]`
 #[derive(Debug, Clone, Deserialize)]
@@ -200,16 +200,11 @@ impl CrsConfig {
         }
         positive("crs.tolerance_deg", self.tolerance_deg)?;
         positive("crs.stable_deg", self.stable_deg)?;
-        positive("crs.home_timeout_s", self.home_timeout_s)?;
         positive("crs.deadline_factor", self.deadline_factor)?;
-        positive("crs.deadline_cap_s", self.deadline_cap_s)?;
         positive(
             "crs.sim.max_linear_speed_mm_s",
             self.sim.max_linear_speed_mm_s,
         )?;
-        if !(self.deadline_slack_s.is_finite() && self.deadline_slack_s >= 0.0) {
-            return fail("crs.deadline_slack_s", "must be zero or more seconds");
-        }
         for (key, v) in [
             ("crs.probe_timeout_ms", self.probe_timeout_ms),
             ("crs.handshake_step_ms", self.handshake_step_ms),
@@ -218,9 +213,7 @@ impl CrsConfig {
             ("crs.min_poll_ms", self.min_poll_ms),
             ("crs.position_max_age_ms", self.position_max_age_ms),
         ] {
-            if v == 0 {
-                return fail(key, "must be at least 1 ms");
-            }
+            millis(key, v)?;
         }
         if self.stall_polls == 0 {
             return fail("crs.stall_polls", "must be at least 1");

@@ -13,6 +13,7 @@ mod locate;
 mod methods;
 mod plan;
 mod record;
+pub mod seconds;
 mod seeds;
 mod serial;
 mod sim;
@@ -179,5 +180,7 @@ fn fill_missing(into: &mut toml::Table, from: &toml::Table) {
     }
 }
 
+#[cfg(test)]
+mod bounds_tests;
 #[cfg(test)]
 mod tests;

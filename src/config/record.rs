@@ -2,7 +2,8 @@
 
 use serde::Deserialize;
 
-use super::validate::Violation;
+use super::seconds;
+use super::validate::{Violation, rate_within};
 
 /// Chunk compression of recordings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -37,12 +38,6 @@ impl RecordConfig {
                 ),
             });
         }
-        if !(self.joints_hz > 0.0 && self.joints_hz <= 100.0) {
-            return Err(Violation {
-                key: "record.joints_hz".into(),
-                message: format!("must be within (0, 100] Hz, got {}", self.joints_hz),
-            });
-        }
-        Ok(())
+        rate_within("record.joints_hz", self.joints_hz, seconds::POLL_RATE)
     }
 }

@@ -5,6 +5,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::Config;
+use super::seconds::{self, RateLimit, SecondsLimit};
 
 /// One failed check: the dotted key and what was expected.
 #[derive(Debug)]
@@ -25,6 +26,28 @@ pub(super) fn positive(key: &str, v: f64) -> Result<(), Violation> {
         Ok(())
     } else {
         fail(key, format!("must be a positive number, got {v}"))
+    }
+}
+
+/// A seconds value within `limit`.
+pub(super) fn seconds_within(key: &str, v: f64, limit: SecondsLimit) -> Result<(), Violation> {
+    limit.check(v).map(drop).or_else(|m| fail(key, m))
+}
+
+/// A rate within `limit`.
+pub(super) fn rate_within(key: &str, hz: f64, limit: RateLimit) -> Result<(), Violation> {
+    limit.period(hz).map(drop).or_else(|m| fail(key, m))
+}
+
+/// A millisecond timeout: at least 1 ms, at most [`seconds::MAX_MS`].
+pub(super) fn millis(key: &str, v: u64) -> Result<(), Violation> {
+    if (1..=seconds::MAX_MS).contains(&v) {
+        Ok(())
+    } else {
+        fail(
+            key,
+            format!("must be within 1..={} ms, got {v}", seconds::MAX_MS),
+        )
     }
 }
 
@@ -59,12 +82,63 @@ impl Config {
                 format!("must be 1 or 2, got {}", self.serial.stop_bits),
             );
         }
-        if self.serial.write_timeout_ms == 0 {
-            return fail("serial.write_timeout_ms", "must be at least 1 ms");
-        }
+        millis("serial.write_timeout_ms", self.serial.write_timeout_ms)?;
         let limits: Vec<[f64; 2]> = self.arm.joints.iter().map(|j| j.limits_deg).collect();
         self.crs.validate(&limits)?;
+        for (key, v, limit) in self.seconds_keys() {
+            seconds_within(key, v, limit)?;
+        }
         Ok(())
+    }
+
+    /// Every key that gives seconds, with its limit. A test checks that no
+    /// `*_s` key of the embedded configuration is missing here.
+    pub(super) fn seconds_keys(&self) -> [(&'static str, f64, SecondsLimit); 10] {
+        let (c, d) = (&self.crs, &self.daemon);
+        [
+            (
+                "crs.home_timeout_s",
+                c.home_timeout_s,
+                seconds::CONTROLLER_TIMEOUT,
+            ),
+            (
+                "crs.deadline_slack_s",
+                c.deadline_slack_s,
+                seconds::DEADLINE_SLACK,
+            ),
+            (
+                "crs.deadline_cap_s",
+                c.deadline_cap_s,
+                seconds::CONTROLLER_TIMEOUT,
+            ),
+            ("daemon.divergence_s", d.divergence_s, seconds::SUPERVISION),
+            (
+                "daemon.estimate_stale_s",
+                d.estimate_stale_s,
+                seconds::SUPERVISION,
+            ),
+            (
+                "daemon.position_fresh_s",
+                d.position_fresh_s,
+                seconds::SUPERVISION,
+            ),
+            (
+                "daemon.heartbeat_max_age_s",
+                d.heartbeat_max_age_s,
+                seconds::SUPERVISION,
+            ),
+            (
+                "daemon.position_poll_s",
+                d.position_poll_s,
+                seconds::SUPERVISION,
+            ),
+            ("dataset.dwell_s", self.dataset.dwell_s, seconds::DWELL),
+            (
+                "sim.drift_period_s",
+                self.sim.drift_period_s,
+                seconds::DRIFT_PERIOD,
+            ),
+        ]
     }
 
     fn validate_daemon(&self) -> Result<(), Violation> {
@@ -81,18 +155,8 @@ impl Config {
                 format!("`{p}`: expected 1 to 64 letters, digits, `_` or `-`"),
             );
         }
-        for (key, v) in [
-            ("daemon.max_goal_sigma_deg", d.max_goal_sigma_deg),
-            ("daemon.divergence_deg", d.divergence_deg),
-            ("daemon.divergence_s", d.divergence_s),
-            ("daemon.estimate_stale_s", d.estimate_stale_s),
-            ("daemon.position_fresh_s", d.position_fresh_s),
-            ("daemon.heartbeat_max_age_s", d.heartbeat_max_age_s),
-            ("daemon.position_poll_s", d.position_poll_s),
-        ] {
-            positive(key, v)?;
-        }
-        Ok(())
+        positive("daemon.max_goal_sigma_deg", d.max_goal_sigma_deg)?;
+        positive("daemon.divergence_deg", d.divergence_deg)
     }
 
     fn validate_arm(&self) -> Result<(), Violation> {
@@ -224,7 +288,7 @@ impl Config {
 
     fn validate_sim(&self) -> Result<(), Violation> {
         let s = &self.sim;
-        positive("sim.fps", s.fps)?;
+        rate_within("sim.fps", s.fps, seconds::FRAME_RATE)?;
         if !(s.noise_sigma >= 0.0 && s.noise_sigma <= 64.0) {
             return fail(
                 "sim.noise_sigma",
@@ -237,7 +301,6 @@ impl Config {
                 format!("must be within [0, 0.5), got {}", s.drift_amplitude),
             );
         }
-        positive("sim.drift_period_s", s.drift_period_s)?;
         if s.light_dir.iter().all(|&v| v == 0.0) || s.light_dir.iter().any(|v| !v.is_finite()) {
             return fail("sim.light_dir", "must be a finite, non-zero direction");
         }
@@ -287,12 +350,6 @@ impl Config {
             if !(v > 0.0 && v <= 1.0) {
                 return fail(key, format!("must be within (0, 1], got {v}"));
             }
-        }
-        if !(d.dwell_s >= 0.0 && d.dwell_s.is_finite()) {
-            return fail(
-                "dataset.dwell_s",
-                format!("must be zero or positive, got {}", d.dwell_s),
-            );
         }
         if d.cover_candidates == 0 {
             return fail("dataset.cover_candidates", "must be at least 1");

@@ -65,10 +65,10 @@ impl ControlSettings {
             supervise: mode != Mode::DryRun,
             max_goal_sigma_deg: d.max_goal_sigma_deg,
             divergence_deg: d.divergence_deg,
-            divergence: Duration::from_secs_f64(d.divergence_s),
-            estimate_stale: Duration::from_secs_f64(d.estimate_stale_s),
-            position_fresh: Duration::from_secs_f64(d.position_fresh_s),
-            heartbeat_max_age: Duration::from_secs_f64(d.heartbeat_max_age_s),
+            divergence: crate::config::seconds::from_validated(d.divergence_s),
+            estimate_stale: crate::config::seconds::from_validated(d.estimate_stale_s),
+            position_fresh: crate::config::seconds::from_validated(d.position_fresh_s),
+            heartbeat_max_age: crate::config::seconds::from_validated(d.heartbeat_max_age_s),
             limits,
         }
     }

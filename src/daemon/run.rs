@@ -118,7 +118,7 @@ impl Daemon {
         let hb = health.register("serial");
         let s = stop.clone();
         let serial_settings = SerialSettings {
-            idle_poll: Duration::from_secs_f64(cfg.daemon.position_poll_s),
+            idle_poll: crate::config::seconds::from_validated(cfg.daemon.position_poll_s),
         };
         threads.push(spawn("serial", move || {
             serial::run(arm, serial_settings, arm_rx, arm_events_tx, s, hb)

@@ -30,7 +30,7 @@ fn percent(v: u8) -> Percent {
 }
 
 fn secs(s: f64) -> Duration {
-    Duration::from_secs_f64(s)
+    crate::config::seconds::from_validated(s)
 }
 
 /// Joints, pulse table and READY pose.

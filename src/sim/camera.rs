@@ -57,7 +57,7 @@ impl SimCamera {
             arm: arm.clone(),
             joints,
             start,
-            period: Duration::from_secs_f64(1.0 / fps),
+            period: crate::config::seconds::from_validated(1.0 / fps),
             seq: 0,
             scratch: Scratch::default(),
         }

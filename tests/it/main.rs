@@ -4,6 +4,7 @@
 //! installed systemd units. Shared set-up is in [`common`].
 
 mod arm_cli;
+mod bad_input;
 mod cli_dataset;
 mod cli_docs;
 mod cli_learn;

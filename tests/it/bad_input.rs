@@ -1,0 +1,116 @@
+//! The bad inputs of issue 23 through the binary: seconds, angles and steps
+//! that used to pass validation and then panic or exhaust memory, broken
+//! pipes, missing files and crafted model files. Each ends in exit 2 with a
+//! message naming the input (or, for the pipe, quietly), never in a panic.
+
+use std::path::{Path, PathBuf};
+
+use crate::common::{fails, visroad};
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The embedded configuration with `replace` replaced by `by`, written to `dir/c.toml`.
+fn config_with(dir: &Path, replace: &str, by: &str) -> PathBuf {
+    let text = visroad::config::DEFAULT_TOML;
+    assert!(text.contains(replace), "{replace:?} not in the default");
+    let path = dir.join("c.toml");
+    std::fs::write(&path, text.replacen(replace, by, 1)).unwrap();
+    path
+}
+
+#[track_caller]
+fn no_panic(err: &str) {
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn seconds_keys_that_no_duration_can_hold_are_refused_naming_the_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (replace, by, key) in [
+        (
+            "home_timeout_s = 60.0",
+            "home_timeout_s = 1e300",
+            "crs.home_timeout_s",
+        ),
+        (
+            "deadline_slack_s = 2.0",
+            "deadline_slack_s = nan",
+            "crs.deadline_slack_s",
+        ),
+        (
+            "deadline_cap_s = 120.0",
+            "deadline_cap_s = 1e300",
+            "crs.deadline_cap_s",
+        ),
+        (
+            "divergence_s = 0.5",
+            "divergence_s = 1e300",
+            "daemon.divergence_s",
+        ),
+        (
+            "position_poll_s = 0.35",
+            "position_poll_s = 1e300",
+            "daemon.position_poll_s",
+        ),
+        (
+            "fps = 30.0\nnoise_sigma",
+            "fps = 1e-300\nnoise_sigma",
+            "sim.fps",
+        ),
+    ] {
+        let cfg = config_with(tmp.path(), replace, by);
+        let err = fails(&visroad(&["--config", s(&cfg), "halt"]));
+        no_panic(&err);
+        assert!(
+            err.contains(&format!("key `{key}`")) && err.contains("must be within"),
+            "{by}: {err}"
+        );
+    }
+}
+
+#[test]
+fn seconds_flags_are_refused_before_anything_is_sent() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rec = tmp.path().join("r.mcap");
+    let err = fails(&visroad(&[
+        "record",
+        "--sim",
+        "--out",
+        s(&rec),
+        "--duration",
+        "1e300",
+    ]));
+    assert!(
+        err.contains("--duration") && err.contains("0.001..=2592000 seconds"),
+        "{err}"
+    );
+    assert!(!rec.exists());
+    let err = fails(&visroad(&["halt", "--timeout-s", "nan"]));
+    assert!(
+        err.contains("--timeout-s") && err.contains("got NaN"),
+        "{err}"
+    );
+    // No daemon serves this prefix: had the goal been sent first, the
+    // client would have reported that instead (and exited 1).
+    let cfg = config_with(
+        tmp.path(),
+        "ipc_prefix = \"visroad_\"",
+        &format!("ipc_prefix = \"vrbad_{}_\"", std::process::id()),
+    );
+    let err = fails(&visroad(&[
+        "--config",
+        s(&cfg),
+        "goal",
+        "--joints",
+        "1,2,3",
+        "--timeout-s",
+        "nan",
+    ]));
+    assert!(
+        err.contains("--timeout-s") && err.contains("0.1..=86400 seconds"),
+        "{err}"
+    );
+    assert!(!err.contains("no visroad daemon"), "{err}");
+}
