@@ -101,3 +101,26 @@ fn millisecond_timeouts_cannot_overflow_an_instant() {
         refused(key, 0, "1..=86400000 ms");
     }
 }
+
+#[test]
+fn steps_and_counts_that_size_work_or_memory_are_bounded() {
+    refused("plan.max_step_deg", 1e-9, "0.1..=180 degrees");
+    refused("plan.max_step_deg", f64::NAN, "0.1..=180 degrees");
+    refused("plan.check_step_deg", 1e-9, "0.05..=30 degrees");
+    refused(
+        "plan.joint_weights",
+        toml::Value::Array(vec![1e300.into(); 3]),
+        "0.001..=1000",
+    );
+    refused("plan.neighbours", 1_000_000_000, "1..=1000");
+    refused("plan.clusters", 1_000_000, "1..=4096");
+    refused("plan.kmeans_max_iterations", i64::MAX, "1..=100000");
+    refused("plan.connect_candidates", 0, "1..=1000");
+    refused("learn.hyper_subset", 1_000_000, "0..=10000");
+    refused("learn.gplvm.inducing", 1_000_000, "0..=10000");
+    refused("learn.sgplvm.max_iters", i64::MAX, "0..=100000");
+    refused("learn.variance_neighbors", 1_000_000, "0..=10000");
+    refused("dataset.frames_per_configuration", 1_000_000, "2..=10000");
+    refused("crs.stall_polls", 1_000_000, "1..=1000");
+    refused("capture.reopen_attempts", 1_000_000, "0..=100");
+}

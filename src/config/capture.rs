@@ -8,7 +8,7 @@ use visroad_camera::v4l2::CaptureSpec;
 
 use super::CameraConfig;
 use super::seconds;
-use super::validate::{Violation, rate_within};
+use super::validate::{Violation, count_within, rate_within};
 
 /// Pixel formats a V4L2 camera is asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -77,6 +77,11 @@ impl CaptureConfig {
                 format!("must be within 2..32, got {}", self.buffers),
             );
         }
+        count_within(
+            "capture.reopen_attempts",
+            self.reopen_attempts as usize,
+            0..=100,
+        )?;
         if !(50..=60_000).contains(&self.timeout_ms) {
             return fail(
                 "timeout_ms",

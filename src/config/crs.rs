@@ -5,7 +5,7 @@
 
 use serde::Deserialize;
 
-use super::validate::{Violation, fail, millis, positive};
+use super::validate::{Violation, count_within, fail, millis, positive};
 
 /// `[crs]`
 #[derive(Debug, Clone, Deserialize)]
@@ -215,9 +215,7 @@ impl CrsConfig {
         ] {
             millis(key, v)?;
         }
-        if self.stall_polls == 0 {
-            return fail("crs.stall_polls", "must be at least 1");
-        }
+        count_within("crs.stall_polls", self.stall_polls as usize, 1..=1_000)?;
         if self.sim.version.trim().is_empty() || self.sim.robot.trim().is_empty() {
             return fail("crs.sim.version", "version and robot must not be empty");
         }

@@ -5,7 +5,7 @@
 use serde::Deserialize;
 
 use super::methods::{GplvmSettings, LengthScales, ReducerKind, SgplvmSettings};
-use super::validate::{Violation, fail};
+use super::validate::{Violation, count_within, fail};
 
 /// `[learn]`
 #[derive(Debug, Clone, Deserialize)]
@@ -50,6 +50,52 @@ pub struct LearnConfig {
     pub gplvm: GplvmSettings,
     /// `[learn.sgplvm]`
     pub sgplvm: SgplvmSettings,
+}
+
+/// Neighbours any method conditions on: work per point.
+pub const MAX_NEIGHBORS: usize = 10_000;
+/// Points of a dense kernel matrix (hyperparameter subset, exact GPLVM,
+/// inducing points): memory grows with their square.
+pub const MAX_KERNEL_POINTS: usize = 10_000;
+/// Optimiser iterations, restarts and power iterations: time.
+pub const MAX_ITERATIONS: usize = 100_000;
+/// Train and test sizes: a dataset's frame indices have six digits.
+pub const MAX_PAIRS: usize = 1_000_000;
+
+/// The upper bounds on every count that sizes the work of training.
+fn check_work(l: &LearnConfig) -> Result<(), Violation> {
+    let (g, s) = (&l.gplvm, &l.sgplvm);
+    for (key, v, max) in [
+        ("learn.basis_power_iters", l.basis_power_iters, 100),
+        ("learn.isomap_neighbors", l.isomap_neighbors, MAX_NEIGHBORS),
+        ("learn.lle_neighbors", l.lle_neighbors, MAX_NEIGHBORS),
+        ("learn.knn_neighbors", l.knn_neighbors, MAX_NEIGHBORS),
+        (
+            "learn.variance_neighbors",
+            l.variance_neighbors,
+            MAX_NEIGHBORS,
+        ),
+        ("learn.hyper_subset", l.hyper_subset, MAX_KERNEL_POINTS),
+        ("learn.hyper_restarts", l.hyper_restarts, 100),
+        ("learn.hyper_max_iters", l.hyper_max_iters, MAX_ITERATIONS),
+        ("learn.train", l.train, MAX_PAIRS),
+        ("learn.test", l.test, MAX_PAIRS),
+        ("learn.gplvm.max_iters", g.max_iters, MAX_ITERATIONS),
+        ("learn.gplvm.exact_max", g.exact_max, MAX_KERNEL_POINTS),
+        ("learn.gplvm.inducing", g.inducing, MAX_KERNEL_POINTS),
+        ("learn.gplvm.refine_iters", g.refine_iters, MAX_ITERATIONS),
+        (
+            "learn.gplvm.refine_neighbors",
+            g.refine_neighbors,
+            MAX_NEIGHBORS,
+        ),
+        ("learn.sgplvm.max_iters", s.max_iters, MAX_ITERATIONS),
+        ("learn.sgplvm.exact_max", s.exact_max, MAX_KERNEL_POINTS),
+        ("learn.sgplvm.inducing", s.inducing, MAX_KERNEL_POINTS),
+    ] {
+        count_within(key, v, 0..=max)?;
+    }
+    Ok(())
 }
 
 /// Keys of one section that must be at least 1, at most `basis_dims`, and positive numbers.
@@ -193,6 +239,7 @@ impl LearnConfig {
                 format!("must be in (0, 1], got {}", self.silhouette_min_fill),
             );
         }
+        check_work(self)?;
         validate_gplvm(&self.gplvm, self.basis_dims)?;
         validate_sgplvm(&self.sgplvm, self.basis_dims)
     }

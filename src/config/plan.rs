@@ -4,7 +4,7 @@
 
 use serde::Deserialize;
 
-use super::validate::{Violation, fail, positive};
+use super::validate::{Violation, count_within, fail, number_within};
 
 /// Which roadmap a query searches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, clap::ValueEnum)]
@@ -24,6 +24,17 @@ impl GraphKind {
         }
     }
 }
+
+/// Neighbours of the kNN graph and candidates of a connection: work per node.
+pub const MAX_NEIGHBOURS: usize = 1_000;
+/// Clusters of the report graph, whose edge table holds `clusters²` entries.
+pub const MAX_CLUSTERS: usize = 4_096;
+/// Lloyd iterations of its k-means.
+pub const MAX_ITERATIONS: usize = 100_000;
+/// `plan.check_step_deg`: samples per degree of every checked segment.
+pub const CHECK_STEP_DEG: [f64; 2] = [0.05, 30.0];
+/// `plan.max_step_deg`: a path's waypoints per degree, so its length in memory.
+pub const MAX_STEP_DEG: [f64; 2] = [0.1, 180.0];
 
 /// `[plan]`
 #[derive(Debug, Clone, Deserialize)]
@@ -101,9 +112,7 @@ impl KeepOutBox {
 impl PlanConfig {
     /// Checks ranges and that per-joint lists have one entry per learned joint.
     pub(super) fn validate(&self, n_learned: usize) -> Result<(), Violation> {
-        if self.neighbours == 0 {
-            return fail("plan.neighbours", "must be at least 1");
-        }
+        count_within("plan.neighbours", self.neighbours, 1..=MAX_NEIGHBOURS)?;
         if !(self.min_separation_deg >= 0.0 && self.min_separation_deg.is_finite()) {
             return fail(
                 "plan.min_separation_deg",
@@ -120,25 +129,35 @@ impl PlanConfig {
             );
         }
         for &w in &self.joint_weights {
-            positive("plan.joint_weights", w)?;
+            number_within("plan.joint_weights", w, 1e-3, 1e3, "")?;
         }
-        if self.clusters == 0 {
-            return fail("plan.clusters", "must be at least 1");
-        }
-        if self.kmeans_max_iterations == 0 {
-            return fail("plan.kmeans_max_iterations", "must be at least 1");
-        }
-        positive("plan.check_step_deg", self.check_step_deg)?;
-        positive("plan.max_step_deg", self.max_step_deg)?;
+        count_within("plan.clusters", self.clusters, 1..=MAX_CLUSTERS)?;
+        count_within(
+            "plan.kmeans_max_iterations",
+            self.kmeans_max_iterations,
+            1..=MAX_ITERATIONS,
+        )?;
+        let [lo, hi] = CHECK_STEP_DEG;
+        number_within(
+            "plan.check_step_deg",
+            self.check_step_deg,
+            lo,
+            hi,
+            " degrees",
+        )?;
+        let [lo, hi] = MAX_STEP_DEG;
+        number_within("plan.max_step_deg", self.max_step_deg, lo, hi, " degrees")?;
         if self.obstacle_margin_cells > 64 {
             return fail(
                 "plan.obstacle_margin_cells",
                 format!("must be at most 64, got {}", self.obstacle_margin_cells),
             );
         }
-        if self.connect_candidates == 0 {
-            return fail("plan.connect_candidates", "must be at least 1");
-        }
+        count_within(
+            "plan.connect_candidates",
+            self.connect_candidates,
+            1..=MAX_NEIGHBOURS,
+        )?;
         for (i, b) in self.keep_out.iter().enumerate() {
             let key = format!("plan.keep_out[{i}].min_deg");
             if b.min_deg.len() != n_learned || b.max_deg.len() != n_learned {

@@ -51,6 +51,41 @@ pub(super) fn millis(key: &str, v: u64) -> Result<(), Violation> {
     }
 }
 
+/// A count within `range`: counts that size work or memory have an upper bound.
+pub(super) fn count_within(
+    key: &str,
+    v: usize,
+    range: std::ops::RangeInclusive<usize>,
+) -> Result<(), Violation> {
+    if range.contains(&v) {
+        Ok(())
+    } else {
+        fail(
+            key,
+            format!(
+                "must be within {}..={}, got {v}",
+                range.start(),
+                range.end()
+            ),
+        )
+    }
+}
+
+/// A number within the closed range `[lo, hi]` (NaN refused), `unit` after the bound.
+pub(super) fn number_within(
+    key: &str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<(), Violation> {
+    if v >= lo && v <= hi {
+        Ok(())
+    } else {
+        fail(key, format!("must be within {lo}..={hi}{unit}, got {v}"))
+    }
+}
+
 fn ordered_range(key: &str, r: [f64; 2]) -> Result<(), Violation> {
     if !(r[0].is_finite() && r[1].is_finite()) {
         return fail(key, format!("must be finite, got {r:?}"));
@@ -340,9 +375,11 @@ impl Config {
 
     fn validate_dataset(&self) -> Result<(), Violation> {
         let d = &self.dataset;
-        if d.frames_per_configuration < 2 {
-            return fail("dataset.frames_per_configuration", "must be at least 2");
-        }
+        count_within(
+            "dataset.frames_per_configuration",
+            d.frames_per_configuration as usize,
+            2..=10_000,
+        )?;
         for (key, v) in [
             ("dataset.speed_fraction", d.speed_fraction),
             ("dataset.accel_fraction", d.accel_fraction),
@@ -351,9 +388,11 @@ impl Config {
                 return fail(key, format!("must be within (0, 1], got {v}"));
             }
         }
-        if d.cover_candidates == 0 {
-            return fail("dataset.cover_candidates", "must be at least 1");
-        }
+        count_within(
+            "dataset.cover_candidates",
+            d.cover_candidates as usize,
+            1..=10_000,
+        )?;
         if !(d.cover_radius_deg > 0.0 && d.cover_radius_deg.is_finite()) {
             return fail(
                 "dataset.cover_radius_deg",

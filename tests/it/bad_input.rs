@@ -114,3 +114,24 @@ fn seconds_flags_are_refused_before_anything_is_sent() {
     );
     assert!(!err.contains("no visroad daemon"), "{err}");
 }
+
+#[test]
+fn a_step_that_would_explode_a_path_into_billions_of_waypoints_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = config_with(tmp.path(), "max_step_deg = 5.0", "max_step_deg = 1e-9");
+    let err = fails(&visroad(&[
+        "--config",
+        s(&cfg),
+        "plan",
+        "--model",
+        "m.vrm",
+        "--from-joints",
+        "0,0,0",
+        "--to-joints",
+        "10,10,10",
+    ]));
+    assert!(
+        err.contains("key `plan.max_step_deg`") && err.contains("0.1..=180 degrees"),
+        "{err}"
+    );
+}
