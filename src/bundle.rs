@@ -49,6 +49,7 @@ pub fn load(path: &Path) -> anyhow::Result<Planning> {
     let model_cfg =
         Config::from_stored_toml(&model.config_toml, ConfigSource::File(path.to_path_buf()))
             .with_context(|| format!("the configuration stored in model {}", path.display()))?;
+    model.check_nodes(&model_cfg.arm, path)?;
     let roadmap = match model.extra.get(&ROADMAP_TAG) {
         Some(bytes) => Roadmap::from_bytes(bytes)
             .with_context(|| format!("the roadmap section of model {}", path.display()))?,

@@ -69,6 +69,7 @@ pub fn run(_ctx: &Context, args: EstimateArgs) -> anyhow::Result<()> {
     let model = Model::load(&args.model)?;
     let cfg = Config::from_stored_toml(&model.config_toml, ConfigSource::File(args.model.clone()))
         .with_context(|| format!("the configuration stored in model {}", args.model.display()))?;
+    model.check_nodes(&cfg.arm, &args.model)?;
     let p = estimate_pair(
         &model,
         &cfg,

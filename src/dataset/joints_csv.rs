@@ -23,8 +23,11 @@ pub fn header(n: usize) -> String {
     h
 }
 
-/// Parses `text` (from `path`, for messages), expecting `n_joints` angle columns.
-pub fn parse(path: &Path, text: &str, n_joints: usize) -> Result<Labels, DatasetError> {
+/// Parses `text` (from `path`, for messages), expecting one angle column
+/// per entry of `bounds`, each angle within its `[min, max]` degrees
+/// ([`crate::kinematics::ArmConfig::file_angle_bounds`]).
+pub fn parse(path: &Path, text: &str, bounds: &[[f64; 2]]) -> Result<Labels, DatasetError> {
+    let n_joints = bounds.len();
     let err = |line: usize, message: String| DatasetError::Csv {
         path: path.to_path_buf(),
         line,
@@ -103,6 +106,16 @@ pub fn parse(path: &Path, text: &str, n_joints: usize) -> Result<Labels, Dataset
                 .ok()
                 .filter(|v: &f64| v.is_finite())
                 .ok_or_else(|| err(row, format!("j{k}_deg `{f}` is not a number of degrees")))?;
+            let [lo, hi] = bounds[k];
+            if !(lo..=hi).contains(&v) {
+                return Err(err(
+                    row,
+                    format!(
+                        "j{k}_deg `{f}` lies outside [{lo}, {hi}] degrees (the joint's limits with a {} degree margin)",
+                        crate::kinematics::FILE_ANGLE_MARGIN_DEG
+                    ),
+                ));
+            }
             angles.push(v);
         }
         labels.indices.push(index);
@@ -134,7 +147,7 @@ mod tests {
     use super::*;
 
     fn p(text: &str) -> Result<Labels, DatasetError> {
-        parse(Path::new("j.csv"), text, 3)
+        parse(Path::new("j.csv"), text, &[[-180.0, 180.0]; 3])
     }
 
     #[test]
@@ -180,5 +193,12 @@ mod tests {
         assert!(e.contains("header"), "{e}");
         assert!(p("").is_err());
         assert!(p("index,j0_deg,j1_deg,j2_deg\n0,1,2,inf\n").is_err());
+        let e = p("index,j0_deg,j1_deg,j2_deg\n0,1,2,3\n1,1e200,2,3\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("j.csv:3") && e.contains("j0_deg `1e200` lies outside [-180, 180]"),
+            "{e}"
+        );
     }
 }

@@ -37,7 +37,7 @@ impl Dataset {
             path: csv.clone(),
             source,
         })?;
-        let labels = joints_csv::parse(&csv, &text, cfg.n_learned())?;
+        let labels = joints_csv::parse(&csv, &text, &cfg.arm.file_angle_bounds())?;
         let (width, height) = (cfg.cameras[0].width, cfg.cameras[0].height);
         for cam in 0..2 {
             let dir = root.join(format!("cam{cam}"));

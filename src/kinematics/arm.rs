@@ -27,6 +27,9 @@ pub struct ArmConfig {
     pub joints: Vec<JointConfig>,
 }
 
+/// How far past a joint's hard limits an angle read from a file may lie.
+pub const FILE_ANGLE_MARGIN_DEG: f64 = 10.0;
+
 /// `[arm.links]`: the A465's serial chain (all in metres).
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -79,6 +82,21 @@ impl ArmConfig {
     /// The learned joints' configurations, in learned order.
     pub fn learned_joints(&self) -> impl Iterator<Item = &JointConfig> {
         self.learned.iter().map(|&i| &self.joints[i])
+    }
+
+    /// The range an angle of each learned joint read from a file (a dataset's
+    /// labels, a model's nodes) may take: its hard limits widened by
+    /// [`FILE_ANGLE_MARGIN_DEG`], room for a reading taken just past a limit
+    /// but none for a value that would overflow the arithmetic downstream.
+    pub fn file_angle_bounds(&self) -> Vec<[f64; 2]> {
+        self.learned_joints()
+            .map(|j| {
+                [
+                    j.limits_deg[0] - FILE_ANGLE_MARGIN_DEG,
+                    j.limits_deg[1] + FILE_ANGLE_MARGIN_DEG,
+                ]
+            })
+            .collect()
     }
 
     /// Whether learned angles `q` lie inside every learned joint's hard limits.

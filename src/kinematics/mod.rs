@@ -8,7 +8,7 @@
 mod arm;
 pub mod collision;
 
-pub use arm::{ArmConfig, JointConfig, LinkLengths, MAX_JOINTS};
+pub use arm::{ArmConfig, FILE_ANGLE_MARGIN_DEG, JointConfig, LinkLengths, MAX_JOINTS};
 
 use nalgebra::{Point3, Rotation3, Vector3};
 

@@ -22,9 +22,32 @@ pub struct KMeans {
     pub converged: bool,
 }
 
+/// Coordinates above this could square to infinity, and k-means++ cannot
+/// draw from an infinite total.
+const MAX_COORD: f64 = 1.0e150;
+
 /// Clusters `points` (`dim` coordinates each) into at most `k` clusters:
-/// fewer when there are fewer distinct points.
+/// fewer when there are fewer distinct points. Points with a coordinate
+/// above [`MAX_COORD`] are clustered scaled by a power of two (exactly, so
+/// the clusters are the same) and their centroids scaled back; non-finite
+/// coordinates give some clustering, never a panic.
 pub fn kmeans(points: &[f64], dim: usize, k: usize, max_iterations: usize, seed: u64) -> KMeans {
+    let largest = points
+        .iter()
+        .filter(|x| x.is_finite())
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    if largest <= MAX_COORD {
+        return lloyd(points, dim, k, max_iterations, seed);
+    }
+    let scale = 2f64.powi(MAX_COORD.log2().floor() as i32 - largest.log2().ceil() as i32);
+    let scaled: Vec<f64> = points.iter().map(|x| x * scale).collect();
+    let mut km = lloyd(&scaled, dim, k, max_iterations, seed);
+    km.centroids.iter_mut().for_each(|c| *c /= scale);
+    km
+}
+
+/// k-means++ seeding, then Lloyd iterations.
+fn lloyd(points: &[f64], dim: usize, k: usize, max_iterations: usize, seed: u64) -> KMeans {
     let n = points.len() / dim;
     let p = |i: usize| &points[i * dim..(i + 1) * dim];
     let mut centroids = seed_plus_plus(points, dim, k, seed);
@@ -35,7 +58,8 @@ pub fn kmeans(points: &[f64], dim: usize, k: usize, max_iterations: usize, seed:
     while iterations < max_iterations && !converged {
         iterations += 1;
         let tree = KdTree::new(&centroids, dim);
-        let nearest = par_map(n, |i| tree.nearest(p(i), |_, _| true).expect("k >= 1").0);
+        // No nearest centroid only for a point with a NaN coordinate.
+        let nearest = par_map(n, |i| tree.nearest(p(i), |_, _| true).map_or(0, |c| c.0));
         converged = nearest == assignment;
         assignment = nearest;
         let mut sums = vec![0.0; k * dim];
@@ -97,7 +121,7 @@ fn seed_plus_plus(points: &[f64], dim: usize, k: usize, seed: u64) -> Vec<f64> {
     let mut d2: Vec<f64> = (0..n).map(|i| dist2(p(i), p(first))).collect();
     let mut total: f64 = d2.iter().sum();
     while centroids.len() / dim < k {
-        if total <= 0.0 {
+        if !(total > 0.0 && total.is_finite()) {
             break;
         }
         let mut r = rng.random_range(0.0..total);
@@ -163,6 +187,22 @@ mod tests {
             assert!((km.centroids[a as usize * 2 + 1] - my).abs() < 1e-9);
         }
         assert_eq!(kmeans(&pts, 2, 4, 100, 9), km);
+    }
+
+    #[test]
+    fn huge_and_non_finite_coordinates_do_not_panic() {
+        // Squared distances of 1e200 overflow: the points are clustered scaled.
+        let pts = [0.0, 1.0, 1e200, 1e200 + 1e185, -1e300, 1.7e308];
+        let km = kmeans(&pts, 1, 4, 50, 5);
+        assert_eq!(km.centroids.len(), 4);
+        assert!(km.centroids.iter().all(|c| c.is_finite()), "{km:?}");
+        assert_eq!(km.assignment[0], km.assignment[1]);
+        assert_eq!(km.assignment[2], km.assignment[3]);
+        assert_ne!(km.assignment[0], km.assignment[2]);
+        for bad in [f64::INFINITY, f64::NAN] {
+            let km = kmeans(&[0.0, 1.0, bad, 5.0], 1, 3, 10, 1);
+            assert_eq!(km.assignment.len(), 4);
+        }
     }
 
     #[test]

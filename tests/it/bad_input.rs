@@ -135,3 +135,40 @@ fn a_step_that_would_explode_a_path_into_billions_of_waypoints_is_refused() {
         "{err}"
     );
 }
+
+#[test]
+fn train_on_a_label_of_1e200_degrees_names_the_file_and_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ds = tmp.path().join("ds");
+    crate::common::ok(&visroad(&[
+        "-q",
+        "dataset",
+        "synth",
+        "--out",
+        s(&ds),
+        "--n",
+        "4",
+    ]));
+    let csv = ds.join("joints.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let fields: Vec<&str> = lines[2].split(',').collect();
+    lines[2] = format!("{},1e200,{}", fields[0], fields[2..].join(","));
+    std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+    let out = tmp.path().join("m.vrm");
+    let err = fails(&visroad(&[
+        "-q",
+        "train",
+        "--dataset",
+        s(&ds),
+        "--out",
+        s(&out),
+    ]));
+    no_panic(&err);
+    assert!(
+        err.contains(&format!("{}:3", csv.display()))
+            && err.contains("j0_deg `1e200` lies outside"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}

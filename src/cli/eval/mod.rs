@@ -230,6 +230,7 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
         let model = stages.run("load", || Model::load(path).map_err(Into::into))?;
         let cfg = Config::from_stored_toml(&model.config_toml, ConfigSource::File(path.clone()))
             .with_context(|| format!("the configuration stored in model {}", path.display()))?;
+        model.check_nodes(&cfg.arm, path)?;
         if cfg.n_learned() != model.n_joints() {
             return Err(BadInput(format!(
                 "model {} is inconsistent: its config learns {} joints, its nodes have {}",

@@ -1,5 +1,8 @@
 //! Little-endian binary writing and bounds-checked reading: the primitive
-//! layer of the model file. A read past the end names what was being read.
+//! layer of the model file. A read past the end names what was being read,
+//! and so does a number that is not finite: nothing a model stores is NaN
+//! or infinite (but a recorded objective, [`Reader::f64_or_nan`]), so a
+//! crafted one is refused here rather than giving confident, wrong estimates.
 
 /// Appends values to a byte buffer.
 #[derive(Debug, Default)]
@@ -50,6 +53,15 @@ impl Writer {
         for x in v {
             self.buf.extend_from_slice(&x.to_le_bytes());
         }
+    }
+}
+
+/// Refuses value `i` of `what` unless `ok`.
+fn finite(what: &str, i: usize, ok: bool, v: f64) -> ReadResult<()> {
+    if ok {
+        Ok(())
+    } else {
+        Err(format!("{what}: value {i} is {v}, not a finite number"))
     }
 }
 
@@ -111,6 +123,12 @@ impl<'a> Reader<'a> {
             .ok_or_else(|| format!("{what}: implausible size {v}"))
     }
     pub fn f64(&mut self, what: &str) -> ReadResult<f64> {
+        let v = self.f64_or_nan(what)?;
+        finite(what, 0, v.is_finite(), v)?;
+        Ok(v)
+    }
+    /// A number that may be NaN (an objective never evaluated) or infinite.
+    pub fn f64_or_nan(&mut self, what: &str) -> ReadResult<f64> {
         Ok(f64::from_le_bytes(
             self.take(8, what)?.try_into().expect("8 bytes"),
         ))
@@ -130,9 +148,14 @@ impl<'a> Reader<'a> {
                 .ok_or_else(|| format!("{what}: implausible size {n}"))?,
             what,
         )?;
-        Ok(b.chunks_exact(8)
+        let v: Vec<f64> = b
+            .chunks_exact(8)
             .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-            .collect())
+            .collect();
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            finite(what, i, false, v[i])?;
+        }
+        Ok(v)
     }
     pub fn f32s(&mut self, what: &str) -> ReadResult<Vec<f32>> {
         let n = self.usize(what)?;
@@ -141,9 +164,14 @@ impl<'a> Reader<'a> {
                 .ok_or_else(|| format!("{what}: implausible size {n}"))?,
             what,
         )?;
-        Ok(b.chunks_exact(4)
+        let v: Vec<f32> = b
+            .chunks_exact(4)
             .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))
-            .collect())
+            .collect();
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            finite(what, i, false, f64::from(v[i]))?;
+        }
+        Ok(v)
     }
     pub fn u64s(&mut self, what: &str) -> ReadResult<Vec<u64>> {
         let n = self.usize(what)?;

@@ -35,6 +35,7 @@ use super::gp::Prediction;
 use super::method::{AnyMethod, Method};
 use super::points::Points;
 use super::silhouette::Silhouettes;
+use crate::kinematics::{ArmConfig, FILE_ANGLE_MARGIN_DEG};
 
 pub const MAGIC: &[u8; 8] = b"VISROADM";
 pub const FORMAT_VERSION: u32 = 2;
@@ -126,6 +127,36 @@ impl Model {
         self.pipeline.predict(&z)
     }
 
+    /// Checks the training configurations against the arm of the
+    /// configuration stored with them: one angle per learned joint, each
+    /// within [`ArmConfig::file_angle_bounds`]. The roadmap and k-means
+    /// built from them assume no more.
+    pub fn check_nodes(&self, arm: &ArmConfig, path: &Path) -> Result<(), ModelError> {
+        let bounds = arm.file_angle_bounds();
+        let bad = |message: String| ModelError::Section {
+            path: path.to_path_buf(),
+            section: "NODE".into(),
+            message,
+        };
+        if self.nodes.dim() != bounds.len() {
+            return Err(bad(format!(
+                "configurations of {} joints, but its configuration learns {}",
+                self.nodes.dim(),
+                bounds.len()
+            )));
+        }
+        for (i, q) in self.nodes.rows().enumerate() {
+            for (k, (&a, &[lo, hi])) in q.iter().zip(&bounds).enumerate() {
+                if !(lo..=hi).contains(&a) {
+                    return Err(bad(format!(
+                        "training configuration {i}: joint {k} = {a:?} deg lies outside [{lo}, {hi}] (its limits with a {FILE_ANGLE_MARGIN_DEG} degree margin)"
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The file's bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut sections: Vec<(Tag, Vec<u8>)> = Vec::new();
@@ -172,8 +203,14 @@ impl Model {
             source,
         };
         let tmp = path.with_extension("vrm.partial");
-        std::fs::write(&tmp, self.to_bytes()).map_err(err)?;
-        std::fs::rename(&tmp, path).map_err(err)
+        let written =
+            std::fs::write(&tmp, self.to_bytes()).and_then(|()| std::fs::rename(&tmp, path));
+        if written.is_err() {
+            // Whatever was written of it is of no use; a failure to remove it
+            // (nothing was created) changes nothing.
+            let _ = std::fs::remove_file(&tmp);
+        }
+        written.map_err(err)
     }
 
     /// Reads and checks a model file.
@@ -238,7 +275,9 @@ impl Model {
                 .map_err(|m| bad("table", m))?
                 .to_le_bytes();
             let data = r.bytes("section").map_err(|m| bad(&tag_name(&t), m))?;
-            sections.insert(t, data);
+            if sections.insert(t, data).is_some() {
+                return Err(bad(&tag_name(&t), "appears twice".into()));
+            }
         }
         let mut take = |tag: &Tag| -> Result<&[u8], ModelError> {
             sections.remove(tag).ok_or_else(|| ModelError::Missing {

@@ -290,7 +290,7 @@ fn get_gplvm(r: &mut Reader<'_>) -> ReadResult<Gplvm> {
     let q = settings.dims;
     check(q > 0 && theta.len() == ArdBias::n_params(q), what)?;
     let mapping = get_back_constraint(r, settings.bc_dims, q)?;
-    let objective = (r.f64(what)?, r.f64(what)?);
+    let objective = (r.f64_or_nan(what)?, r.f64_or_nan(what)?);
     Ok(Gplvm {
         settings,
         seed,
@@ -381,7 +381,7 @@ fn get_sgplvm(r: &mut Reader<'_>) -> ReadResult<Sgplvm> {
     let theta = r.f64s("shared GPLVM angle-view kernel")?;
     let weights = get_points(r, "shared GPLVM angle-view weights")?;
     let cov = get_points(r, "shared GPLVM angle-view covariance")?;
-    let objective = (r.f64(what)?, r.f64(what)?);
+    let objective = (r.f64_or_nan(what)?, r.f64_or_nan(what)?);
     let q_angles = l.cols(1).len();
     check(
         !latent.is_empty()

@@ -196,3 +196,78 @@ fn a_version_1_file_still_loads() {
         model
     );
 }
+
+/// `bytes` with its checksum recomputed, as a crafted file would have.
+fn with_crc(mut bytes: Vec<u8>) -> Vec<u8> {
+    let body = bytes.len() - 4;
+    let crc = crc32fast::hash(&bytes[..body]);
+    bytes[body..].copy_from_slice(&crc.to_le_bytes());
+    bytes
+}
+
+#[test]
+fn a_nan_in_the_basis_is_refused_even_with_a_valid_checksum() {
+    let model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    let mut bytes = model.to_bytes();
+    let pos = bytes.windows(4).position(|w| w == b"BASE").unwrap();
+    // Tag, section length, then the mean's length and its first f32.
+    let first = pos + 4 + 8 + 8;
+    bytes[first..first + 4].copy_from_slice(&f32::NAN.to_le_bytes());
+    let e = Model::from_bytes(&with_crc(bytes), Path::new("m.vrm"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("section BASE") && e.contains("PCA basis mean: value 0 is NaN"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_section_given_twice_is_refused() {
+    let model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    let mut bytes = model.to_bytes();
+    bytes.truncate(bytes.len() - 4);
+    // Append a second TEST section and fix up the payload length.
+    bytes.extend_from_slice(b"TEST");
+    bytes.extend_from_slice(&1u64.to_le_bytes());
+    bytes.push(9);
+    let payload = u64::from_le_bytes(bytes[16..24].try_into().unwrap());
+    bytes[16..24].copy_from_slice(&(payload + 13).to_le_bytes());
+    bytes.extend_from_slice(&[0; 4]);
+    let e = Model::from_bytes(&with_crc(bytes), Path::new("m.vrm"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("section TEST: appears twice"), "{e}");
+}
+
+#[test]
+fn training_configurations_far_outside_the_arm_limits_are_refused() {
+    let arm = crate::config::Config::embedded().unwrap().arm;
+    let mut model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    let n = model.nodes.len();
+    let mut q = vec![0.0; n * 3];
+    model.nodes = Points::new(n, 3, q.clone());
+    model.check_nodes(&arm, Path::new("m.vrm")).unwrap();
+    q[3 * 5 + 1] = 1e200;
+    model.nodes = Points::new(n, 3, q);
+    let e = model
+        .check_nodes(&arm, Path::new("m.vrm"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("section NODE") && e.contains("configuration 5: joint 1 = 1e200"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_failed_save_leaves_no_partial_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // A folder where the model should go: the rename onto it fails.
+    let path = dir.path().join("m.vrm");
+    std::fs::create_dir(&path).unwrap();
+    let model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    assert!(matches!(model.save(&path), Err(ModelError::Write { .. })));
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+}
