@@ -107,6 +107,16 @@ pub struct Context {
 /// Runs the command line and returns the process exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    if !matches!(cli.command, Command::Daemon(_)) {
+        // Rust ignores SIGPIPE, so `visroad train … | head -1` would panic
+        // in println! once head exits; the default action ends the process
+        // quietly, as every Unix filter does. The daemon keeps it ignored:
+        // a restarted journal must not kill what supervises the arm.
+        // SAFETY: single-threaded here; only a signal disposition changes.
+        unsafe {
+            libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        }
+    }
     init_logging(cli.verbose, cli.quiet);
     visroad::learn::progress::observe(Box::new(progress::Bars { quiet: cli.quiet }));
     match run(cli) {

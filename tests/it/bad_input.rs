@@ -172,3 +172,19 @@ fn train_on_a_label_of_1e200_degrees_names_the_file_and_row() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn output_into_a_closed_pipe_ends_quietly_instead_of_panicking() {
+    use std::os::unix::process::ExitStatusExt;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args(["cameras", "list"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader goes away before anything is written, as `| head` does.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    no_panic(&String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{:?}", o.status);
+}
