@@ -126,10 +126,10 @@ impl Daemon {
         let s = stop.clone();
         let d = &cfg.daemon;
         let serial_settings = SerialSettings {
-            idle_poll: Duration::from_secs_f64(d.position_poll_s),
+            idle_poll: crate::config::seconds::from_validated(d.position_poll_s),
             backoff: (
-                Duration::from_secs_f64(d.reconnect_backoff_s),
-                Duration::from_secs_f64(d.reconnect_backoff_max_s),
+                crate::config::seconds::from_validated(d.reconnect_backoff_s),
+                crate::config::seconds::from_validated(d.reconnect_backoff_max_s),
             ),
         };
         let g = gate.clone();
@@ -230,7 +230,7 @@ impl Daemon {
             control: Some(control),
             gate,
             health: watched,
-            heartbeat_max_age: Duration::from_secs_f64(cfg.daemon.heartbeat_max_age_s),
+            heartbeat_max_age: crate::config::seconds::from_validated(cfg.daemon.heartbeat_max_age_s),
             threads,
             sim: sim_handle,
             _rig_sim: sim,
