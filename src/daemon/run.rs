@@ -230,7 +230,9 @@ impl Daemon {
             control: Some(control),
             gate,
             health: watched,
-            heartbeat_max_age: crate::config::seconds::from_validated(cfg.daemon.heartbeat_max_age_s),
+            heartbeat_max_age: crate::config::seconds::from_validated(
+                cfg.daemon.heartbeat_max_age_s,
+            ),
             threads,
             sim: sim_handle,
             _rig_sim: sim,
