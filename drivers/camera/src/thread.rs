@@ -208,7 +208,8 @@ mod tests {
 
     #[test]
     fn a_finite_source_on_its_thread_keeps_the_contract() {
-        let mut t = CaptureThread::spawn("cam-test", 4, || {
+        // Room for every frame: a full queue drops the newest (by design).
+        let mut t = CaptureThread::spawn("cam-test", 64, || {
             Ok(Counter {
                 n: 0,
                 limit: 20,
