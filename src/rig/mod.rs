@@ -46,15 +46,6 @@ pub fn open_arm(
     }
 }
 
-/// The simulated controller, homed and powered, with a driver connected to
-/// it over the pty.
-pub fn sim_arm(cfg: &Config) -> anyhow::Result<(SimController, CrsArm<SerialTransport>)> {
-    let (mut arm, controller) = crs::sim_arm(cfg)?;
-    arm.connect()
-        .context("connecting to the simulated controller")?;
-    Ok((controller, arm))
-}
-
 /// Refuses a controller that cannot move yet: motion needs a homed,
 /// powered arm (`at` names the port for the message).
 pub fn require_idle(info: &ControllerInfo, at: &str) -> Result<(), BadInput> {
