@@ -1,13 +1,19 @@
-//! PNG reading and writing of 8-bit images. Colour PNGs are read as gray
-//! (ITU-R BT.601 luma), the way the vision front end consumes every camera.
+//! Reading and writing of 8-bit images: gray or colour PNG, and JPEG for
+//! reading. [`read_picture`] keeps colour; [`read_gray`] gives the BT.601
+//! luma of a colour file.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter};
 use std::path::{Path, PathBuf};
 
-use visroad_camera::GrayImage;
+pub use visroad_camera::luma;
+use visroad_camera::{FrameError, GrayImage, Picture, RgbImage};
+use zune_jpeg::JpegDecoder;
+use zune_jpeg::zune_core::bytestream::ZCursor;
+use zune_jpeg::zune_core::colorspace::ColorSpace;
+use zune_jpeg::zune_core::options::DecoderOptions;
 
-/// A PNG that could not be read or written.
+/// An image file that could not be read or written.
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
     #[error("{path}: {source}")]
@@ -15,12 +21,19 @@ pub enum ImageError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path}: not a readable PNG: {message}")]
+    #[error("{path}: not a readable image: {message}")]
     Decode { path: PathBuf, message: String },
     #[error("{path}: {message}")]
     Unsupported { path: PathBuf, message: String },
     #[error("{path}: cannot encode PNG: {message}")]
     Encode { path: PathBuf, message: String },
+}
+
+fn decode_error(path: &Path, message: impl ToString) -> ImageError {
+    ImageError::Decode {
+        path: path.to_path_buf(),
+        message: message.to_string(),
+    }
 }
 
 fn open(path: &Path) -> Result<png::Reader<BufReader<File>>, ImageError> {
@@ -30,35 +43,57 @@ fn open(path: &Path) -> Result<png::Reader<BufReader<File>>, ImageError> {
     })?;
     let mut decoder = png::Decoder::new(BufReader::new(file));
     decoder.set_transformations(png::Transformations::EXPAND);
-    decoder.read_info().map_err(|e| ImageError::Decode {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })
+    decoder.read_info().map_err(|e| decode_error(path, e))
 }
 
-/// Width and height from the PNG header, without decoding pixels.
-pub fn png_size(path: &Path) -> Result<(u32, u32), ImageError> {
+/// Whether `path` names a JPEG file (by its extension).
+pub fn is_jpeg(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("jpg") || e.eq_ignore_ascii_case("jpeg"))
+}
+
+/// Width and height from a PNG or JPEG header, without decoding pixels.
+pub fn image_size(path: &Path) -> Result<(u32, u32), ImageError> {
+    if is_jpeg(path) {
+        let bytes = read_bytes(path)?;
+        let mut d = JpegDecoder::new(ZCursor::new(&bytes));
+        d.decode_headers().map_err(|e| jpeg_error(path, e))?;
+        let (w, h) = d
+            .dimensions()
+            .ok_or_else(|| decode_error(path, "JPEG without a frame header"))?;
+        return Ok((w as u32, h as u32));
+    }
     let reader = open(path)?;
     let info = reader.info();
     Ok((info.width, info.height))
 }
 
-/// Reads an 8-bit gray, gray+alpha, RGB or RGBA PNG as gray.
-pub fn read_gray(path: &Path) -> Result<GrayImage, ImageError> {
+fn read_bytes(path: &Path) -> Result<Vec<u8>, ImageError> {
+    std::fs::read(path).map_err(|source| ImageError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn jpeg_error(path: &Path, e: zune_jpeg::errors::DecodeErrors) -> ImageError {
+    decode_error(path, format!("corrupt JPEG: {e}"))
+}
+
+/// Reads an 8-bit PNG (gray, gray+alpha, RGB, RGBA) or a JPEG, keeping
+/// colour; alpha is dropped.
+pub fn read_picture(path: &Path) -> Result<Picture, ImageError> {
+    if is_jpeg(path) {
+        return read_jpeg(path);
+    }
     let mut reader = open(path)?;
     let size = reader
         .output_buffer_size()
-        .ok_or_else(|| ImageError::Decode {
-            path: path.to_path_buf(),
-            message: "image too large".into(),
-        })?;
+        .ok_or_else(|| decode_error(path, "image too large"))?;
     let mut buf = vec![0; size];
     let info = reader
         .next_frame(&mut buf)
-        .map_err(|e| ImageError::Decode {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        .map_err(|e| decode_error(path, e))?;
     if info.bit_depth != png::BitDepth::Eight {
         return Err(ImageError::Unsupported {
             path: path.to_path_buf(),
@@ -66,37 +101,114 @@ pub fn read_gray(path: &Path) -> Result<GrayImage, ImageError> {
         });
     }
     buf.truncate(info.buffer_size());
-    let gray: Vec<u8> = match info.color_type {
-        png::ColorType::Grayscale => buf,
-        png::ColorType::GrayscaleAlpha => buf.chunks_exact(2).map(|p| p[0]).collect(),
-        png::ColorType::Rgb => buf
-            .chunks_exact(3)
-            .map(|p| luma(p[0], p[1], p[2]))
-            .collect(),
-        png::ColorType::Rgba => buf
-            .chunks_exact(4)
-            .map(|p| luma(p[0], p[1], p[2]))
-            .collect(),
+    let (w, h) = (info.width, info.height);
+    let err = |e: FrameError| decode_error(path, e);
+    Ok(match info.color_type {
+        png::ColorType::Grayscale => Picture::Gray(GrayImage::from_vec(w, h, buf).map_err(err)?),
+        png::ColorType::GrayscaleAlpha => {
+            let px = buf.chunks_exact(2).map(|p| p[0]).collect();
+            Picture::Gray(GrayImage::from_vec(w, h, px).map_err(err)?)
+        }
+        png::ColorType::Rgb => Picture::Rgb(RgbImage::from_vec(w, h, buf).map_err(err)?),
+        png::ColorType::Rgba => {
+            let px = buf
+                .chunks_exact(4)
+                .flat_map(|p| [p[0], p[1], p[2]])
+                .collect();
+            Picture::Rgb(RgbImage::from_vec(w, h, px).map_err(err)?)
+        }
         png::ColorType::Indexed => {
             return Err(ImageError::Unsupported {
                 path: path.to_path_buf(),
                 message: "indexed PNG was not expanded".into(),
             });
         }
-    };
-    GrayImage::from_vec(info.width, info.height, gray).map_err(|e| ImageError::Decode {
-        path: path.to_path_buf(),
-        message: e.to_string(),
     })
 }
 
-/// BT.601 luma in integer arithmetic (weights 77/150/29 of 256).
-pub fn luma(r: u8, g: u8, b: u8) -> u8 {
-    ((77 * r as u32 + 150 * g as u32 + 29 * b as u32 + 128) >> 8) as u8
+/// A JPEG file as gray (one component) or RGB; strict, so a truncated or
+/// corrupt file is an error rather than a half-grey image.
+fn read_jpeg(path: &Path) -> Result<Picture, ImageError> {
+    let bytes = read_bytes(path)?;
+    let mut probe = JpegDecoder::new(ZCursor::new(&bytes));
+    probe.decode_headers().map_err(|e| jpeg_error(path, e))?;
+    let gray = probe.input_colorspace() == Some(ColorSpace::Luma);
+    let out = if gray {
+        ColorSpace::Luma
+    } else {
+        ColorSpace::RGB
+    };
+    let options = DecoderOptions::default()
+        .jpeg_set_out_colorspace(out)
+        .set_strict_mode(true);
+    let mut decoder = JpegDecoder::new_with_options(ZCursor::new(&bytes), options);
+    let px = decoder.decode().map_err(|e| jpeg_error(path, e))?;
+    let (w, h) = decoder
+        .dimensions()
+        .ok_or_else(|| decode_error(path, "JPEG without a frame header"))?;
+    let (w, h) = (w as u32, h as u32);
+    let err = |e: FrameError| decode_error(path, e);
+    Ok(if gray {
+        Picture::Gray(GrayImage::from_vec(w, h, px).map_err(err)?)
+    } else {
+        Picture::Rgb(RgbImage::from_vec(w, h, px).map_err(err)?)
+    })
+}
+
+/// Reads an image as gray (the BT.601 luma of a colour one).
+pub fn read_gray(path: &Path) -> Result<GrayImage, ImageError> {
+    Ok(read_picture(path)?.to_gray())
 }
 
 /// Writes an 8-bit gray PNG (fast compression: datasets are large).
 pub fn write_gray(path: &Path, img: &GrayImage) -> Result<(), ImageError> {
+    let color = png::ColorType::Grayscale;
+    write_png(path, (img.width(), img.height()), color, img.pixels())
+}
+
+/// Writes a picture as an 8-bit gray or RGB PNG.
+pub fn write_picture(path: &Path, pic: &Picture) -> Result<(), ImageError> {
+    let color = match pic {
+        Picture::Gray(_) => png::ColorType::Grayscale,
+        Picture::Rgb(_) => png::ColorType::Rgb,
+    };
+    write_png(path, (pic.width(), pic.height()), color, pic.bytes())
+}
+
+/// An image that can be written as a PNG file.
+pub trait PngImage {
+    fn write_png(&self, path: &Path) -> Result<(), ImageError>;
+}
+
+impl PngImage for GrayImage {
+    fn write_png(&self, path: &Path) -> Result<(), ImageError> {
+        write_gray(path, self)
+    }
+}
+
+impl PngImage for RgbImage {
+    fn write_png(&self, path: &Path) -> Result<(), ImageError> {
+        write_png(
+            path,
+            (self.width(), self.height()),
+            png::ColorType::Rgb,
+            self.pixels(),
+        )
+    }
+}
+
+impl PngImage for Picture {
+    fn write_png(&self, path: &Path) -> Result<(), ImageError> {
+        write_picture(path, self)
+    }
+}
+
+fn write_png(
+    path: &Path,
+    (width, height): (u32, u32),
+    color: png::ColorType,
+    data: &[u8],
+) -> Result<(), ImageError> {
     let io_err = |source| ImageError::Io {
         path: path.to_path_buf(),
         source,
@@ -106,12 +218,12 @@ pub fn write_gray(path: &Path, img: &GrayImage) -> Result<(), ImageError> {
         message: e.to_string(),
     };
     let file = File::create(path).map_err(io_err)?;
-    let mut encoder = png::Encoder::new(BufWriter::new(file), img.width(), img.height());
-    encoder.set_color(png::ColorType::Grayscale);
+    let mut encoder = png::Encoder::new(BufWriter::new(file), width, height);
+    encoder.set_color(color);
     encoder.set_depth(png::BitDepth::Eight);
     encoder.set_compression(png::Compression::Fast);
     let mut writer = encoder.write_header().map_err(enc_err)?;
-    writer.write_image_data(img.pixels()).map_err(enc_err)?;
+    writer.write_image_data(data).map_err(enc_err)?;
     writer.finish().map_err(enc_err)
 }
 
@@ -125,7 +237,7 @@ mod tests {
         let path = dir.path().join("a.png");
         let img = GrayImage::from_vec(5, 3, (0..15).map(|v| v * 17).collect()).unwrap();
         write_gray(&path, &img).unwrap();
-        assert_eq!(png_size(&path).unwrap(), (5, 3));
+        assert_eq!(image_size(&path).unwrap(), (5, 3));
         assert_eq!(read_gray(&path).unwrap(), img);
     }
 
@@ -136,6 +248,46 @@ mod tests {
         std::fs::write(&path, b"not a png").unwrap();
         let err = read_gray(&path).unwrap_err();
         assert!(err.to_string().contains("bad.png"), "{err}");
+    }
+
+    #[test]
+    fn colour_pngs_keep_colour_and_gray_ones_stay_gray() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.png");
+        let rgb = RgbImage::from_vec(2, 1, vec![255, 0, 0, 10, 20, 30]).unwrap();
+        write_picture(&path, &Picture::Rgb(rgb.clone())).unwrap();
+        assert_eq!(read_picture(&path).unwrap(), Picture::Rgb(rgb.clone()));
+        assert_eq!(read_gray(&path).unwrap(), rgb.to_gray());
+        let gray = GrayImage::from_vec(2, 1, vec![3, 4]).unwrap();
+        write_gray(&path, &gray).unwrap();
+        assert_eq!(read_picture(&path).unwrap(), Picture::Gray(gray));
+    }
+
+    #[test]
+    fn jpegs_read_in_colour_and_corrupt_ones_name_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.jpg");
+        let rgb: Vec<u8> = (0..16 * 8).flat_map(|_| [200u8, 40, 40]).collect();
+        let mut bytes = Vec::new();
+        jpeg_encoder::Encoder::new(&mut bytes, 95)
+            .encode(&rgb, 16, 8, jpeg_encoder::ColorType::Rgb)
+            .unwrap();
+        std::fs::write(&path, &bytes).unwrap();
+        assert_eq!(image_size(&path).unwrap(), (16, 8));
+        let Picture::Rgb(img) = read_picture(&path).unwrap() else {
+            panic!("a colour JPEG reads as colour");
+        };
+        assert!(img.pixels()[0].abs_diff(200) < 8 && img.pixels()[1] < 50);
+        std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+        let err = read_picture(&path).unwrap_err().to_string();
+        assert!(err.contains("f.jpg") && err.contains("JPEG"), "{err}");
+        std::fs::write(&path, b"not a jpeg").unwrap();
+        assert!(
+            read_picture(&path)
+                .unwrap_err()
+                .to_string()
+                .contains("f.jpg")
+        );
     }
 
     #[test]

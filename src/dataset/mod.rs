@@ -2,7 +2,7 @@
 //! what `visroad train` reads.
 //!
 //! ```text
-//! DIR/cam0/000000.png  DIR/cam1/000000.png  ...   frames (8-bit gray or RGB PNG)
+//! DIR/cam0/000000.png  DIR/cam1/000000.png  ...   frames (8-bit gray or RGB PNG, or .jpg)
 //! DIR/joints.csv                                    index,j0_deg,j1_deg,j2_deg[,...]
 //! DIR/background/cam0.png  DIR/background/cam1.png  optional arm-free frames
 //! DIR/masks/cam0/000000.png ...                     optional silhouettes (0/255)

@@ -1,10 +1,10 @@
-//! Opening a dataset folder: labels parsed, every listed frame checked for
-//! presence and size up front, so training never fails half-way on a
-//! missing file.
+//! Opening a dataset folder: labels parsed, every listed frame (PNG or
+//! JPEG, gray or colour) checked for presence and size up front, so
+//! training never fails half-way on a missing file.
 
 use std::path::{Path, PathBuf};
 
-use visroad_camera::GrayImage;
+use visroad_camera::{GrayImage, Picture};
 
 use super::joints_csv::{self, Labels};
 use super::{DatasetError, JOINTS_CSV, background_path, frame_path, mask_path};
@@ -47,12 +47,12 @@ impl Dataset {
                     what: "frame folder".into(),
                 });
             }
-            let listed = count_png(&dir)?;
+            let listed = count_images(&dir)?;
             if listed != labels.indices.len() {
                 return Err(DatasetError::Mismatch {
                     path: dir,
                     message: format!(
-                        "{listed} PNG frames, but {JOINTS_CSV} has {} rows",
+                        "{listed} PNG or JPEG frames, but {JOINTS_CSV} has {} rows",
                         labels.indices.len()
                     ),
                 });
@@ -64,7 +64,7 @@ impl Dataset {
         for &index in &labels.indices {
             for cam in 0..2 {
                 check_size(
-                    &frame_path(root, cam, index),
+                    &resolve(frame_path(root, cam, index)),
                     width,
                     height,
                     "frame listed in joints.csv",
@@ -130,9 +130,15 @@ impl Dataset {
         self.has_background
     }
 
-    /// Frame of camera `cam` of pair `k`.
+    /// Frame of camera `cam` of pair `k`, as gray.
     pub fn frame(&self, cam: usize, k: usize) -> Result<GrayImage, DatasetError> {
-        self.read_checked(&frame_path(&self.root, cam, self.labels.indices[k]))
+        Ok(self.picture(cam, k)?.to_gray())
+    }
+
+    /// Frame of camera `cam` of pair `k` as stored: gray or colour.
+    pub fn picture(&self, cam: usize, k: usize) -> Result<Picture, DatasetError> {
+        let path = resolve(frame_path(&self.root, cam, self.labels.indices[k]));
+        self.read_checked(&path)
     }
 
     /// Ground-truth silhouette of camera `cam` of pair `k`, if the dataset has masks.
@@ -141,20 +147,35 @@ impl Dataset {
             return Ok(None);
         }
         self.read_checked(&mask_path(&self.root, cam, self.labels.indices[k]))
-            .map(Some)
+            .map(|m| Some(m.to_gray()))
     }
 
-    /// Arm-free frame of camera `cam`, if the dataset has one.
+    /// Arm-free frame of camera `cam` as gray, if the dataset has one.
     pub fn background(&self, cam: usize) -> Result<Option<GrayImage>, DatasetError> {
+        Ok(self.background_picture(cam)?.map(|p| p.to_gray()))
+    }
+
+    /// Arm-free frame of camera `cam` as stored, if the dataset has one.
+    pub fn background_picture(&self, cam: usize) -> Result<Option<Picture>, DatasetError> {
         if !self.has_background {
             return Ok(None);
         }
-        self.read_checked(&background_path(&self.root, cam))
+        self.read_checked(&resolve(background_path(&self.root, cam)))
             .map(Some)
     }
 
-    fn read_checked(&self, path: &Path) -> Result<GrayImage, DatasetError> {
-        let img = imageio::read_gray(path)?;
+    /// Both arm-free frames as stored, when the dataset has them.
+    pub fn background_pair(&self) -> Result<Option<[Picture; 2]>, DatasetError> {
+        Ok(
+            match (self.background_picture(0)?, self.background_picture(1)?) {
+                (Some(a), Some(b)) => Some([a, b]),
+                _ => None,
+            },
+        )
+    }
+
+    fn read_checked(&self, path: &Path) -> Result<Picture, DatasetError> {
+        let img = imageio::read_picture(path)?;
         if (img.width(), img.height()) != (self.width, self.height) {
             return Err(size_error(
                 path,
@@ -185,14 +206,27 @@ fn check_size(path: &Path, width: u32, height: u32, what: &str) -> Result<(), Da
             what: what.into(),
         });
     }
-    let (w, h) = imageio::png_size(path)?;
+    let (w, h) = imageio::image_size(path)?;
     if (w, h) != (width, height) {
         return Err(size_error(path, width, height, w, h));
     }
     Ok(())
 }
 
-fn count_png(dir: &Path) -> Result<usize, DatasetError> {
+/// `path` (a `.png` name) or, when only that exists, the same name as
+/// `.jpg` or `.jpeg`: frames may be stored either way.
+fn resolve(path: PathBuf) -> PathBuf {
+    if path.is_file() {
+        return path;
+    }
+    ["jpg", "jpeg"]
+        .into_iter()
+        .map(|ext| path.with_extension(ext))
+        .find(|p| p.is_file())
+        .unwrap_or(path)
+}
+
+fn count_images(dir: &Path) -> Result<usize, DatasetError> {
     let entries = std::fs::read_dir(dir).map_err(|source| DatasetError::Io {
         path: dir.to_path_buf(),
         source,
@@ -203,7 +237,8 @@ fn count_png(dir: &Path) -> Result<usize, DatasetError> {
             path: dir.to_path_buf(),
             source,
         })?;
-        if e.path().extension().is_some_and(|x| x == "png") {
+        let path = e.path();
+        if path.extension().is_some_and(|x| x == "png") || imageio::is_jpeg(&path) {
             n += 1;
         }
     }

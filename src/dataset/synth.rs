@@ -191,9 +191,9 @@ pub fn write(
     let (angles, configurations) = plan_angles(cfg, spec);
     let writer = DatasetWriter::create(out, overwrite, true)?;
     let renderer = Renderer::new(cfg);
-    // Background plates get noise from frame numbers no pair uses.
+    // Background plates in the light of frame 0, noise no pair uses.
     for cam in 0..2 {
-        writer.write_background(cam, &renderer.background(cam, u64::MAX - cam as u64))?;
+        writer.write_background(cam, &renderer.plate(cam))?;
     }
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);

@@ -63,7 +63,7 @@ fn missing_frame_is_named() {
     std::fs::remove_file(frame_path(tmp.path(), 1, 2)).unwrap();
     let e = open_err(tmp.path());
     assert!(
-        e.contains("cam1") && e.contains("3 PNG frames") && e.contains("4 rows"),
+        e.contains("cam1") && e.contains("3 PNG or JPEG frames") && e.contains("4 rows"),
         "{e}"
     );
     // Same count, but the wrong stem: the listed file is missing.
@@ -128,4 +128,31 @@ fn writer_refuses_to_overwrite_without_force() {
     write_small(tmp.path(), 1);
     assert!(DatasetWriter::create(tmp.path(), false, true).is_err());
     assert!(DatasetWriter::create(tmp.path(), true, true).is_ok());
+}
+
+#[test]
+fn jpeg_frames_are_read_and_a_corrupt_one_is_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    write_small(tmp.path(), 4);
+    let png = frame_path(tmp.path(), 0, 1);
+    let rgb: Vec<u8> = (0..220 * 165)
+        .flat_map(|i| [(i % 200) as u8, 90, 30])
+        .collect();
+    let mut jpeg = Vec::new();
+    jpeg_encoder::Encoder::new(&mut jpeg, 90)
+        .encode(&rgb, 220, 165, jpeg_encoder::ColorType::Rgb)
+        .unwrap();
+    std::fs::remove_file(&png).unwrap();
+    let jpg = png.with_extension("jpg");
+    std::fs::write(&jpg, &jpeg).unwrap();
+    let cfg = small_config();
+    let ds = Dataset::open(tmp.path(), &cfg).unwrap();
+    assert!(matches!(
+        ds.picture(0, 1).unwrap(),
+        visroad_camera::Picture::Rgb(_)
+    ));
+    std::fs::write(&jpg, &jpeg[..jpeg.len() / 3]).unwrap();
+    let ds = Dataset::open(tmp.path(), &cfg).unwrap();
+    let err = ds.picture(0, 1).unwrap_err().to_string();
+    assert!(err.contains("000001.jpg") && err.contains("JPEG"), "{err}");
 }

@@ -8,7 +8,7 @@ use visroad_camera::GrayImage;
 
 use super::joints_csv::{self, Labels};
 use super::{DatasetError, JOINTS_CSV, background_path, frame_path, mask_path};
-use crate::imageio;
+use crate::imageio::{self, PngImage};
 
 /// Creates the folder layout and writes frames, masks, backgrounds, labels.
 pub struct DatasetWriter {
@@ -56,11 +56,11 @@ impl DatasetWriter {
     pub fn write_pair(
         &self,
         index: u64,
-        frames: &[GrayImage; 2],
+        frames: &[impl PngImage; 2],
         masks: Option<&[GrayImage; 2]>,
     ) -> Result<(), DatasetError> {
         for cam in 0..2 {
-            imageio::write_gray(&frame_path(&self.root, cam, index), &frames[cam])?;
+            frames[cam].write_png(&frame_path(&self.root, cam, index))?;
             if let Some(m) = masks {
                 imageio::write_gray(&mask_path(&self.root, cam, index), &m[cam])?;
             }
@@ -69,10 +69,10 @@ impl DatasetWriter {
     }
 
     /// Writes camera `cam`'s arm-free frame.
-    pub fn write_background(&self, cam: usize, img: &GrayImage) -> Result<(), DatasetError> {
+    pub fn write_background(&self, cam: usize, img: &impl PngImage) -> Result<(), DatasetError> {
         let dir = self.root.join("background");
         std::fs::create_dir_all(&dir).map_err(|source| DatasetError::Io { path: dir, source })?;
-        Ok(imageio::write_gray(&background_path(&self.root, cam), img)?)
+        Ok(img.write_png(&background_path(&self.root, cam))?)
     }
 
     /// Writes `joints.csv`, completing the dataset.

@@ -54,6 +54,22 @@ impl Frame {
         }
     }
 
+    /// A `Gray8` or `Rgb8` frame holding `pic`'s pixels.
+    pub fn from_picture(seq: u64, t_ns: u64, pic: &crate::Picture) -> Self {
+        let format = match pic {
+            crate::Picture::Gray(_) => PixelFormat::Gray8,
+            crate::Picture::Rgb(_) => PixelFormat::Rgb8,
+        };
+        Self {
+            seq,
+            t_ns,
+            format,
+            width: pic.width(),
+            height: pic.height(),
+            data: pic.bytes().to_vec(),
+        }
+    }
+
     /// Checks that the byte length fits the format and size.
     pub fn validate(&self) -> Result<(), FrameError> {
         match self.format.frame_len(self.width, self.height) {

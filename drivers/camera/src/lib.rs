@@ -9,11 +9,15 @@ pub mod clock;
 mod frame;
 mod gray;
 pub mod pairing;
+mod picture;
+mod rgb;
 mod seq;
 mod thread;
 pub mod v4l2;
 
 pub use frame::{Frame, FrameError, FrameSource, PixelFormat};
 pub use gray::GrayImage;
+pub use picture::Picture;
+pub use rgb::{RgbImage, luma};
 pub use seq::SeqTracker;
 pub use thread::CaptureThread;

@@ -25,7 +25,7 @@ mod parts;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use visroad_camera::GrayImage;
+use visroad_camera::Picture;
 
 pub use codec::{ReadResult, Reader, Writer};
 
@@ -96,8 +96,9 @@ pub enum ModelError {
 pub struct Model {
     /// The configuration it was trained with (TOML text, as loaded).
     pub config_toml: String,
-    /// One arm-free frame per camera, when the dataset had them.
-    pub backgrounds: Option<[GrayImage; 2]>,
+    /// One arm-free frame per camera (gray or colour, as the dataset's),
+    /// when the dataset had them.
+    pub backgrounds: Option<[Picture; 2]>,
     pub basis: Basis,
     /// The method: a reducer + GP pipeline or the shared GPLVM.
     pub pipeline: AnyMethod,

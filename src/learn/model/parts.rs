@@ -2,7 +2,7 @@
 //! into model-file sections, and decoding with shape checks, so a damaged
 //! section is an error, never a panic or a silently wrong model.
 
-use visroad_camera::GrayImage;
+use visroad_camera::{GrayImage, Picture, RgbImage};
 
 use super::codec::{ReadResult, Reader, Writer};
 use crate::learn::gplvm::backconstraint::BackConstraint;
@@ -622,15 +622,26 @@ pub fn get_silhouettes(r: &mut Reader<'_>) -> ReadResult<Silhouettes> {
     Ok(s)
 }
 
-pub fn put_image(w: &mut Writer, img: &GrayImage) {
+/// Width, height and the pixels: one byte each (gray) or three (RGB), so
+/// the length tells which and gray files of before colour still read.
+pub fn put_image(w: &mut Writer, img: &Picture) {
     w.u32(img.width());
     w.u32(img.height());
-    w.bytes(img.pixels());
+    w.bytes(img.bytes());
 }
 
-pub fn get_image(r: &mut Reader<'_>, what: &str) -> ReadResult<GrayImage> {
+pub fn get_image(r: &mut Reader<'_>, what: &str) -> ReadResult<Picture> {
     let width = r.u32(what)?;
     let height = r.u32(what)?;
     let pixels = r.bytes(what)?.to_vec();
-    GrayImage::from_vec(width, height, pixels).map_err(|e| format!("{what}: {e}"))
+    let px = width as usize * height as usize;
+    let err = |e: visroad_camera::FrameError| format!("{what}: {e}");
+    if pixels.len() == 3 * px && px > 0 {
+        return Ok(Picture::Rgb(
+            RgbImage::from_vec(width, height, pixels).map_err(err)?,
+        ));
+    }
+    Ok(Picture::Gray(
+        GrayImage::from_vec(width, height, pixels).map_err(err)?,
+    ))
 }

@@ -68,8 +68,10 @@ pub fn small_model_with(mut method: AnyMethod) -> Model {
     Model {
         config_toml: "# config text\n".into(),
         backgrounds: Some([
-            GrayImage::new(4, 3),
-            GrayImage::from_vec(2, 2, vec![1, 2, 3, 4]).unwrap(),
+            GrayImage::new(4, 3).into(),
+            visroad_camera::RgbImage::from_vec(2, 2, (0..12).collect())
+                .unwrap()
+                .into(),
         ]),
         basis,
         pipeline: method,
