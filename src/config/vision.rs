@@ -27,8 +27,113 @@ pub struct VisionConfig {
     /// Run the two cameras' halves of the front end on two threads.
     #[serde(default = "parallel_by_default")]
     pub parallel_cameras: bool,
+    /// The colour space frames are subtracted in.
+    #[serde(default)]
+    pub color: ColorSpace,
     pub vibe: VibeConfig,
     pub gaussian: GaussianConfig,
+    #[serde(default)]
+    pub shadow: ShadowConfig,
+    #[serde(default)]
+    pub gain: GainConfig,
+    #[serde(default)]
+    pub health: HealthConfig,
+}
+
+/// Which channels the subtractors compare.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ColorSpace {
+    /// R, G and B: frames must be colour (RGB, YUYV, MJPEG, colour PNG).
+    #[default]
+    Rgb,
+    /// BT.601 luma only: any frame is converted to gray.
+    Gray,
+}
+
+impl ColorSpace {
+    /// Channels per pixel of the working image.
+    pub fn channels(self) -> usize {
+        match self {
+            Self::Rgb => 3,
+            Self::Gray => 1,
+        }
+    }
+}
+
+/// `[vision.shadow]`: a pixel darker than its background by a ratio in
+/// `[min_ratio, max_ratio]` whose colour keeps its direction (chromaticity
+/// distortion at most `max_chroma` of its brightness) is a shadow, hence
+/// background (Horprasert et al. 1999; Cucchiara et al. 2003).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShadowConfig {
+    pub enabled: bool,
+    /// Darkest shadow, as a share of the background's brightness.
+    pub min_ratio: f64,
+    /// Faintest shadow: darker than this share of the background to count.
+    pub max_ratio: f64,
+    /// Largest colour change, |x - αb|₁ / |x|₁ after scaling b to x's brightness.
+    pub max_chroma: f64,
+}
+
+impl Default for ShadowConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            min_ratio: 0.4,
+            max_ratio: 0.95,
+            max_chroma: 0.05,
+        }
+    }
+}
+
+/// `[vision.gain]`: per-camera global gain compensation. Each frame's gain
+/// is the median ratio of its brightness to the background model's over
+/// the pixels that were background in the previous frame; the frame is
+/// divided by it before subtraction, so a global light change does not
+/// flood the mask.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GainConfig {
+    pub enabled: bool,
+    /// Gains within this distance of 1 are left alone (the models follow
+    /// slow drift by themselves).
+    pub deadband: f64,
+}
+
+impl Default for GainConfig {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            deadband: 0.02,
+        }
+    }
+}
+
+/// `[vision.health]`: when a camera's view counts as disturbed (moved,
+/// covered, blinded).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HealthConfig {
+    /// Foreground share of the frame above which the view is disturbed at once.
+    pub max_foreground: f64,
+    /// Foreground share no arm silhouette reaches: above it for longer than
+    /// `hold_s`, the view is disturbed.
+    pub max_silhouette: f64,
+    /// Seconds a implausible silhouette may last (and a sane one must last
+    /// again before the view counts as healthy).
+    pub hold_s: f64,
+}
+
+impl Default for HealthConfig {
+    fn default() -> Self {
+        Self {
+            max_foreground: 0.6,
+            max_silhouette: 0.1,
+            hold_s: 0.5,
+        }
+    }
 }
 
 fn parallel_by_default() -> bool {
@@ -75,6 +180,19 @@ pub struct VibeConfig {
     /// Whether background pixels also update a random 8-neighbour's model
     /// (the paper's spatial propagation; off: only their own model).
     pub propagation: bool,
+    /// In colour, a sample matches when the L1 distance over the three
+    /// channels is below this many times R (the noise of a sum of three
+    /// channels grows by less than 3, a hue change spreads over all three).
+    #[serde(default = "color_radius_scale")]
+    pub color_radius_scale: f64,
+    /// Pixels within this many pixels of the raw foreground (or of a
+    /// shadow) update no model, their own or a neighbour's (ViBe+).
+    #[serde(default)]
+    pub update_margin: u32,
+}
+
+fn color_radius_scale() -> f64 {
+    3.0
 }
 
 /// `[vision.gaussian]`: running Gaussian per pixel.
@@ -162,7 +280,59 @@ impl VisionConfig {
         }
         positive("vision.gaussian.threshold_sigma", g.threshold_sigma)?;
         positive("vision.gaussian.min_sigma", g.min_sigma)?;
-        positive("vision.gaussian.init_sigma", g.init_sigma)
+        positive("vision.gaussian.init_sigma", g.init_sigma)?;
+        if v.update_margin > 16 {
+            return fail(
+                "vision.vibe.update_margin",
+                format!("must be within 0..=16 pixels, got {}", v.update_margin),
+            );
+        }
+        let scaled = v.radius as f64 * v.color_radius_scale;
+        if !(v.color_radius_scale >= 1.0 && scaled <= 765.0) {
+            return fail(
+                "vision.vibe.color_radius_scale",
+                format!(
+                    "must be at least 1 and keep radius x scale within 765, got {}",
+                    v.color_radius_scale
+                ),
+            );
+        }
+        let s = &self.shadow;
+        if !(0.0 < s.min_ratio && s.min_ratio < s.max_ratio && s.max_ratio < 1.0) {
+            return fail(
+                "vision.shadow",
+                format!(
+                    "need 0 < min_ratio < max_ratio < 1, got {} and {}",
+                    s.min_ratio, s.max_ratio
+                ),
+            );
+        }
+        if !(s.max_chroma > 0.0 && s.max_chroma < 1.0) {
+            return fail(
+                "vision.shadow.max_chroma",
+                format!("must be within (0, 1), got {}", s.max_chroma),
+            );
+        }
+        if !(0.0..0.5).contains(&self.gain.deadband) {
+            return fail(
+                "vision.gain.deadband",
+                format!("must be within [0, 0.5), got {}", self.gain.deadband),
+            );
+        }
+        let h = &self.health;
+        if !(0.0 < h.max_silhouette
+            && h.max_silhouette <= h.max_foreground
+            && h.max_foreground <= 1.0)
+        {
+            return fail(
+                "vision.health",
+                format!(
+                    "need 0 < max_silhouette <= max_foreground <= 1, got {} and {}",
+                    h.max_silhouette, h.max_foreground
+                ),
+            );
+        }
+        positive("vision.health.hold_s", h.hold_s)
     }
 }
 

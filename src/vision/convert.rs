@@ -1,13 +1,158 @@
-//! Frames as cameras deliver them (gray, RGB8, YUYV, MJPEG) to the 8-bit
-//! grayscale images the rest of the front end works on. Lengths are checked
-//! before any pixel is read.
+//! Frames and pictures as they arrive (gray, RGB8, YUYV, MJPEG; gray or RGB
+//! images) to the front end's working [`Planes`] in the configured colour
+//! space. Lengths are checked before any pixel is read, and a gray input
+//! where the configuration compares colour is an error naming the input,
+//! not a silent loss of the chroma the colour models rely on.
 
-use visroad_camera::{Frame, GrayImage, PixelFormat};
+use visroad_camera::{Frame, GrayImage, Picture, PixelFormat, RgbImage, luma};
 
-use super::VisionError;
-use super::mjpeg;
-use super::subtractor::check_size;
-use crate::imageio::luma;
+use super::planes::Planes;
+use super::{VisionError, mjpeg};
+use crate::config::ColorSpace;
+
+/// Anything the front end accepts as one camera's image.
+pub trait FrameInput: Sync {
+    /// Width and height in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Capture time in nanoseconds, where the input has one.
+    fn t_ns(&self) -> Option<u64> {
+        None
+    }
+    /// Converts into `out` (already of the input's size) in `space`;
+    /// `what` names the input in errors ("camera 1 frame").
+    fn load(&self, space: ColorSpace, out: &mut Planes, what: &str) -> Result<(), VisionError>;
+}
+
+impl FrameInput for GrayImage {
+    fn size(&self) -> (u32, u32) {
+        (self.width(), self.height())
+    }
+
+    fn load(&self, space: ColorSpace, out: &mut Planes, what: &str) -> Result<(), VisionError> {
+        if space != ColorSpace::Gray {
+            return Err(VisionError::gray_in_colour(what));
+        }
+        out.reshape(1);
+        out.data_mut().copy_from_slice(self.pixels());
+        Ok(())
+    }
+}
+
+impl FrameInput for RgbImage {
+    fn size(&self) -> (u32, u32) {
+        (self.width(), self.height())
+    }
+
+    fn load(&self, space: ColorSpace, out: &mut Planes, _what: &str) -> Result<(), VisionError> {
+        load_interleaved(self.pixels(), space, out);
+        Ok(())
+    }
+}
+
+impl FrameInput for Picture {
+    fn size(&self) -> (u32, u32) {
+        (self.width(), self.height())
+    }
+
+    fn load(&self, space: ColorSpace, out: &mut Planes, what: &str) -> Result<(), VisionError> {
+        match self {
+            Picture::Gray(g) => g.load(space, out, what),
+            Picture::Rgb(c) => c.load(space, out, what),
+        }
+    }
+}
+
+impl FrameInput for Frame {
+    fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    fn t_ns(&self) -> Option<u64> {
+        Some(self.t_ns)
+    }
+
+    fn load(&self, space: ColorSpace, out: &mut Planes, what: &str) -> Result<(), VisionError> {
+        self.validate().map_err(|source| VisionError::Input {
+            what: what.into(),
+            source,
+        })?;
+        let data = &self.data;
+        match self.format {
+            PixelFormat::Gray8 => {
+                if space != ColorSpace::Gray {
+                    return Err(VisionError::gray_in_colour(what));
+                }
+                out.reshape(1);
+                out.data_mut().copy_from_slice(data);
+            }
+            PixelFormat::Rgb8 => load_interleaved(data, space, out),
+            PixelFormat::Yuyv => load_yuyv(data, space, out),
+            PixelFormat::Mjpeg => {
+                let rgb = mjpeg::decode_rgb(data, self.width, self.height)?;
+                load_interleaved(rgb.pixels(), space, out);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// R, G, B interleaved into planes (or their luma).
+fn load_interleaved(rgb: &[u8], space: ColorSpace, out: &mut Planes) {
+    out.reshape(space.channels());
+    let n = out.len();
+    let data = out.data_mut();
+    match space {
+        ColorSpace::Gray => {
+            for (o, p) in data.iter_mut().zip(rgb.chunks_exact(3)) {
+                *o = luma(p[0], p[1], p[2]);
+            }
+        }
+        ColorSpace::Rgb => {
+            let (r, rest) = data.split_at_mut(n);
+            let (g, b) = rest.split_at_mut(n);
+            for (((p, r), g), b) in rgb.chunks_exact(3).zip(r).zip(g).zip(b) {
+                (*r, *g, *b) = (p[0], p[1], p[2]);
+            }
+        }
+    }
+}
+
+/// YUYV 4:2:2 (Y0 U Y1 V, BT.601 studio range, as V4L2 cameras send it)
+/// to planes: each pair of pixels shares its U and V.
+fn load_yuyv(yuyv: &[u8], space: ColorSpace, out: &mut Planes) {
+    out.reshape(space.channels());
+    let n = out.len();
+    let data = out.data_mut();
+    if space == ColorSpace::Gray {
+        // The luma plane as it is (no range expansion: gray frames as before).
+        for (o, &y) in data.iter_mut().zip(yuyv.iter().step_by(2)) {
+            *o = y;
+        }
+        return;
+    }
+    let (r, rest) = data.split_at_mut(n);
+    let (g, b) = rest.split_at_mut(n);
+    for (i, q) in yuyv.chunks_exact(4).enumerate() {
+        let (d, e) = (q[1] as i32 - 128, q[3] as i32 - 128);
+        for (k, y) in [q[0], q[2]].into_iter().enumerate() {
+            let [pr, pg, pb] = ycbcr_studio_to_rgb(y, d, e);
+            let j = 2 * i + k;
+            (r[j], g[j], b[j]) = (pr, pg, pb);
+        }
+    }
+}
+
+/// BT.601 studio-range Y'CbCr (Cb, Cr already centred) to full-range R'G'B'.
+#[inline]
+fn ycbcr_studio_to_rgb(y: u8, cb: i32, cr: i32) -> [u8; 3] {
+    let c = 298 * (y as i32 - 16) + 128;
+    let clip = |v: i32| (v >> 8).clamp(0, 255) as u8;
+    [
+        clip(c + 409 * cr),
+        clip(c - 100 * cb - 208 * cr),
+        clip(c + 516 * cb),
+    ]
+}
 
 /// The frame as gray: the luma plane of YUYV, BT.601 luma of RGB, decoded
 /// MJPEG (with the standard Huffman tables when the frame omits them).
@@ -17,39 +162,27 @@ pub fn to_gray(frame: &Frame) -> Result<GrayImage, VisionError> {
         // Sized by the decoder, which checks the stream against the header.
         return mjpeg::decode_gray(&frame.data, frame.width, frame.height);
     }
-    let mut img = GrayImage::new(frame.width, frame.height);
-    to_gray_into(frame, &mut img)?;
-    Ok(img)
+    let mut planes = Planes::new(frame.width, frame.height, 1);
+    frame.load(ColorSpace::Gray, &mut planes, "frame")?;
+    Ok(GrayImage::from_vec(
+        frame.width,
+        frame.height,
+        planes.data().to_vec(),
+    )?)
 }
 
-/// [`to_gray`] into `out`, which must have the frame's size (the online
-/// front end converts into buffers it keeps, so a frame costs no allocation).
-pub fn to_gray_into(frame: &Frame, out: &mut GrayImage) -> Result<(), VisionError> {
-    frame.validate()?;
-    let (w, h) = (frame.width, frame.height);
-    check_size("gray image buffer", out, w, h)?;
-    let data = &frame.data;
-    let px = out.pixels_mut();
-    match frame.format {
-        PixelFormat::Gray8 => px.copy_from_slice(data),
-        PixelFormat::Rgb8 => {
-            for (o, p) in px.iter_mut().zip(data.chunks_exact(3)) {
-                *o = luma(p[0], p[1], p[2]);
-            }
-        }
-        // Y0 U Y1 V: the even bytes are the luma of consecutive pixels.
-        PixelFormat::Yuyv => {
-            for (o, &y) in px.iter_mut().zip(data.iter().step_by(2)) {
-                *o = y;
-            }
-        }
-        PixelFormat::Mjpeg => {
-            let img = mjpeg::decode_gray(data, w, h)?;
-            check_size("decoded MJPEG frame", &img, w, h)?;
-            px.copy_from_slice(img.pixels());
-        }
+/// Checks `input` against the configured size, then loads it.
+pub fn load_checked(
+    input: &(impl FrameInput + ?Sized),
+    space: ColorSpace,
+    out: &mut Planes,
+    what: &str,
+) -> Result<(), VisionError> {
+    let (w, h) = input.size();
+    if (w, h) != (out.width(), out.height()) {
+        return Err(VisionError::size(what, (out.width(), out.height()), (w, h)));
     }
-    Ok(())
+    input.load(space, out, what)
 }
 
 #[cfg(test)]
@@ -65,6 +198,11 @@ mod tests {
             height: h,
             data,
         }
+    }
+
+    fn planes_of(f: &Frame, space: ColorSpace) -> Result<Planes, VisionError> {
+        let mut p = Planes::new(f.width, f.height, space.channels());
+        f.load(space, &mut p, "camera 0 frame").map(|_| p)
     }
 
     #[test]
@@ -84,19 +222,61 @@ mod tests {
     }
 
     #[test]
+    fn rgb_frames_keep_their_channels_as_planes() {
+        let f = frame(PixelFormat::Rgb8, 2, 1, vec![1, 2, 3, 4, 5, 6]);
+        let p = planes_of(&f, ColorSpace::Rgb).unwrap();
+        assert_eq!(p.data(), &[1, 4, 2, 5, 3, 6]);
+    }
+
+    #[test]
+    fn yuyv_keeps_its_chroma() {
+        // Studio-range white, black, and a saturated red (Y 81, Cb 90, Cr 240).
+        let f = frame(
+            PixelFormat::Yuyv,
+            4,
+            1,
+            vec![235, 128, 16, 128, 81, 90, 81, 240],
+        );
+        let p = planes_of(&f, ColorSpace::Rgb).unwrap();
+        let px = |i: usize| [p.plane(0)[i], p.plane(1)[i], p.plane(2)[i]];
+        assert_eq!(px(0), [255, 255, 255]);
+        assert_eq!(px(1), [0, 0, 0]);
+        let red = px(2);
+        assert!(red[0] > 240 && red[1] < 10 && red[2] < 10, "{red:?}");
+        assert_eq!(px(3), red);
+    }
+
+    #[test]
+    fn gray_input_to_a_colour_configuration_is_an_error_naming_it() {
+        let f = frame(PixelFormat::Gray8, 2, 1, vec![7, 9]);
+        let err = planes_of(&f, ColorSpace::Rgb).unwrap_err().to_string();
+        assert!(
+            err.contains("camera 0 frame") && err.contains("vision.color"),
+            "{err}"
+        );
+        let img = GrayImage::new(2, 1);
+        let mut p = Planes::new(2, 1, 3);
+        let err = img.load(ColorSpace::Rgb, &mut p, "background frame of camera 1");
+        assert!(err.unwrap_err().to_string().contains("camera 1"));
+    }
+
+    #[test]
     fn truncated_buffers_name_expected_and_actual_length() {
         for (format, len, expected) in [
             (PixelFormat::Gray8, 11, 12),
             (PixelFormat::Rgb8, 35, 36),
             (PixelFormat::Yuyv, 23, 24),
         ] {
-            let err = to_gray(&frame(format, 4, 3, vec![0; len])).unwrap_err();
-            let msg = err.to_string();
-            assert!(
-                msg.contains(&format!("{len} bytes"))
-                    && msg.contains(&format!("expected {expected}")),
-                "{format:?}: {msg}"
-            );
+            let f = frame(format, 4, 3, vec![0; len]);
+            for space in [ColorSpace::Gray, ColorSpace::Rgb] {
+                let msg = planes_of(&f, space).unwrap_err().to_string();
+                assert!(
+                    msg.contains("camera 0 frame")
+                        && msg.contains(&format!("{len} bytes"))
+                        && msg.contains(&format!("expected {expected}")),
+                    "{format:?}: {msg}"
+                );
+            }
         }
     }
 }

@@ -1,5 +1,6 @@
 //! What can go wrong between a raw frame and the feature vector: frames of
-//! the wrong size or length, pairs that do not match, undecodable MJPEG.
+//! the wrong size or length, pairs that do not match, undecodable MJPEG,
+//! gray input where the configuration compares colour.
 
 use visroad_camera::FrameError;
 
@@ -17,11 +18,24 @@ pub enum VisionError {
     PairMismatch { w0: u32, h0: u32, w1: u32, h1: u32 },
     #[error(transparent)]
     Frame(#[from] FrameError),
+    #[error("{what}: {source}")]
+    Input { what: String, source: FrameError },
+    #[error(
+        "{what} is gray, but vision.color = \"rgb\" compares colour; give colour frames or set vision.color = \"gray\""
+    )]
+    GrayInColour { what: String },
+    #[error("frame has {actual} colour channels, but the background model has {expected}")]
+    Channels { expected: usize, actual: usize },
     #[error("corrupt MJPEG frame: {0}")]
     Mjpeg(String),
 }
 
 impl VisionError {
+    /// A gray `what` where the configuration compares colour.
+    pub fn gray_in_colour(what: impl Into<String>) -> Self {
+        Self::GrayInColour { what: what.into() }
+    }
+
     /// A size error for `what` (e.g. "camera 1 frame").
     pub fn size(what: impl Into<String>, expected: (u32, u32), actual: (u32, u32)) -> Self {
         Self::Size {

@@ -1,5 +1,7 @@
 //! The whole image half of the pipeline for one synchronized frame pair:
-//! background subtraction per camera, the optional mask post-filter, area
+//! conversion to the configured colour space, gain compensation and
+//! background subtraction per camera (shadows left out), the optional mask
+//! post-filter, the view's health verdict, area
 //! downscale, stage-1 projection per camera, concatenation, stage-2
 //! projection → y. Online estimation and offline training both use it.
 
@@ -10,11 +12,14 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use visroad_camera::{Frame, GrayImage};
 
 use super::VisionError;
-use super::convert::to_gray_into;
+use super::convert::{FrameInput, load_checked};
 use super::downscale::Downscaler;
+use super::gain::GainCompensator;
+use super::health::{EdgeProbe, HealthMonitor, ViewHealth};
+use super::planes::Planes;
 use super::postfilter::PostFilter;
 use super::projection::{Layout, SparseProjection};
-use super::subtractor::{self, Subtractor, check_size};
+use super::subtractor::{self, FOREGROUND, Subtractor};
 use super::worker::Worker;
 use crate::config::Config;
 
@@ -42,14 +47,22 @@ impl StageTimes {
     }
 }
 
-/// One camera's half: its subtractor, silhouette, downscale, stage-1
-/// projection, and its columns of stage 2 (stage 2 is linear, so y is the
-/// sum of the two halves' parts). The halves share nothing, so they can
-/// run at once.
+/// One camera's half: its subtractor, gain compensation, view health,
+/// silhouette, downscale, stage-1 projection, and its columns of stage 2
+/// (stage 2 is linear, so y is the sum of the two halves' parts). The
+/// halves share nothing, so they can run at once.
 struct CameraPath {
     camera: usize,
     /// Built from the background frame, or from the first frame seen.
     subtractor: Option<Box<dyn Subtractor>>,
+    gain: GainCompensator,
+    health: HealthMonitor,
+    /// The background's textured pixels, from the frame the model started from.
+    probe: EdgeProbe,
+    /// Frames classified so far (the clock of inputs without timestamps).
+    frames_seen: u64,
+    /// The last silhouette's share of the frame and of its textured pixels.
+    shares: (f64, f64),
     post: PostFilter,
     mask: GrayImage,
     downscaler: Downscaler,
@@ -59,46 +72,64 @@ struct CameraPath {
     stage2: SparseProjection,
     /// This camera's part of y.
     part: Vec<f32>,
-    /// The last frame and its raw classification (kept in place: fresh
-    /// frame-sized buffers would cost page faults every frame), and whether
-    /// the subtractor has yet to learn from them.
-    last: (GrayImage, GrayImage),
+    /// The last frame in the working colour space (gain-compensated) and
+    /// its raw classification (kept in place: fresh frame-sized buffers
+    /// would cost page faults every frame), whether the mask holds one yet,
+    /// and whether the subtractor has yet to learn from them.
+    last: (Planes, GrayImage),
+    classified: bool,
     unlearnt: bool,
     times: StageTimes,
 }
 
 impl CameraPath {
     /// Subtraction (the model learns from the previous frame first if
-    /// [`learn`](Self::learn) has not run) and post-filter of `frame`, then
+    /// [`learn`](Self::learn) has not run) and post-filter of `input`,
+    /// converted straight into the buffer the subtractor learns from, then
     /// [`project`](Self::project).
-    fn features(&mut self, cfg: &Config, frame: &GrayImage) -> Result<(), VisionError> {
+    fn features<I: FrameInput + ?Sized>(
+        &mut self,
+        cfg: &Config,
+        input: &I,
+        what: &str,
+    ) -> Result<(), VisionError> {
         let t0 = Instant::now();
         self.learn()?;
-        self.last.0.pixels_mut().copy_from_slice(frame.pixels());
-        self.classify_last(cfg, t0)
+        load_checked(input, cfg.vision.color, &mut self.last.0, what)?;
+        // Inputs without a capture time are taken to come at the sim's rate.
+        let t_ns = input
+            .t_ns()
+            .unwrap_or_else(|| (self.frames_seen as f64 * 1e9 / cfg.sim.fps) as u64);
+        self.classify_last(cfg, t0, t_ns)
     }
 
-    /// [`features`](Self::features) of a camera's frame, converted to gray
-    /// straight into the buffer the subtractor learns from.
-    fn features_of_frame(&mut self, cfg: &Config, frame: &Frame) -> Result<(), VisionError> {
-        let t0 = Instant::now();
-        self.learn()?;
-        to_gray_into(frame, &mut self.last.0)?;
-        self.classify_last(cfg, t0)
-    }
-
-    /// Classifies the frame in `last.0` (its raw mask kept in `last.1` for
-    /// learning), post-filters it, projects it; stage times from `t0`.
-    fn classify_last(&mut self, cfg: &Config, t0: Instant) -> Result<(), VisionError> {
+    /// Compensates and classifies the frame in `last.0` (its raw mask kept
+    /// in `last.1` for learning), takes the shadows out, post-filters,
+    /// judges the view, projects; stage times from `t0`.
+    fn classify_last(&mut self, cfg: &Config, t0: Instant, t_ns: u64) -> Result<(), VisionError> {
         let c = self.camera;
-        let frame = &self.last.0;
-        self.subtractor
-            .get_or_insert_with(|| subtractor::build(cfg, c, frame))
-            .classify(frame, &mut self.mask)?;
+        if self.subtractor.is_none() {
+            self.subtractor = Some(subtractor::build(cfg, c, &self.last.0));
+            self.probe = EdgeProbe::new(&self.last.0);
+        }
+        let sub = self.subtractor.as_mut().expect("built above");
+        let previous = self.classified.then_some(&self.last.1);
+        self.gain
+            .compensate(&mut self.last.0, previous, sub.as_ref());
+        sub.classify(&self.last.0, &mut self.mask)?;
         self.last.1.pixels_mut().copy_from_slice(self.mask.pixels());
-        self.unlearnt = true;
+        (self.classified, self.unlearnt) = (true, true);
+        self.frames_seen += 1;
+        for m in self.mask.pixels_mut() {
+            // Shadow is background in the silhouette (kept apart only for
+            // the model's update).
+            *m = if *m == FOREGROUND { FOREGROUND } else { 0 };
+        }
+        let textured = self.probe.share(self.mask.pixels());
         let t1 = Instant::now();
         self.post.apply(&mut self.mask);
+        self.shares = (self.mask.nonzero_fraction(), textured);
+        self.health.observe_frame(self.shares.0, textured, t_ns);
         self.times.subtraction = t1 - t0;
         self.times.post_filter = t1.elapsed();
         self.project()
@@ -173,17 +204,18 @@ impl Frontend {
     /// projection stages (regenerated from config seeds). `cfg` is a
     /// validated configuration, as `Config::load` and `Config::from_toml`
     /// return it.
-    pub fn new(cfg: &Config, backgrounds: Option<[&GrayImage; 2]>) -> Result<Self, VisionError> {
+    pub fn new<B: FrameInput + ?Sized>(
+        cfg: &Config,
+        backgrounds: Option<[&B; 2]>,
+    ) -> Result<Self, VisionError> {
         let (width, height) = (cfg.cameras[0].width, cfg.cameras[0].height);
         let v = &cfg.vision;
+        let channels = v.color.channels();
+        let mut plates = [0, 1].map(|_| Planes::new(width, height, channels));
         if let Some(bg) = backgrounds {
-            for (c, img) in bg.iter().enumerate() {
-                check_size(
-                    &format!("background frame of camera {c}"),
-                    img,
-                    width,
-                    height,
-                )?;
+            for (c, (img, plate)) in bg.iter().zip(&mut plates).enumerate() {
+                let what = format!("background frame of camera {c}");
+                load_checked(*img, v.color, plate, &what)?;
             }
         }
         let downscaler = || Downscaler::new((width, height), (v.downscale[0], v.downscale[1]));
@@ -216,7 +248,12 @@ impl Frontend {
             let (stage1, stage2) = halves.next().expect("one per camera");
             CameraPath {
                 camera: c,
-                subtractor: backgrounds.map(|bg| subtractor::build(cfg, c, bg[c])),
+                subtractor: backgrounds.map(|_| subtractor::build(cfg, c, &plates[c])),
+                gain: GainCompensator::new(&v.gain),
+                health: HealthMonitor::new(&v.health),
+                probe: backgrounds.map_or_else(EdgeProbe::default, |_| EdgeProbe::new(&plates[c])),
+                frames_seen: 0,
+                shares: (0.0, 0.0),
                 post: PostFilter::new(&v.post_filter),
                 mask: GrayImage::new(width, height),
                 downscaler: downscaler(),
@@ -225,7 +262,11 @@ impl Frontend {
                 stage1_out: vec![0.0; k1],
                 stage2,
                 part: vec![0.0; k2],
-                last: (GrayImage::new(width, height), GrayImage::new(width, height)),
+                last: (
+                    Planes::new(width, height, channels),
+                    GrayImage::new(width, height),
+                ),
+                classified: false,
                 unlearnt: false,
                 times: StageTimes::default(),
             }
@@ -240,37 +281,47 @@ impl Frontend {
         })
     }
 
-    /// One synchronized pair in video order → y (len = dim(), default 7175).
+    /// One synchronized pair in video order → y (len = dim(), default
+    /// 7175). The inputs may be gray or colour images or frames as cameras
+    /// deliver them (any [`PixelFormat`](visroad_camera::PixelFormat)); each
+    /// is converted to `vision.color` on the thread that runs its half.
     /// With `vision.parallel_cameras` camera 1's half runs on the front
     /// end's second thread while this one runs camera 0's: same result,
     /// about half the wall time on two free cores.
-    pub fn features(&mut self, pair: [&GrayImage; 2]) -> Result<Vec<f32>, VisionError> {
-        self.check_pair(pair, "frame")?;
+    pub fn features<I: FrameInput + ?Sized>(
+        &mut self,
+        pair: [&I; 2],
+    ) -> Result<Vec<f32>, VisionError> {
+        self.check_pair(pair.map(|p| p.size()), "frame")?;
         let cfg = &self.cfg;
+        let what = [0, 1].map(|c| format!("camera {c} frame"));
         on_both(&mut self.paths, self.helper.as_ref(), |p| {
-            p.features(cfg, pair[p.camera])
+            p.features(cfg, pair[p.camera], &what[p.camera])
         })?;
         Ok(self.collect())
     }
 
-    /// [`features`](Self::features) of a pair as the cameras deliver it
-    /// (any [`PixelFormat`](visroad_camera::PixelFormat)): each camera's
-    /// frame is converted on the thread that runs its half.
+    /// [`features`](Self::features) of a pair of captured frames.
     pub fn features_of_frames(&mut self, pair: [&Frame; 2]) -> Result<Vec<f32>, VisionError> {
-        for (c, f) in pair.iter().enumerate() {
-            if (f.width, f.height) != (self.width, self.height) {
-                return Err(VisionError::size(
-                    format!("camera {c} frame"),
-                    (self.width, self.height),
-                    (f.width, f.height),
-                ));
-            }
-        }
-        let cfg = &self.cfg;
-        on_both(&mut self.paths, self.helper.as_ref(), |p| {
-            p.features_of_frame(cfg, pair[p.camera])
-        })?;
-        Ok(self.collect())
+        self.features(pair)
+    }
+
+    /// Each camera's view verdict after the last pair: whether its
+    /// silhouette can be trusted (see [`ViewHealth`]).
+    pub fn view_health(&self) -> [ViewHealth; 2] {
+        [self.paths[0].health.state(), self.paths[1].health.state()]
+    }
+
+    /// Each camera's last silhouette as shares of its frame and of the
+    /// background's textured pixels: what [`view_health`](Self::view_health)
+    /// judges.
+    pub fn last_foreground(&self) -> [(f64, f64); 2] {
+        [self.paths[0].shares, self.paths[1].shares]
+    }
+
+    /// The gain each camera's last frame was divided by (1: none).
+    pub fn last_gains(&self) -> [f32; 2] {
+        [self.paths[0].gain.last(), self.paths[1].gain.last()]
     }
 
     /// The background models' update from the last pair, which `features`
@@ -288,7 +339,7 @@ impl Frontend {
     /// subtraction (`train --masks`). Any non-zero pixel counts as set;
     /// the post-filter does not run on given masks.
     pub fn features_from_masks(&mut self, masks: [&GrayImage; 2]) -> Result<Vec<f32>, VisionError> {
-        self.check_pair(masks, "mask")?;
+        self.check_pair(masks.map(|m| (m.width(), m.height())), "mask")?;
         for (path, given) in self.paths.iter_mut().zip(masks) {
             path.mask.pixels_mut().copy_from_slice(given.pixels());
             path.times.subtraction = Duration::ZERO;
@@ -329,18 +380,19 @@ impl Frontend {
     }
 
     /// Both images the same size, and that size the configured capture size.
-    fn check_pair(&self, pair: [&GrayImage; 2], what: &str) -> Result<(), VisionError> {
-        let [a, b] = pair;
-        if (a.width(), a.height()) != (b.width(), b.height()) {
-            return Err(VisionError::PairMismatch {
-                w0: a.width(),
-                h0: a.height(),
-                w1: b.width(),
-                h1: b.height(),
-            });
+    fn check_pair(&self, sizes: [(u32, u32); 2], what: &str) -> Result<(), VisionError> {
+        let [(w0, h0), (w1, h1)] = sizes;
+        if (w0, h0) != (w1, h1) {
+            return Err(VisionError::PairMismatch { w0, h0, w1, h1 });
         }
-        for (c, img) in pair.iter().enumerate() {
-            check_size(&format!("camera {c} {what}"), img, self.width, self.height)?;
+        for (c, size) in sizes.into_iter().enumerate() {
+            if size != (self.width, self.height) {
+                return Err(VisionError::size(
+                    format!("camera {c} {what}"),
+                    (self.width, self.height),
+                    size,
+                ));
+            }
         }
         Ok(())
     }

@@ -1,4 +1,4 @@
-//! MJPEG frames to gray. UVC cameras may leave the Huffman tables (DHT) out
+//! MJPEG frames to gray or RGB. UVC cameras may leave the Huffman tables (DHT) out
 //! of every frame: the UVC payload format says the standard tables of JPEG
 //! Annex K.3 apply then, but strict decoders refuse such frames
 //! (zune-image#136, jpeg-decoder#76), and zune-jpeg fills them in only for
@@ -8,7 +8,7 @@
 
 use std::borrow::Cow;
 
-use visroad_camera::GrayImage;
+use visroad_camera::{GrayImage, RgbImage};
 use zune_jpeg::JpegDecoder;
 use zune_jpeg::zune_core::bytestream::ZCursor;
 use zune_jpeg::zune_core::colorspace::ColorSpace;
@@ -22,9 +22,28 @@ const SOS: u8 = 0xDA;
 
 /// Decodes one MJPEG frame to its luma plane, which must be `width x height`.
 pub fn decode_gray(data: &[u8], width: u32, height: u32) -> Result<GrayImage, VisionError> {
+    let pixels = decode(data, width, height, ColorSpace::Luma, 1)?;
+    Ok(GrayImage::from_vec(width, height, pixels)?)
+}
+
+/// Decodes one MJPEG frame to RGB (the decoder converts JFIF's YCbCr),
+/// which must be `width x height`.
+pub fn decode_rgb(data: &[u8], width: u32, height: u32) -> Result<RgbImage, VisionError> {
+    let pixels = decode(data, width, height, ColorSpace::RGB, 3)?;
+    Ok(RgbImage::from_vec(width, height, pixels)?)
+}
+
+/// The decoded pixels in `space` (`channels` bytes each).
+fn decode(
+    data: &[u8],
+    width: u32,
+    height: u32,
+    space: ColorSpace,
+    channels: usize,
+) -> Result<Vec<u8>, VisionError> {
     let jpeg = with_huffman_tables(data)?;
     let options = DecoderOptions::default()
-        .jpeg_set_out_colorspace(ColorSpace::Luma)
+        .jpeg_set_out_colorspace(space)
         .set_strict_mode(true);
     let mut decoder = JpegDecoder::new_with_options(ZCursor::new(jpeg.as_ref()), options);
     let err = |e: zune_jpeg::errors::DecodeErrors| VisionError::Mjpeg(e.to_string());
@@ -39,9 +58,9 @@ pub fn decode_gray(data: &[u8], width: u32, height: u32) -> Result<GrayImage, Vi
             (w as u32, h as u32),
         ));
     }
-    let mut pixels = vec![0; w * h];
+    let mut pixels = vec![0; w * h * channels];
     decoder.decode_into(&mut pixels).map_err(err)?;
-    Ok(GrayImage::from_vec(width, height, pixels)?)
+    Ok(pixels)
 }
 
 /// The frame itself when it defines Huffman tables before its first scan,
@@ -244,6 +263,33 @@ mod tests {
             with_huffman_tables(&jpeg).unwrap(),
             Cow::Borrowed(_)
         ));
+    }
+
+    #[test]
+    fn colour_frames_decode_to_their_colours() {
+        let (w, h) = (32u16, 16u16);
+        let rgb: Vec<u8> = (0..w as usize * h as usize)
+            .flat_map(|i| {
+                if i % 32 < 16 {
+                    [200, 40, 40]
+                } else {
+                    [40, 60, 210]
+                }
+            })
+            .collect();
+        let mut out = Vec::new();
+        jpeg_encoder::Encoder::new(&mut out, 95)
+            .encode(&rgb, w, h, jpeg_encoder::ColorType::Rgb)
+            .unwrap();
+        let decoded = decode_rgb(&strip_dht(&out), 32, 16).unwrap();
+        // Away from the edge between the halves (chroma is subsampled).
+        for (x, want) in [(4, [200, 40, 40]), (27, [40, 60, 210])] {
+            let p = &decoded.pixels()[3 * (8 * 32 + x)..][..3];
+            for c in 0..3 {
+                assert!(p[c].abs_diff(want[c]) <= 12, "x {x}: {p:?} vs {want:?}");
+            }
+        }
+        assert!(decode_rgb(&out[..out.len() / 2], 32, 16).is_err());
     }
 
     #[test]

@@ -1,9 +1,12 @@
 //! The vision front end: from a raw frame pair to the feature vector `y`
 //! that the learning code consumes.
 //!
-//! Stages, one file each: [`to_gray`] (gray, RGB8, YUYV and MJPEG frames to
-//! gray), a background [`Subtractor`] per camera ([`Vibe`] or the
-//! unencumbered [`RunningGaussian`]), the optional [`PostFilter`], the
+//! Stages, one file each: conversion of any [`FrameInput`] (gray, RGB8,
+//! YUYV and MJPEG frames; gray or colour images) to [`Planes`] in
+//! `vision.color`, per-camera gain compensation (`gain`), a background
+//! [`Subtractor`] per camera ([`Vibe`] or the unencumbered
+//! [`RunningGaussian`], both with the `shadow` test), the optional
+//! [`PostFilter`], each view's [`ViewHealth`], the
 //! area [`Downscaler`] (640x480 → 220x165), and two stages of
 //! [`SparseProjection`] (each camera 36300 → 7175, concatenated 14350 →
 //! 7175). [`Frontend`] owns them all for the two cameras, and the thread
@@ -13,23 +16,29 @@ mod convert;
 mod downscale;
 mod error;
 mod frontend;
+mod gain;
 mod gaussian;
+mod health;
 mod iou;
 mod mjpeg;
+mod planes;
 mod postfilter;
 mod projection;
 mod scan;
+mod shadow;
 mod subtractor;
 mod vibe;
 mod worker;
 
-pub use convert::to_gray;
+pub use convert::{FrameInput, to_gray};
 pub use downscale::Downscaler;
 pub use error::VisionError;
 pub use frontend::{Frontend, StageTimes};
 pub use gaussian::RunningGaussian;
+pub use health::{DisturbanceReason, HealthMonitor, ViewHealth};
 pub use iou::iou;
 pub use mjpeg::with_huffman_tables;
+pub use planes::Planes;
 pub use postfilter::PostFilter;
 pub use projection::{Layout, SparseProjection};
 pub use subtractor::{Subtractor, build as build_subtractor};

@@ -57,6 +57,22 @@ impl PostFilter {
     }
 }
 
+/// Grows the set pixels of `mask` (`w` pixels wide) by `times` pixels in
+/// every direction (a square of side 2·times + 1), in place.
+pub fn dilate(mask: &mut [u8], w: usize, times: usize, scratch: &mut Vec<u8>) {
+    if w == 0 || mask.is_empty() {
+        return;
+    }
+    let h = mask.len() / w;
+    scratch.resize(mask.len(), 0);
+    let Some(mut b) = bounds(mask, w) else {
+        return;
+    };
+    for _ in 0..times {
+        separable3(mask, scratch, w, b.grow(w, h), max3, max3);
+    }
+}
+
 #[inline(always)]
 fn count3(a: u8, b: u8, c: u8) -> u8 {
     (a & 1) + (b & 1) + (c & 1)

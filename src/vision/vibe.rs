@@ -6,7 +6,11 @@
 //! [`super::gaussian`] is the unencumbered alternative.
 //!
 //! Each pixel keeps N samples of past values. A pixel is background when at
-//! least #min samples lie closer than R to its value. A background pixel
+//! least #min samples lie closer than R to its value; in colour, closer
+//! than R x `color_radius_scale` in L1 distance over R, G and B, as the
+//! authors' colour variant. A pixel no sample matches may still be the
+//! background in shadow ([`super::shadow`]): it is marked apart, left out
+//! of the silhouette and of the updates. A background pixel
 //! replaces a random one of its own samples with probability 1/φ, and,
 //! independently, a random sample of a random 8-neighbour with probability
 //! 1/φ. The model starts from one frame: every sample is the value of a
@@ -27,8 +31,11 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use visroad_camera::GrayImage;
 
 use super::VisionError;
-use super::subtractor::{Subtractor, check_size};
-use crate::config::VibeConfig;
+use super::planes::Planes;
+use super::postfilter::dilate;
+use super::shadow::ShadowTest;
+use super::subtractor::{FOREGROUND, SHADOW, Subtractor, check_planes, check_size};
+use crate::config::{ShadowConfig, VibeConfig};
 
 /// Pixels compared together; planes are padded to a whole number of blocks.
 const BLOCK: usize = 64;
@@ -54,15 +61,26 @@ const UPDATE_BATCH: usize = 16;
 pub struct Vibe {
     width: usize,
     height: usize,
+    /// Colour channels of the frames (1 gray, 3 colour).
+    channels: usize,
     /// Length of each sample plane: pixels rounded up to whole blocks.
     stride: usize,
-    /// `samples` planes of `stride` bytes; plane k holds every pixel's k-th sample.
+    /// `samples * channels` planes of `stride` bytes; plane `k * channels
+    /// + c` holds channel c of every pixel's k-th sample.
     model: Vec<u8>,
     samples: usize,
-    /// A sample matches when |x - s| <= this (R - 1, so R = 256 fits a byte).
-    max_distance: u8,
+    /// A sample matches when its L1 distance over the channels is at most
+    /// this (R - 1 in gray, so R = 256 fits; R x scale - 1 in colour).
+    max_distance: u16,
     min_matches: u8,
     propagation: bool,
+    /// The shadow test, when on (colour only: gray has no chromaticity).
+    shadow: Option<ShadowTest>,
+    /// Pixels within this many of a foreground or shadow pixel do not
+    /// update, and the update mask built from the raw one, with its scratch.
+    margin: usize,
+    inhibit: Vec<u8>,
+    scratch: Vec<u8>,
     /// Gaps between update events, indexed by 16 random bits: the inverse
     /// CDF of the geometric distribution with p = 1/φ at bin centres.
     gaps: Vec<u16>,
@@ -70,48 +88,70 @@ pub struct Vibe {
 }
 
 impl Vibe {
-    /// A model of `init`'s size filled by neighbourhood sampling of `init`.
-    /// `params` must be valid (the config checks them).
-    pub fn new(params: &VibeConfig, init: &GrayImage, rng: Xoshiro256PlusPlus) -> Self {
+    /// A model of `init`'s size and channels filled by neighbourhood
+    /// sampling of `init`. `params` must be valid (the config checks them).
+    pub fn new(
+        params: &VibeConfig,
+        shadow: &ShadowConfig,
+        init: &Planes,
+        rng: Xoshiro256PlusPlus,
+    ) -> Self {
         let (width, height) = (init.width() as usize, init.height() as usize);
+        let channels = init.channels();
         let stride = (width * height).div_ceil(BLOCK) * BLOCK;
         let samples = params.samples as usize;
+        let max_distance = if channels == 1 {
+            params.radius as u16 - 1
+        } else {
+            (params.radius as f64 * params.color_radius_scale).round() as u16 - 1
+        };
         let mut vibe = Self {
             width,
             height,
+            channels,
             stride,
-            model: vec![0; samples * stride],
+            model: vec![0; samples * channels * stride],
             samples,
-            max_distance: (params.radius - 1) as u8,
+            max_distance,
             min_matches: params.min_matches as u8,
             propagation: params.propagation,
+            shadow: (shadow.enabled && channels == 3).then(|| ShadowTest::new(shadow)),
+            margin: params.update_margin as usize,
+            inhibit: Vec::new(),
+            scratch: Vec::new(),
             gaps: gap_table(params.subsampling),
             rng,
         };
-        vibe.fill_from(init.pixels());
+        vibe.fill_from(init);
         vibe
     }
 
     /// Sets every sample to the value of a random 8-neighbour in `frame`
-    /// (edges replicated, so border pixels sample from the image only).
-    fn fill_from(&mut self, frame: &[u8]) {
-        let (w, h) = (self.width, self.height);
+    /// (edges replicated, so border pixels sample from the image only); all
+    /// channels of a sample come from the same neighbour.
+    fn fill_from(&mut self, frame: &Planes) {
+        let (w, h, ch) = (self.width, self.height, self.channels);
         let pw = w + 2;
-        let mut padded = vec![0u8; pw * (h + 2)];
-        for y in 0..h + 2 {
-            let src = y.clamp(1, h) - 1;
-            let row = &frame[src * w..(src + 1) * w];
-            let dst = &mut padded[y * pw..(y + 1) * pw];
-            dst[1..=w].copy_from_slice(row);
-            dst[0] = row[0];
-            dst[w + 1] = row[w - 1];
+        let plen = pw * (h + 2);
+        let mut padded = vec![0u8; ch * plen];
+        for c in 0..ch {
+            let src_plane = frame.plane(c);
+            let dst_plane = &mut padded[c * plen..(c + 1) * plen];
+            for y in 0..h + 2 {
+                let src = y.clamp(1, h) - 1;
+                let row = &src_plane[src * w..(src + 1) * w];
+                let dst = &mut dst_plane[y * pw..(y + 1) * pw];
+                dst[1..=w].copy_from_slice(row);
+                dst[0] = row[0];
+                dst[w + 1] = row[w - 1];
+            }
         }
         let offsets = NEIGHBOURS.map(|(dx, dy)| dy * pw as isize + dx);
         let (mut bits, mut left) = (0u64, 0u32);
-        for plane in self.model.chunks_exact_mut(self.stride) {
-            for (y, row) in plane[..w * h].chunks_exact_mut(w).enumerate() {
+        for k in 0..self.samples {
+            for y in 0..h {
                 let centre = (y + 1) * pw + 1;
-                for (x, s) in row.iter_mut().enumerate() {
+                for x in 0..w {
                     if left == 0 {
                         bits = self.rng.next_u64();
                         left = 21;
@@ -119,45 +159,75 @@ impl Vibe {
                     let off = offsets[(bits & 7) as usize];
                     bits >>= 3;
                     left -= 1;
-                    *s = padded[(centre + x).wrapping_add_signed(off)];
+                    let from = (centre + x).wrapping_add_signed(off);
+                    for c in 0..ch {
+                        self.model[(k * ch + c) * self.stride + y * w + x] =
+                            padded[c * plen + from];
+                    }
                 }
             }
         }
     }
 
-    /// Foreground (255) where fewer than #min samples match, else 0.
-    fn segment(&self, frame: &[u8], mask: &mut [u8]) {
-        let full = frame.len() / BLOCK * BLOCK;
-        for (b, (f, m)) in frame[..full]
-            .chunks_exact(BLOCK)
-            .zip(mask[..full].chunks_exact_mut(BLOCK))
-            .enumerate()
-        {
-            let f: &[u8; BLOCK] = f.try_into().expect("exact chunk");
-            let m: &mut [u8; BLOCK] = m.try_into().expect("exact chunk");
-            self.segment_block(b * BLOCK, f, m);
+    /// Foreground (255) where fewer than #min samples match, shadow (127)
+    /// where the shadow test explains it, else 0.
+    fn segment(&self, frame: &Planes, mask: &mut [u8]) {
+        match self.channels {
+            1 => self.segment_planes::<1>(frame, mask),
+            _ => self.segment_planes::<3>(frame, mask),
         }
-        if full < frame.len() {
+    }
+
+    fn segment_planes<const C: usize>(&self, frame: &Planes, mask: &mut [u8]) {
+        let n = frame.len();
+        let full = n / BLOCK * BLOCK;
+        let planes: [&[u8]; C] = std::array::from_fn(|c| frame.plane(c));
+        for start in (0..full).step_by(BLOCK) {
+            let f: [&[u8; BLOCK]; C] = std::array::from_fn(|c| {
+                planes[c][start..start + BLOCK]
+                    .try_into()
+                    .expect("block inside the plane")
+            });
+            let m: &mut [u8; BLOCK] = (&mut mask[start..start + BLOCK])
+                .try_into()
+                .expect("exact chunk");
+            self.segment_block::<C>(start, f, m);
+        }
+        if full < n {
             // The padding behind the last pixels holds zeros in every plane.
-            let tail = frame.len() - full;
-            let mut f = [0u8; BLOCK];
+            let tail = n - full;
+            let mut fb = [[0u8; BLOCK]; C];
+            for c in 0..C {
+                fb[c][..tail].copy_from_slice(&planes[c][full..]);
+            }
+            let f: [&[u8; BLOCK]; C] = std::array::from_fn(|c| &fb[c]);
             let mut m = [0u8; BLOCK];
-            f[..tail].copy_from_slice(&frame[full..]);
-            self.segment_block(full, &f, &mut m);
+            self.segment_block::<C>(full, f, &mut m);
             mask[full..].copy_from_slice(&m[..tail]);
         }
     }
 
     #[inline(always)]
-    fn segment_block(&self, start: usize, f: &[u8; BLOCK], m: &mut [u8; BLOCK]) {
+    fn segment_block<const C: usize>(
+        &self,
+        start: usize,
+        f: [&[u8; BLOCK]; C],
+        m: &mut [u8; BLOCK],
+    ) {
         let mut count = [0u8; BLOCK];
         let (r, min) = (self.max_distance, self.min_matches);
         for k in 0..self.samples {
-            let plane: &[u8; BLOCK] = self.model[k * self.stride + start..][..BLOCK]
-                .try_into()
-                .expect("block inside the plane");
+            let mut dist = [0u16; BLOCK];
+            for (c, fc) in f.iter().enumerate() {
+                let plane: &[u8; BLOCK] = self.model[(k * C + c) * self.stride + start..][..BLOCK]
+                    .try_into()
+                    .expect("block inside the plane");
+                for p in 0..BLOCK {
+                    dist[p] += fc[p].abs_diff(plane[p]) as u16;
+                }
+            }
             for p in 0..BLOCK {
-                count[p] += (f[p].abs_diff(plane[p]) <= r) as u8;
+                count[p] += (dist[p] <= r) as u8;
             }
             // Branch-free minimum over the block, then one predictable branch.
             if k + 1 >= min as usize && count.iter().fold(u8::MAX, |a, &c| a.min(c)) >= min {
@@ -165,19 +235,55 @@ impl Vibe {
             }
         }
         for p in 0..BLOCK {
-            m[p] = if count[p] >= min { 0 } else { 255 };
+            m[p] = if count[p] >= min { 0 } else { FOREGROUND };
         }
+        if let Some(shadow) = &self.shadow {
+            for p in 0..BLOCK {
+                if m[p] == FOREGROUND && self.is_shadow(shadow, start + p, |c| f[c][p]) {
+                    m[p] = SHADOW;
+                }
+            }
+        }
+    }
+
+    /// Whether at least #min samples explain pixel `i` (channel values
+    /// `x(c)`) as their own colour in shadow.
+    fn is_shadow(&self, test: &ShadowTest, i: usize, x: impl Fn(usize) -> u8) -> bool {
+        let xs = [x(0), x(1), x(2)];
+        let mut found = 0;
+        for k in 0..self.samples {
+            let b: [u8; 3] = std::array::from_fn(|c| self.model[(k * 3 + c) * self.stride + i]);
+            if test.explains(xs, b) {
+                found += 1;
+                if found >= self.min_matches {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// The conservative update from the raw segmentation: each background
     /// pixel replaces one of its own samples (prob. 1/φ) and, independently,
     /// one sample of a random 8-neighbour (prob. 1/φ) with its value,
-    /// unless propagation is off.
-    fn update(&mut self, frame: &[u8], mask: &[u8]) {
-        self.update_pass::<false>(frame, mask);
+    /// unless propagation is off. Shadow pixels do not update: a model
+    /// that learnt the arm's shadow would lose the arm where it passes
+    /// over it. Nor do pixels within `update_margin` of the foreground
+    /// (ViBe+'s inhibition at blob borders, Van Droogenbroeck and Paquot
+    /// 2012): a blurred edge pixel that passes for background would
+    /// otherwise write part of the arm's colour into the models of the
+    /// arm's pixels next to it, and the silhouette erodes from its edges
+    /// inwards wherever the arm is close to the background's colour.
+    fn update(&mut self, frame: &Planes, mask: &[u8]) {
+        let mut inhibit = std::mem::take(&mut self.inhibit);
+        inhibit.clear();
+        inhibit.extend_from_slice(mask);
+        dilate(&mut inhibit, self.width, self.margin, &mut self.scratch);
+        self.update_pass::<false>(frame, &inhibit);
         if self.propagation {
-            self.update_pass::<true>(frame, mask);
+            self.update_pass::<true>(frame, &inhibit);
         }
+        self.inhibit = inhibit;
     }
 
     /// One stream of update events, into the pixel's own model or into a
@@ -185,12 +291,14 @@ impl Vibe {
     /// cache, so targets are found a batch ahead and prefetched, and a
     /// batch is written while the next one's lines are on their way.
     /// Writes still happen in event order: the result is the sequential one.
-    fn update_pass<const NEIGHBOUR: bool>(&mut self, frame: &[u8], mask: &[u8]) {
-        let (n, w, h) = (frame.len(), self.width, self.height);
+    fn update_pass<const NEIGHBOUR: bool>(&mut self, frame: &Planes, mask: &[u8]) {
+        let (n, w, h, ch) = (frame.len(), self.width, self.height, self.channels);
+        let data = frame.data();
         let (mut pos, mut x, mut y) = (0usize, 0usize, 0usize);
-        let mut ready = [(0usize, 0u8); UPDATE_BATCH];
+        // (first model byte to write, source pixel)
+        let mut ready = [(0usize, 0usize); UPDATE_BATCH];
         let mut ready_len = 0;
-        let mut next = [(0usize, 0u8); UPDATE_BATCH];
+        let mut next = [(0usize, 0usize); UPDATE_BATCH];
         loop {
             let mut next_len = 0;
             while next_len < UPDATE_BATCH {
@@ -217,9 +325,11 @@ impl Vibe {
                     } else {
                         pos
                     };
-                    let at = self.sample_index(bits) * self.stride + target;
-                    prefetch(&self.model[at]);
-                    next[next_len] = (at, frame[pos]);
+                    let at = self.sample_index(bits) * ch * self.stride + target;
+                    for c in 0..ch {
+                        prefetch(&self.model[at + c * self.stride]);
+                    }
+                    next[next_len] = (at, pos);
                     next_len += 1;
                 }
                 pos += 1;
@@ -231,17 +341,23 @@ impl Vibe {
                     }
                 }
             }
-            for &(at, v) in &ready[..ready_len] {
-                self.model[at] = v;
-            }
+            self.write(&ready[..ready_len], data, n);
             ready = next;
             ready_len = next_len;
             if pos >= n {
                 break;
             }
         }
-        for &(at, v) in &ready[..ready_len] {
-            self.model[at] = v;
+        self.write(&ready[..ready_len], data, n);
+    }
+
+    /// Writes each event's pixel, every channel, into its sample.
+    #[inline(always)]
+    fn write(&mut self, events: &[(usize, usize)], data: &[u8], n: usize) {
+        for &(at, src) in events {
+            for c in 0..self.channels {
+                self.model[at + c * self.stride] = data[c * n + src];
+            }
         }
     }
 
@@ -256,23 +372,32 @@ impl Vibe {
     fn sample_index(&self, bits: u64) -> usize {
         ((((bits >> 16) & 0xFFFF_FFFF) * self.samples as u64) >> 32) as usize
     }
+
+    fn check(&self, frame: &Planes, mask: &GrayImage, what: &str) -> Result<(), VisionError> {
+        let (w, h) = (self.width as u32, self.height as u32);
+        check_planes(frame, w, h, self.channels)?;
+        check_size(what, mask, w, h)
+    }
 }
 
 impl Subtractor for Vibe {
-    fn classify(&mut self, frame: &GrayImage, mask: &mut GrayImage) -> Result<(), VisionError> {
-        let (w, h) = (self.width as u32, self.height as u32);
-        check_size("frame", frame, w, h)?;
-        check_size("mask buffer", mask, w, h)?;
-        self.segment(frame.pixels(), mask.pixels_mut());
+    fn classify(&mut self, frame: &Planes, mask: &mut GrayImage) -> Result<(), VisionError> {
+        self.check(frame, mask, "mask buffer")?;
+        self.segment(frame, mask.pixels_mut());
         Ok(())
     }
 
-    fn learn(&mut self, frame: &GrayImage, mask: &GrayImage) -> Result<(), VisionError> {
-        let (w, h) = (self.width as u32, self.height as u32);
-        check_size("frame", frame, w, h)?;
-        check_size("mask", mask, w, h)?;
-        self.update(frame.pixels(), mask.pixels());
+    fn learn(&mut self, frame: &Planes, mask: &GrayImage) -> Result<(), VisionError> {
+        self.check(frame, mask, "mask")?;
+        self.update(frame, mask.pixels());
         Ok(())
+    }
+
+    /// The pixel's first sample: a background value it has seen.
+    fn reference(&self, pixel: usize) -> u32 {
+        (0..self.channels)
+            .map(|c| self.model[c * self.stride + pixel] as u32)
+            .sum()
     }
 }
 
@@ -320,10 +445,26 @@ mod tests {
             min_matches: 2,
             subsampling: 16,
             propagation: true,
+            color_radius_scale: 3.0,
+            update_margin: 0,
         }
     }
 
-    fn textured(w: u32, h: u32, seed: u64) -> GrayImage {
+    fn vibe(params: &VibeConfig, init: &Planes, seed: u64) -> Vibe {
+        let shadow = ShadowConfig::default();
+        Vibe::new(
+            params,
+            &shadow,
+            init,
+            Xoshiro256PlusPlus::seed_from_u64(seed),
+        )
+    }
+
+    fn gray(w: u32, h: u32, v: u8) -> Planes {
+        Planes::from_gray(&GrayImage::from_vec(w, h, vec![v; (w * h) as usize]).unwrap())
+    }
+
+    fn textured(w: u32, h: u32, seed: u64) -> Planes {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let px = (0..w * h)
             .map(|i| {
@@ -332,11 +473,12 @@ mod tests {
                 (base + (rng.next_u32() % 7) as i32 - 3) as u8
             })
             .collect();
-        GrayImage::from_vec(w, h, px).unwrap()
+        Planes::from_gray(&GrayImage::from_vec(w, h, px).unwrap())
     }
 
     /// The definition, pixel by pixel, over all samples.
-    fn reference_segment(v: &Vibe, frame: &[u8]) -> Vec<u8> {
+    fn reference_segment(v: &Vibe, frame: &Planes) -> Vec<u8> {
+        let frame = frame.data();
         (0..frame.len())
             .map(|p| {
                 let matches = (0..v.samples)
@@ -358,16 +500,16 @@ mod tests {
     fn blocked_segmentation_equals_the_definition() {
         // 37x23 is not a multiple of the block, so the tail path runs too.
         let bg = textured(37, 23, 1);
-        let mut v = Vibe::new(&params(), &bg, Xoshiro256PlusPlus::seed_from_u64(5));
+        let mut v = vibe(&params(), &bg, 5);
         let mut frame = textured(37, 23, 2);
-        for (i, p) in frame.pixels_mut().iter_mut().enumerate() {
+        for (i, p) in frame.data_mut().iter_mut().enumerate() {
             if i % 37 > 10 && i % 37 < 20 {
                 *p = p.wrapping_add((i % 50) as u8);
             }
         }
         for _ in 0..20 {
             let mut mask = GrayImage::new(37, 23);
-            let expected = reference_segment(&v, frame.pixels());
+            let expected = reference_segment(&v, &frame);
             v.apply(&frame, &mut mask).unwrap();
             assert_eq!(mask.pixels(), &expected[..]);
         }
@@ -375,8 +517,8 @@ mod tests {
 
     #[test]
     fn min_matches_and_radius_are_the_papers() {
-        let bg = GrayImage::from_vec(64, 1, vec![100; 64]).unwrap();
-        let mut v = Vibe::new(&params(), &bg, Xoshiro256PlusPlus::seed_from_u64(1));
+        let bg = gray(64, 1, 100);
+        let mut v = vibe(&params(), &bg, 1);
         // Pixel 0: exactly one sample within R; pixel 1: exactly two.
         for k in 0..20 {
             v.model[k * v.stride] = if k == 7 { 119 } else { 0 };
@@ -384,7 +526,7 @@ mod tests {
             v.model[k * v.stride + 2] = if k < 2 { 120 } else { 0 };
         }
         let mut mask = GrayImage::new(64, 1);
-        v.segment(bg.pixels(), mask.pixels_mut());
+        v.segment(&bg, mask.pixels_mut());
         // |100 - 120| = 20 is not < R.
         assert_eq!(&mask.pixels()[..4], &[255, 0, 255, 0]);
     }
@@ -392,7 +534,7 @@ mod tests {
     #[test]
     fn a_static_scene_stays_background_and_an_intruder_is_found() {
         let bg = textured(96, 64, 3);
-        let mut v = Vibe::new(&params(), &bg, Xoshiro256PlusPlus::seed_from_u64(9));
+        let mut v = vibe(&params(), &bg, 9);
         let mut mask = GrayImage::new(96, 64);
         for s in 10..20 {
             v.apply(&textured(96, 64, s), &mut mask).unwrap();
@@ -401,7 +543,7 @@ mod tests {
         let mut frame = textured(96, 64, 30);
         for y in 20..40 {
             for x in 30..60 {
-                frame.pixels_mut()[y * 96 + x] = 255;
+                frame.data_mut()[y * 96 + x] = 255;
             }
         }
         v.apply(&frame, &mut mask).unwrap();
@@ -416,9 +558,9 @@ mod tests {
 
     #[test]
     fn updates_replace_about_one_sample_in_phi_per_background_pixel() {
-        let bg = GrayImage::from_vec(200, 100, vec![50; 20_000]).unwrap();
-        let mut v = Vibe::new(&params(), &bg, Xoshiro256PlusPlus::seed_from_u64(2));
-        let frame = GrayImage::from_vec(200, 100, vec![60; 20_000]).unwrap();
+        let bg = gray(200, 100, 50);
+        let mut v = vibe(&params(), &bg, 2);
+        let frame = gray(200, 100, 60);
         let mut mask = GrayImage::new(200, 100);
         v.apply(&frame, &mut mask).unwrap();
         let changed = v.model.iter().filter(|&&s| s == 60).count() as f64;
@@ -433,7 +575,7 @@ mod tests {
             propagation: false,
             ..params()
         };
-        let mut v = Vibe::new(&no_prop, &bg, Xoshiro256PlusPlus::seed_from_u64(2));
+        let mut v = vibe(&no_prop, &bg, 2);
         v.apply(&frame, &mut mask).unwrap();
         let changed = v.model.iter().filter(|&&s| s == 60).count() as f64;
         let expected = 20_000.0 / 16.0;
@@ -442,7 +584,7 @@ mod tests {
             "{changed} vs {expected}"
         );
         // The first frame's samples come from the frame itself.
-        let fresh = Vibe::new(&params(), &frame, Xoshiro256PlusPlus::seed_from_u64(2));
+        let fresh = vibe(&params(), &frame, 2);
         assert!(fresh.model[..20_000].iter().all(|&s| s == 60));
     }
 
@@ -459,10 +601,118 @@ mod tests {
     #[test]
     fn wrong_sizes_are_errors() {
         let bg = textured(32, 16, 1);
-        let mut v = Vibe::new(&params(), &bg, Xoshiro256PlusPlus::seed_from_u64(1));
+        let mut v = vibe(&params(), &bg, 1);
         let err = v
             .apply(&textured(16, 32, 1), &mut GrayImage::new(32, 16))
             .unwrap_err();
         assert!(err.to_string().contains("expected 32x16"), "{err}");
+    }
+
+    /// A colour frame: `rgb(i)` for pixel i.
+    fn colour(w: u32, h: u32, rgb: impl Fn(usize) -> [u8; 3]) -> Planes {
+        let mut p = Planes::new(w, h, 3);
+        let n = (w * h) as usize;
+        for i in 0..n {
+            let v = rgb(i);
+            for c in 0..3 {
+                p.data_mut()[c * n + i] = v[c];
+            }
+        }
+        p
+    }
+
+    #[test]
+    fn colour_segmentation_is_the_l1_definition_and_sees_hue_at_equal_luma() {
+        let wall = |i: usize| {
+            let t = ((i * 7919) % 13) as u8;
+            [190 + t, 120 + t, 60]
+        };
+        let (w, h) = (37u32, 23u32);
+        let bg = colour(w, h, wall);
+        let mut v = vibe(&params(), &bg, 4);
+        assert_eq!(v.max_distance, 59);
+        // Left half: a neutral grey of the wall's luma (about 135); right:
+        // the wall itself with noise below the radius.
+        let frame = colour(w, h, |i| {
+            if (i % 37) < 18 {
+                [135, 135, 135]
+            } else {
+                let [r, g, b] = wall(i);
+                [r.saturating_add(3), g - 2, b + 4]
+            }
+        });
+        let mut mask = GrayImage::new(w, h);
+        let n = (w * h) as usize;
+        let expected: Vec<u8> = (0..n)
+            .map(|p| {
+                let matches = (0..v.samples)
+                    .filter(|&k| {
+                        let d: u32 = (0..3)
+                            .map(|c| {
+                                let s = v.model[(k * 3 + c) * v.stride + p];
+                                frame.plane(c)[p].abs_diff(s) as u32
+                            })
+                            .sum();
+                        d <= v.max_distance as u32
+                    })
+                    .count();
+                if matches >= 2 { 0 } else { 255 }
+            })
+            .collect();
+        v.classify(&frame, &mut mask).unwrap();
+        let plain: Vec<u8> = mask
+            .pixels()
+            .iter()
+            .map(|&m| if m == SHADOW { 255 } else { m })
+            .collect();
+        assert_eq!(plain, expected);
+        for (i, &m) in mask.pixels().iter().enumerate() {
+            assert_eq!(m != 0, (i % 37) < 18, "pixel {i}");
+        }
+    }
+
+    #[test]
+    fn a_shadow_is_background_and_a_dark_object_is_not() {
+        let wall = |_| [180, 150, 90];
+        let bg = colour(64, 2, wall);
+        let mut v = vibe(&params(), &bg, 7);
+        // Row 0: the wall at 60 % of its light (a cast shadow); row 1: a
+        // neutral grey object just as dark.
+        let frame = colour(64, 2, |i| if i < 64 { [108, 90, 54] } else { [84, 84, 84] });
+        let mut mask = GrayImage::new(64, 2);
+        v.classify(&frame, &mut mask).unwrap();
+        assert!(mask.pixels()[..64].iter().all(|&m| m == SHADOW));
+        assert!(mask.pixels()[64..].iter().all(|&m| m == FOREGROUND));
+        // Too dark for the band: a covered lens is not a shadow.
+        let black = colour(64, 2, |_| [36, 30, 18]);
+        v.classify(&black, &mut mask).unwrap();
+        assert!(mask.pixels().iter().all(|&m| m == FOREGROUND));
+        // Shadows leave the model alone.
+        let before = v.model.clone();
+        v.learn(&frame, &mask).unwrap();
+        assert_eq!(v.model[..64], before[..64]);
+    }
+
+    #[test]
+    fn colour_updates_write_all_three_channels_of_a_sample() {
+        let bg = colour(200, 100, |_| [50, 60, 70]);
+        let mut v = vibe(&params(), &bg, 3);
+        let frame = colour(200, 100, |_| [52, 63, 69]);
+        let mut mask = GrayImage::new(200, 100);
+        v.apply(&frame, &mut mask).unwrap();
+        let n = v.stride;
+        let mut changed = 0;
+        for k in 0..v.samples {
+            for p in 0..20_000 {
+                let s: Vec<u8> = (0..3).map(|c| v.model[(k * 3 + c) * n + p]).collect();
+                assert!(s == [50, 60, 70] || s == [52, 63, 69], "{s:?}");
+                changed += (s[0] == 52) as usize;
+            }
+        }
+        let expected = 2.0 * 20_000.0 / 16.0;
+        assert!(
+            (changed as f64 - expected).abs() < 0.06 * expected,
+            "{changed}"
+        );
     }
 }

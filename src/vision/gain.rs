@@ -1,0 +1,180 @@
+//! Global gain compensation per camera. A light switched on, a cloud, an
+//! auto-exposure step: the whole frame brightens or darkens at once, and
+//! every pixel leaves its background model's radius together. The gain is
+//! the median, over pixels that were background in the previous frame, of
+//! the frame's brightness over the model's; the frame is divided by it
+//! before subtraction. The median ignores the arm and the few pixels the
+//! light changed differently; the model keeps learning from compensated
+//! frames, so the gain stays relative to what it has seen.
+
+use visroad_camera::GrayImage;
+
+use super::planes::Planes;
+use super::subtractor::Subtractor;
+use crate::config::GainConfig;
+
+/// Every STEP-th pixel is sampled (a prime, so the samples do not line up
+/// with rows or texture periods): about 24 000 of a 640x480 frame.
+const STEP: usize = 13;
+/// Ratio histogram: BINS bins of 1/RESOLUTION over [0, BINS/RESOLUTION).
+const RESOLUTION: f32 = 256.0;
+const BINS: usize = 1024;
+/// Fewer usable samples than this and the frame is left as it is.
+const MIN_SAMPLES: u32 = 500;
+/// References darker than this (sum over channels per channel) say little
+/// about a ratio; brighter frame values may be clipped.
+const DARK: u32 = 12;
+const BRIGHT: u32 = 250;
+
+/// One camera's compensation state.
+pub struct GainCompensator {
+    cfg: GainConfig,
+    hist: Vec<u32>,
+    last: f32,
+}
+
+impl GainCompensator {
+    pub fn new(cfg: &GainConfig) -> Self {
+        Self {
+            cfg: *cfg,
+            hist: vec![0; BINS],
+            last: 1.0,
+        }
+    }
+
+    /// The gain applied to the last frame (1: none).
+    pub fn last(&self) -> f32 {
+        self.last
+    }
+
+    /// Estimates `frame`'s gain against `model` and divides the frame by
+    /// it. `previous` is the last raw classification (0 = background), or
+    /// `None` before the first.
+    pub fn compensate(
+        &mut self,
+        frame: &mut Planes,
+        previous: Option<&GrayImage>,
+        model: &dyn Subtractor,
+    ) {
+        self.last = 1.0;
+        if !self.cfg.enabled {
+            return;
+        }
+        let g = self.estimate(frame, previous, model);
+        if (g - 1.0).abs() > self.cfg.deadband as f32 {
+            divide(frame, g);
+            self.last = g;
+        }
+    }
+
+    fn estimate(
+        &mut self,
+        frame: &Planes,
+        previous: Option<&GrayImage>,
+        model: &dyn Subtractor,
+    ) -> f32 {
+        self.hist.fill(0);
+        let ch = frame.channels() as u32;
+        let mut used = 0u32;
+        for i in (0..frame.len()).step_by(STEP) {
+            if previous.is_some_and(|m| m.pixels()[i] != 0) {
+                continue;
+            }
+            let (x, b) = (frame.sum_at(i), model.reference(i));
+            if b < DARK * ch || x > BRIGHT * ch {
+                continue;
+            }
+            let bin = (x as f32 / b as f32 * RESOLUTION) as usize;
+            self.hist[bin.min(BINS - 1)] += 1;
+            used += 1;
+        }
+        if used < MIN_SAMPLES {
+            return 1.0;
+        }
+        let mut seen = 0;
+        for (bin, &n) in self.hist.iter().enumerate() {
+            seen += n;
+            if 2 * seen >= used {
+                return ((bin as f32 + 0.5) / RESOLUTION).clamp(0.25, 3.99);
+            }
+        }
+        1.0
+    }
+}
+
+/// Every byte divided by `gain`, rounded, clipped to 255 (fixed point, so
+/// the loop vectorises).
+fn divide(frame: &mut Planes, gain: f32) {
+    let k = (256.0 / gain).round() as u32;
+    for v in frame.data_mut() {
+        *v = ((*v as u32 * k + 128) >> 8).min(255) as u8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ShadowConfig;
+    use crate::vision::gaussian::RunningGaussian;
+
+    fn textured(w: u32, h: u32, scale: f32) -> Planes {
+        let mut p = Planes::new(w, h, 3);
+        let n = (w * h) as usize;
+        for i in 0..n {
+            for c in 0..3 {
+                let base = 40.0 + ((i * 31 + c * 17) % 150) as f32;
+                p.data_mut()[c * n + i] = (base * scale).round().min(255.0) as u8;
+            }
+        }
+        p
+    }
+
+    fn model(bg: &Planes) -> RunningGaussian {
+        let params = crate::config::Config::embedded().unwrap().vision.gaussian;
+        RunningGaussian::new(&params, &ShadowConfig::default(), bg)
+    }
+
+    #[test]
+    fn a_brighter_frame_is_brought_back_to_the_model() {
+        let bg = textured(160, 120, 1.0);
+        let g = model(&bg);
+        let mut comp = GainCompensator::new(&GainConfig::default());
+        let mut frame = textured(160, 120, 1.3);
+        comp.compensate(&mut frame, None, &g);
+        assert!((comp.last() - 1.3).abs() < 0.01, "gain {}", comp.last());
+        let worst = frame
+            .data()
+            .iter()
+            .zip(bg.data())
+            .map(|(&a, &b)| a.abs_diff(b))
+            .max()
+            .unwrap();
+        assert!(worst <= 2, "off by {worst} after compensation");
+    }
+
+    #[test]
+    fn the_arm_of_the_previous_frame_and_small_changes_are_ignored() {
+        let bg = textured(160, 120, 1.0);
+        let g = model(&bg);
+        let mut comp = GainCompensator::new(&GainConfig::default());
+        // 40 % of the frame much brighter (the arm), marked in the last mask.
+        let mut frame = textured(160, 120, 1.0);
+        let mut previous = GrayImage::new(160, 120);
+        let n = frame.len();
+        for i in 0..n * 2 / 5 {
+            previous.pixels_mut()[i] = 255;
+            for c in 0..3 {
+                frame.data_mut()[c * n + i] = 250;
+            }
+        }
+        let before = frame.clone();
+        comp.compensate(&mut frame, Some(&previous), &g);
+        assert_eq!(comp.last(), 1.0);
+        assert_eq!(frame, before);
+        // Within the deadband nothing is touched either.
+        let mut slight = textured(160, 120, 1.01);
+        let copy = slight.clone();
+        comp.compensate(&mut slight, None, &g);
+        assert_eq!(slight, copy);
+    }
+}

@@ -1,0 +1,81 @@
+//! The shadow test: a pixel that no background sample matches may still be
+//! the background, darker. In a cast shadow a surface keeps its colour and
+//! loses light, so the pixel is the background value scaled by a ratio α
+//! below 1 with little change of chromaticity (Horprasert, Harwood and
+//! Davis 1999; Cucchiara et al. 2003). An arm passing in front differs in
+//! hue or is brighter; a covered lens is darker than any shadow.
+
+use crate::config::ShadowConfig;
+
+/// L1 colour distortion that sensor noise alone reaches in a dark pixel
+/// (three channels of a few grey levels each), allowed on top of the
+/// configured relative one so that deep shadows are not lost to noise.
+const NOISE_FLOOR: f32 = 9.0;
+
+/// The configured band and tolerance, ready for per-pixel use.
+#[derive(Debug, Clone, Copy)]
+pub struct ShadowTest {
+    min_ratio: f32,
+    max_ratio: f32,
+    max_chroma: f32,
+}
+
+impl ShadowTest {
+    pub fn new(cfg: &ShadowConfig) -> Self {
+        Self {
+            min_ratio: cfg.min_ratio as f32,
+            max_ratio: cfg.max_ratio as f32,
+            max_chroma: cfg.max_chroma as f32,
+        }
+    }
+
+    /// Whether colour `x` is background colour `b` in shadow: the
+    /// brightness ratio α = Σx / Σb lies in the band and, with b scaled to
+    /// x's brightness, the remaining difference |x - αb|₁ is at most
+    /// `max_chroma` of Σx (plus the noise floor).
+    #[inline]
+    pub fn explains(&self, x: [u8; 3], b: [u8; 3]) -> bool {
+        let sx = (x[0] as u32 + x[1] as u32 + x[2] as u32) as f32;
+        let sb = (b[0] as u32 + b[1] as u32 + b[2] as u32) as f32;
+        if sx >= sb * self.max_ratio || sx < sb * self.min_ratio {
+            return false;
+        }
+        let alpha = sx / sb;
+        let distortion: f32 = (0..3)
+            .map(|c| (x[c] as f32 - alpha * b[c] as f32).abs())
+            .sum();
+        distortion <= self.max_chroma * sx + NOISE_FLOOR
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn test() -> ShadowTest {
+        ShadowTest::new(&ShadowConfig::default())
+    }
+
+    #[test]
+    fn darker_by_a_ratio_in_the_band_with_the_same_colour_is_shadow() {
+        let b = [200, 120, 40];
+        for ratio in [0.45f32, 0.6, 0.8, 0.9] {
+            let x = b.map(|v| (v as f32 * ratio).round() as u8);
+            assert!(test().explains(x, b), "ratio {ratio}");
+        }
+        // Noise of a few levels per channel in a deep shadow.
+        assert!(test().explains([92, 52, 21], b));
+    }
+
+    #[test]
+    fn brighter_too_dark_or_another_colour_is_not() {
+        let b = [200, 120, 40];
+        assert!(!test().explains(b, b), "no darker: no shadow");
+        assert!(!test().explains([60, 36, 12], b), "darker than any shadow");
+        // As dark as a 60 % shadow, but neutral grey: an object.
+        assert!(!test().explains([72, 72, 72], b));
+        // The same brightness, shifted towards blue.
+        assert!(!test().explains([90, 70, 56], b));
+        assert!(!test().explains([0, 0, 0], [0, 0, 0]));
+    }
+}
