@@ -41,7 +41,7 @@ fn fixture() -> Fixture {
         .enumerate()
         .map(|(k, q)| renderer.render(&cfg.arm.full_joints(q), k as u64))
         .collect();
-    let plates = [0, 1].map(|c| renderer.background(c, u64::MAX - c as u64));
+    let plates = [0, 1].map(|c| renderer.plate(c));
     Fixture { cfg, plates, pairs }
 }
 

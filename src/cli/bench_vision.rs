@@ -64,7 +64,7 @@ pub fn run(ctx: &Context, args: VisionBenchArgs) -> anyhow::Result<()> {
         .collect();
     bar.finish_and_clear();
     // Background plates with noise from frame numbers the sequence never uses, as `dataset synth`.
-    let plates = [0, 1].map(|c| renderer.background(c, u64::MAX - c as u64));
+    let plates = [0, 1].map(|c| renderer.plate(c));
     let mut frontend = Frontend::new(&cfg, Some([&plates[0], &plates[1]]))?;
     let n = frames.len();
     let mut sub = Vec::with_capacity(n);

@@ -44,8 +44,8 @@ pub(super) fn front_end_pair(
         .into());
     };
     let pair = [
-        imageio::read_gray(images[0])?,
-        imageio::read_gray(images[1])?,
+        imageio::read_picture(images[0])?,
+        imageio::read_picture(images[1])?,
     ];
     let mut fe = Frontend::new(cfg, Some([&bg[0], &bg[1]]))?;
     let y = fe

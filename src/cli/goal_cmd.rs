@@ -44,8 +44,8 @@ pub fn run(ctx: &Context, args: GoalArgs) -> anyhow::Result<()> {
         }
         (None, Some(paths)) => {
             let pair = [
-                imageio::read_gray(&paths[0])?,
-                imageio::read_gray(&paths[1])?,
+                imageio::read_picture(&paths[0])?,
+                imageio::read_picture(&paths[1])?,
             ];
             image_goal(id, [&pair[0], &pair[1]])
         }

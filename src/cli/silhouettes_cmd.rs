@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use clap::Args;
-use visroad_camera::GrayImage;
+use visroad_camera::Picture;
 
 use super::Context;
 use super::exit::BadInput;
@@ -53,8 +53,8 @@ pub fn run(ctx: &Context, args: SilhouettesArgs) -> anyhow::Result<()> {
     }
     let use_background = data.has_background() && !args.no_background;
     let backgrounds = if use_background {
-        let plate = |c: usize| -> anyhow::Result<GrayImage> {
-            data.background(c)?
+        let plate = |c: usize| -> anyhow::Result<Picture> {
+            data.background_picture(c)?
                 .context("the dataset's background folder has no frame")
         };
         Some([plate(0)?, plate(1)?])
@@ -67,7 +67,7 @@ pub fn run(ctx: &Context, args: SilhouettesArgs) -> anyhow::Result<()> {
     let mut iou_sum = [0.0f64; 2];
     let mut scored = 0usize;
     for k in 0..data.len() {
-        let frames = [data.frame(0, k)?, data.frame(1, k)?];
+        let frames = [data.picture(0, k)?, data.picture(1, k)?];
         frontend
             .features([&frames[0], &frames[1]])
             .with_context(|| {

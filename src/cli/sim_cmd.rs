@@ -8,7 +8,7 @@ use clap::{Args, Subcommand};
 use super::exit::BadInput;
 use super::sim_controller;
 use super::{Angles, Context, check_learned_count};
-use crate::imageio;
+use crate::imageio::{self, PngImage};
 use crate::kinematics::collision;
 use crate::sim::Renderer;
 
@@ -63,7 +63,7 @@ fn render(ctx: &Context, args: RenderArgs) -> anyhow::Result<()> {
         .with_context(|| format!("creating {}", args.out.display()))?;
     let pair = Renderer::new(cfg).render(&q, args.frame);
     for c in 0..2 {
-        imageio::write_gray(&args.out.join(format!("cam{c}.png")), &pair.frames[c])?;
+        pair.frames[c].write_png(&args.out.join(format!("cam{c}.png")))?;
         imageio::write_gray(&args.out.join(format!("mask{c}.png")), &pair.masks[c])?;
     }
     println!(

@@ -136,10 +136,7 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         build_roadmap(&cfg, &target)
             .context("building the roadmap over the training configurations")
     })?;
-    let backgrounds = match (ds.background(0)?, ds.background(1)?) {
-        (Some(a), Some(b)) => Some([a, b]),
-        _ => None,
-    };
+    let backgrounds = ds.background_pair()?;
     if backgrounds.is_none() {
         tracing::warn!(
             "the dataset has no background frames: `visroad estimate` will refuse this model"

@@ -37,8 +37,11 @@ pub use plan::{GraphKind, KeepOutBox, PlanConfig};
 pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
-pub use sim::{BoxObstacle, SimConfig};
-pub use vision::{GaussianConfig, PostFilterStep, SubtractorKind, VibeConfig, VisionConfig};
+pub use sim::{BoxObstacle, ScenePreset, SimConfig};
+pub use vision::{
+    ColorSpace, GainConfig, GaussianConfig, HealthConfig, PostFilterStep, ShadowConfig,
+    SubtractorKind, VibeConfig, VisionConfig,
+};
 
 /// The embedded default configuration's text.
 pub const DEFAULT_TOML: &str = include_str!("../../calibration/sim-a465.toml");

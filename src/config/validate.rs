@@ -235,6 +235,7 @@ impl Config {
             );
         }
         positive("sim.drift_period_s", s.drift_period_s)?;
+        s.validate_light_step()?;
         if s.light_dir.iter().all(|&v| v == 0.0) || s.light_dir.iter().any(|v| !v.is_finite()) {
             return fail("sim.light_dir", "must be a finite, non-zero direction");
         }

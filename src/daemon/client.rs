@@ -9,7 +9,7 @@ use iceoryx2::pending_response::PendingResponse;
 use iceoryx2::port::client::Client;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use visroad_camera::GrayImage;
+use visroad_camera::{GrayImage, Picture, RgbImage};
 use visroad_ipc::{
     EstimateMsg, GoalKind, GoalRequestHeader, GoalResponse, HaltRequest, HaltResponse, ImageDesc,
     IpcError, MAX_JOINTS, PROTOCOL_VERSION, PixelCode, Services, StatusMsg, node_config,
@@ -44,8 +44,67 @@ pub fn joint_goal(request_id: u64, q: &[f64]) -> GoalRequestHeader {
     h
 }
 
-/// A header and payload for an image goal: two gray frames.
-pub fn image_goal(request_id: u64, pair: [&GrayImage; 2]) -> (GoalRequestHeader, Vec<u8>) {
+/// An image a goal request can carry.
+pub trait GoalImage {
+    fn code(&self) -> PixelCode;
+    fn width(&self) -> u32;
+    fn height(&self) -> u32;
+    fn pixels(&self) -> &[u8];
+}
+
+impl GoalImage for GrayImage {
+    fn code(&self) -> PixelCode {
+        PixelCode::Gray8
+    }
+    fn width(&self) -> u32 {
+        self.width()
+    }
+    fn height(&self) -> u32 {
+        self.height()
+    }
+    fn pixels(&self) -> &[u8] {
+        self.pixels()
+    }
+}
+
+impl GoalImage for RgbImage {
+    fn code(&self) -> PixelCode {
+        PixelCode::Rgb8
+    }
+    fn width(&self) -> u32 {
+        self.width()
+    }
+    fn height(&self) -> u32 {
+        self.height()
+    }
+    fn pixels(&self) -> &[u8] {
+        self.pixels()
+    }
+}
+
+impl GoalImage for Picture {
+    fn code(&self) -> PixelCode {
+        match self {
+            Picture::Gray(_) => PixelCode::Gray8,
+            Picture::Rgb(_) => PixelCode::Rgb8,
+        }
+    }
+    fn width(&self) -> u32 {
+        self.width()
+    }
+    fn height(&self) -> u32 {
+        self.height()
+    }
+    fn pixels(&self) -> &[u8] {
+        self.bytes()
+    }
+}
+
+/// A header and payload for an image goal: two gray or colour frames.
+pub fn image_goal<I: GoalImage + ?Sized>(
+    request_id: u64,
+    pair: [&I; 2],
+) -> (GoalRequestHeader, Vec<u8>) {
     let mut h = GoalRequestHeader {
         protocol_version: PROTOCOL_VERSION,
         kind: GoalKind::Images as u32,
@@ -57,7 +116,7 @@ pub fn image_goal(request_id: u64, pair: [&GrayImage; 2]) -> (GoalRequestHeader,
         h.images[c] = ImageDesc {
             width: img.width(),
             height: img.height(),
-            pixel_format: PixelCode::Gray8 as u32,
+            pixel_format: img.code() as u32,
             byte_len: img.pixels().len() as u32,
         };
         payload.extend_from_slice(img.pixels());

@@ -20,9 +20,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use serde_json::json;
 use visroad_camera::pairing::PairedSources;
-use visroad_camera::{FrameSource, GrayImage};
+use visroad_camera::{FrameSource, Picture};
 use visroad_crs::{Arm, Progress, Waypoint};
-use visroad_ipc::{PixelCode, ValidGoal};
+use visroad_ipc::ValidGoal;
 
 use super::estimator::Estimator;
 use super::goal_input::{GoalAngles, goal_angles, plan_goal};
@@ -263,10 +263,10 @@ fn fire(
         GoalSpec::Joints(q) => ValidGoal::Joints(q.clone()),
         GoalSpec::Images(paths) => {
             images = [
-                imageio::read_gray(&paths[0])?,
-                imageio::read_gray(&paths[1])?,
+                imageio::read_picture(&paths[0])?,
+                imageio::read_picture(&paths[1])?,
             ];
-            gray_goal(&images)
+            picture_goal(&images)
         }
     };
     let goal = goal_angles(
@@ -344,11 +344,12 @@ fn fire(
 }
 
 /// An image goal as the IPC would carry it: two gray frames.
-fn gray_goal(images: &[GrayImage; 2]) -> ValidGoal<'_> {
+fn picture_goal(images: &[Picture; 2]) -> ValidGoal<'_> {
+    use super::client::GoalImage;
     ValidGoal::Images {
-        format: [PixelCode::Gray8; 2],
-        cam0: images[0].pixels(),
-        cam1: images[1].pixels(),
+        format: [images[0].code(), images[1].code()],
+        cam0: images[0].bytes(),
+        cam1: images[1].bytes(),
     }
 }
 

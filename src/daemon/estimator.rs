@@ -10,9 +10,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::SyncSender;
 
 use tokio::sync::mpsc;
+use visroad_camera::FrameSource;
 use visroad_camera::clock::monotonic_ns;
 use visroad_camera::pairing::{Pair, PairedSources};
-use visroad_camera::{FrameSource, GrayImage};
 use visroad_ipc::{EstimateMsg, MAX_JOINTS};
 
 use super::health::Heartbeat;
@@ -20,7 +20,7 @@ use super::ipc_server::ToIpc;
 use super::recorder::{RecordItem, Recorder};
 use crate::config::Config;
 use crate::learn::{Model, Prediction};
-use crate::vision::Frontend;
+use crate::vision::{FrameInput, Frontend};
 
 /// One estimate of the learned joints.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,11 +122,11 @@ pub fn front_end(model: &Model, model_cfg: &Config) -> anyhow::Result<Frontend> 
     Ok(Frontend::new(model_cfg, bg)?)
 }
 
-/// One gray pair through `frontend` and `model`.
-pub fn predict(
+/// One pair (gray or colour images, or frames) through `frontend` and `model`.
+pub fn predict<I: FrameInput + ?Sized>(
     model: &Model,
     frontend: &mut Frontend,
-    pair: [&GrayImage; 2],
+    pair: [&I; 2],
 ) -> anyhow::Result<Prediction> {
     Ok(model.predict(&frontend.features(pair)?)?)
 }

@@ -12,7 +12,6 @@ use crate::cli::plan_setup::Planning;
 use crate::config::Config;
 use crate::learn::Model;
 use crate::plan::{ExecutionModel, Obstacles, Plan, PlanError, Planner};
-use crate::vision::to_gray;
 
 /// The goal the daemon will plan to.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,10 +73,9 @@ pub fn goal_angles(
                 data: data.to_vec(),
             };
             let bad = |what: String| Refusal::new(RejectReason::BadRequest, what);
-            let gray0 = to_gray(&frame(0, cam0)).map_err(|e| bad(format!("cam0 image: {e}")))?;
-            let gray1 = to_gray(&frame(1, cam1)).map_err(|e| bad(format!("cam1 image: {e}")))?;
+            let frames = [frame(0, cam0), frame(1, cam1)];
             let mut fe = front_end(model, model_cfg).map_err(|e| bad(format!("{e:#}")))?;
-            let p = predict(model, &mut fe, [&gray0, &gray1])
+            let p = predict(model, &mut fe, [&frames[0], &frames[1]])
                 .map_err(|e| bad(format!("goal images: {e:#}")))?;
             // A NaN σ counts as uncertain (f64::max would skip it).
             let worst = p

@@ -78,10 +78,7 @@ pub fn compute(
             path: ds.root().to_path_buf(),
         });
     }
-    let backgrounds = match (ds.background(0)?, ds.background(1)?) {
-        (Some(a), Some(b)) => Some([a, b]),
-        _ => None,
-    };
+    let backgrounds = ds.background_pair()?;
     let mut fe = Frontend::new(cfg, backgrounds.as_ref().map(|b| [&b[0], &b[1]]))?;
     let dim = fe.dim();
     let [w, h] = cfg.vision.downscale;
@@ -93,7 +90,7 @@ pub fn compute(
     for k in 0..ds.len() {
         let y = match source {
             Source::Frames => {
-                let pair = [ds.frame(0, k)?, ds.frame(1, k)?];
+                let pair = [ds.picture(0, k)?, ds.picture(1, k)?];
                 fe.features([&pair[0], &pair[1]])?
             }
             Source::Masks => {

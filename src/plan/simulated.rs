@@ -101,8 +101,8 @@ pub fn obstacle_silhouettes(cfg: &Config, boxes: &[BoxObstacle]) -> [PackedMask;
         let (a, b) = (plain.background(c, 0), boxed.background(c, 0));
         let diff: Vec<u8> = a
             .pixels()
-            .iter()
-            .zip(b.pixels())
+            .chunks_exact(3)
+            .zip(b.pixels().chunks_exact(3))
             .map(|(x, y)| if x != y { 255 } else { 0 })
             .collect();
         GrayImage::from_vec(a.width(), a.height(), diff).expect("same size")

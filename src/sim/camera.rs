@@ -1,7 +1,8 @@
 //! The simulator as a camera: a [`FrameSource`] that renders one view of
 //! the arm at whatever joint state a function reports now (the simulated
 //! controller's), paced at `sim.fps` and stamped on `CLOCK_MONOTONIC` like
-//! a V4L2 frame, so recording, pairing and labelling run on it unchanged.
+//! a V4L2 frame (RGB8, as a colour camera), so recording, pairing and
+//! labelling run on it unchanged.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -99,7 +100,7 @@ impl FrameSource for SimCamera {
         let frame = Frame {
             seq: self.seq,
             t_ns,
-            format: PixelFormat::Gray8,
+            format: PixelFormat::Rgb8,
             width: cam.width,
             height: cam.height,
             data,

@@ -4,6 +4,7 @@
 
 pub mod camera;
 mod footprint;
+mod lab;
 mod noise;
 pub mod pinhole;
 mod render;

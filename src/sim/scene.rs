@@ -1,8 +1,9 @@
 //! The static part of a simulated view: floor, two walls and the configured
-//! obstacle boxes, ray-cast once per camera into an albedo image and a depth
-//! image that every frame reuses.
+//! obstacle boxes, ray-cast once per camera into colour radiance (the
+//! ambient part and the point light's part apart, so that a cast shadow can
+//! take the latter away) and a depth image that every frame reuses.
 //!
-//! The scene is a lab with a dark matte backdrop, as the report's setup: the
+//! `studio` is a lab with a dark matte backdrop, as the report's setup: the
 //! light grey arm stands out against it, while the panels, their seams,
 //! mottling and the floor's tiles and grain still give background
 //! subtraction texture to model (every background grey lies below 64, the
@@ -10,8 +11,9 @@
 
 use nalgebra::{Point3, Vector3};
 
+use super::lab;
 use super::pinhole::Pinhole;
-use crate::config::{BoxObstacle, SimConfig};
+use crate::config::{BoxObstacle, ScenePreset, SimConfig};
 
 /// Wall planes: x = WALL_X (seen by the front camera), y = WALL_Y (by the side one).
 const WALL_X: f64 = -1.2;
@@ -19,27 +21,85 @@ const WALL_Y: f64 = 1.2;
 /// What a ray that hits nothing sees.
 const FAR_GREY: f32 = 40.0;
 
-/// Background albedo and depth (distance along the unit ray) per pixel.
+/// Background radiance and depth (distance along the unit ray) per pixel.
 pub struct StaticView {
-    pub grey: Vec<f32>,
+    /// Radiance without the point light (all of it in `studio`).
+    pub ambient: Vec<[f32; 3]>,
+    /// The point light's share, which a cast shadow removes (zero in `studio`).
+    pub direct: Vec<[f32; 3]>,
     pub depth: Vec<f32>,
 }
 
 /// Ray-casts the static scene for one camera.
 pub fn render_static(cam: &Pinhole, sim: &SimConfig) -> StaticView {
     let n = cam.width as usize * cam.height as usize;
-    let mut grey = Vec::with_capacity(n);
-    let mut depth = Vec::with_capacity(n);
+    let mut view = StaticView {
+        ambient: Vec::with_capacity(n),
+        direct: Vec::with_capacity(n),
+        depth: Vec::with_capacity(n),
+    };
     let light = Vector3::from(sim.light_dir).normalize();
     for v in 0..cam.height {
         for u in 0..cam.width {
             let d = cam.ray(u, v);
-            let (t, g) = shade_static(&cam.origin, &d, sim, &light);
-            grey.push(g);
-            depth.push(t as f32);
+            let (t, ambient, direct) = match sim.scene {
+                ScenePreset::Studio => {
+                    let (t, g) = shade_static(&cam.origin, &d, sim, &light);
+                    (t, [g; 3], [0.0; 3])
+                }
+                ScenePreset::Lab => shade_lab(&cam.origin, &d, sim),
+            };
+            view.ambient.push(ambient);
+            view.direct.push(direct);
+            view.depth.push(t as f32);
         }
     }
-    StaticView { grey, depth }
+    view
+}
+
+/// The nearest lab surface along a ray, lit: (depth, ambient, direct).
+fn shade_lab(o: &Point3<f64>, d: &Vector3<f64>, sim: &SimConfig) -> (f64, [f32; 3], [f32; 3]) {
+    let mut best: Option<(f64, lab::Surface)> = None;
+    let mut consider = |t: f64, s: lab::Surface| {
+        if t > 1e-6 && best.as_ref().is_none_or(|b| t < b.0) {
+            best = Some((t, s));
+        }
+    };
+    if d.z < 0.0 {
+        let t = -o.z / d.z;
+        let p = o + d * t;
+        consider(t, lab::floor(p.x, p.y));
+    }
+    if d.x < 0.0 {
+        let t = (WALL_X - o.x) / d.x;
+        let p = o + d * t;
+        if p.z >= 0.0 {
+            consider(t, lab::wall(p.y, p.z, lab::WALL_SEEDS[0], Vector3::x()));
+        }
+    }
+    if d.y > 0.0 {
+        let t = (WALL_Y - o.y) / d.y;
+        let p = o + d * t;
+        if p.z >= 0.0 {
+            consider(t, lab::wall(p.x, p.z, lab::WALL_SEEDS[1], -Vector3::y()));
+        }
+    }
+    let configured = sim.obstacles.iter().map(|b| (*b, [b.albedo as f32; 3]));
+    for (b, rgb) in lab::CLUTTER.iter().copied().chain(configured) {
+        if let Some((t, normal)) = ray_box(o, d, &b) {
+            consider(t, lab::Surface { rgb, normal });
+        }
+    }
+    let Some((t, s)) = best else {
+        return (f64::INFINITY, [FAR_GREY; 3], [0.0; 3]);
+    };
+    let direct = lab::direct_light(&(o + d * t), &s.normal) as f32;
+    let ambient = sim.ambient as f32;
+    (
+        t,
+        s.rgb.map(|c| c * ambient),
+        s.rgb.map(|c| c * (1.0 - ambient) * direct),
+    )
 }
 
 fn shade_static(
@@ -138,7 +198,7 @@ fn wall_texture(s: f64, z: f64, seed: u64) -> f32 {
 }
 
 /// Smooth lattice noise in [-1, 1].
-fn value_noise(x: f64, y: f64, seed: u64) -> f64 {
+pub(super) fn value_noise(x: f64, y: f64, seed: u64) -> f64 {
     let (xi, yi) = (x.floor(), y.floor());
     let (fx, fy) = (x - xi, y - yi);
     let smooth = |t: f64| t * t * (3.0 - 2.0 * t);
@@ -149,7 +209,8 @@ fn value_noise(x: f64, y: f64, seed: u64) -> f64 {
     top + (bottom - top) * sy
 }
 
-fn lattice(x: i64, y: i64, seed: u64) -> f64 {
+/// Hash noise in [-1, 1] per integer lattice point.
+pub(super) fn lattice(x: i64, y: i64, seed: u64) -> f64 {
     let mut h = (x as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
         ^ (y as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
         ^ seed.wrapping_mul(0x1656_67B1_9E37_79F9);
