@@ -16,13 +16,13 @@ use visroad::config::{Config, PostFilterStep, SubtractorKind};
 use visroad::dataset::synth::{Mode, SynthSpec, plan_angles};
 use visroad::sim::{RenderedPair, Renderer};
 use visroad::vision::{
-    Downscaler, Frontend, Layout, PostFilter, SparseProjection, build_subtractor,
+    Downscaler, Frontend, Layout, PostFilter, SparseProjection, build_subtractor, to_planes,
 };
-use visroad_camera::GrayImage;
+use visroad_camera::{GrayImage, RgbImage};
 
 struct Fixture {
     cfg: Config,
-    plates: [GrayImage; 2],
+    plates: [RgbImage; 2],
     pairs: Vec<RenderedPair>,
 }
 
@@ -60,12 +60,18 @@ fn subtraction(c: &mut Criterion, f: &Fixture) {
     for kind in [SubtractorKind::Vibe, SubtractorKind::Gaussian] {
         let mut cfg = f.cfg.clone();
         cfg.vision.subtractor = kind;
-        let mut sub = build_subtractor(&cfg, 0, &f.plates[0]);
+        let space = cfg.vision.color;
+        let mut sub = build_subtractor(&cfg, 0, &to_planes(&f.plates[0], space).unwrap());
+        let frames: Vec<_> = f
+            .pairs
+            .iter()
+            .map(|p| to_planes(&p.frames[0], space).unwrap())
+            .collect();
         let mut mask = GrayImage::new(640, 480);
         let mut k = 0;
         c.bench_function(&format!("subtract_{kind:?}_one_camera_640x480"), |b| {
             cpu_iter(b, || {
-                let frame = &f.pairs[k % f.pairs.len()].frames[0];
+                let frame = &frames[k % frames.len()];
                 k += 1;
                 sub.apply(frame, &mut mask).unwrap();
                 black_box(&mask);

@@ -20,7 +20,10 @@ mkdir -p "$out"
 cfg="$out/visroad.toml"
 root=$(cd "$(dirname "$0")/.." && pwd)
 prefix="visroad_demo_$$_"
-sed "s/^ipc_prefix = [^#]*/ipc_prefix = \"$prefix\" /" "$root/calibration/sim-a465.toml" > "$cfg"
+# The demo shows planning and control on the studio scene, whose silhouettes
+# are exact; the lab scene (the default) is for the vision tests and figures.
+sed -e "s/^ipc_prefix = [^#]*/ipc_prefix = \"$prefix\" /" -e 's/^scene = "lab"/scene = "studio"/' \
+    "$root/calibration/sim-a465.toml" > "$cfg"
 
 echo "== 1. synthesize a labelled dataset: $n frame pairs, sequence mode"
 "$bin" --config "$cfg" dataset synth --out "$out/dataset" --n "$n" --mode sequence --force

@@ -392,8 +392,13 @@ fn a_dry_run_gives_a_byte_identical_log() {
             .join(",")
     };
     let pair = Renderer::new(&cfg).render(&cfg.arm.full_joints(ds.angles(300)), 3);
-    visroad::imageio::write_gray(&tmp.path().join("g0.png"), &pair.frames[0]).unwrap();
-    visroad::imageio::write_gray(&tmp.path().join("g1.png"), &pair.frames[1]).unwrap();
+    use visroad::imageio::PngImage;
+    pair.frames[0]
+        .write_png(&tmp.path().join("g0.png"))
+        .unwrap();
+    pair.frames[1]
+        .write_png(&tmp.path().join("g1.png"))
+        .unwrap();
     std::fs::write(
         tmp.path().join("goals.csv"),
         format!(

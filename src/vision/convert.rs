@@ -171,6 +171,17 @@ pub fn to_gray(frame: &Frame) -> Result<GrayImage, VisionError> {
     )?)
 }
 
+/// `input` as new planes in `space`.
+pub fn to_planes(
+    input: &(impl FrameInput + ?Sized),
+    space: ColorSpace,
+) -> Result<Planes, VisionError> {
+    let (w, h) = input.size();
+    let mut out = Planes::new(w, h, space.channels());
+    input.load(space, &mut out, "image")?;
+    Ok(out)
+}
+
 /// Checks `input` against the configured size, then loads it.
 pub fn load_checked(
     input: &(impl FrameInput + ?Sized),
