@@ -160,6 +160,9 @@ pub enum PostFilterStep {
     Open3,
     /// 3x3 dilation then erosion: bridges one-pixel gaps.
     Close3,
+    /// 7x7 dilation then erosion: bridges gaps up to three pixels wide
+    /// (camouflaged stripes across the arm).
+    Close7,
     /// Background regions that do not reach the image border become foreground.
     FillHoles,
 }
@@ -400,7 +403,7 @@ mod tests {
         let msg = with("subtractor = \"vibe\"", "subtractor = \"mog2\"");
         assert!(msg.contains("mog2"), "{msg}");
         let msg = with(
-            "post_filter = [\"open3\", \"close3\", \"fill_holes\"]",
+            "post_filter = [\"open3\", \"close7\", \"fill_holes\"]",
             "post_filter = [\"blur\"]",
         );
         assert!(msg.contains("blur"), "{msg}");

@@ -51,6 +51,15 @@ impl PostFilter {
                     separable3(m, s, w, b.grow(w, h), max3, max3);
                     separable3(m, s, w, b.grow(w, h), min3, min3);
                 }
+                PostFilterStep::Close7 => {
+                    // A 7x7 square is three 3x3 ones in a row.
+                    for _ in 0..3 {
+                        separable3(m, s, w, b.grow(w, h), max3, max3);
+                    }
+                    for _ in 0..3 {
+                        separable3(m, s, w, b.grow(w, h), min3, min3);
+                    }
+                }
                 PostFilterStep::FillHoles => self.holes.fill(m, w, &b),
             }
         }
@@ -327,6 +336,10 @@ mod tests {
             PostFilterStep::Median3 => window(m.pixels(), maj),
             PostFilterStep::Open3 => window(&window(m.pixels(), min), max),
             PostFilterStep::Close3 => window(&window(m.pixels(), max), min),
+            PostFilterStep::Close7 => {
+                let grown = window(&window(&window(m.pixels(), max), max), max);
+                window(&window(&window(&grown, min), min), min)
+            }
             PostFilterStep::FillHoles => unreachable!("not a window filter"),
         };
         GrayImage::from_vec(m.width(), m.height(), out).unwrap()
@@ -354,6 +367,7 @@ mod tests {
                     PostFilterStep::Median3,
                     PostFilterStep::Open3,
                     PostFilterStep::Close3,
+                    PostFilterStep::Close7,
                 ] {
                     let mut got = m.clone();
                     PostFilter::new(&[step]).apply(&mut got);
