@@ -52,35 +52,28 @@ pub trait GoalImage {
     fn pixels(&self) -> &[u8];
 }
 
-impl GoalImage for GrayImage {
-    fn code(&self) -> PixelCode {
-        PixelCode::Gray8
-    }
-    fn width(&self) -> u32 {
-        self.width()
-    }
-    fn height(&self) -> u32 {
-        self.height()
-    }
-    fn pixels(&self) -> &[u8] {
-        self.pixels()
-    }
+/// The impl for an image type that is always one pixel code.
+macro_rules! goal_image {
+    ($image:ty, $code:expr) => {
+        impl GoalImage for $image {
+            fn code(&self) -> PixelCode {
+                $code
+            }
+            fn width(&self) -> u32 {
+                <$image>::width(self)
+            }
+            fn height(&self) -> u32 {
+                <$image>::height(self)
+            }
+            fn pixels(&self) -> &[u8] {
+                <$image>::pixels(self)
+            }
+        }
+    };
 }
 
-impl GoalImage for RgbImage {
-    fn code(&self) -> PixelCode {
-        PixelCode::Rgb8
-    }
-    fn width(&self) -> u32 {
-        self.width()
-    }
-    fn height(&self) -> u32 {
-        self.height()
-    }
-    fn pixels(&self) -> &[u8] {
-        self.pixels()
-    }
-}
+goal_image!(GrayImage, PixelCode::Gray8);
+goal_image!(RgbImage, PixelCode::Rgb8);
 
 impl GoalImage for Picture {
     fn code(&self) -> PixelCode {

@@ -450,15 +450,13 @@ impl Renderer {
                             }
                             if let Some((t, normal)) =
                                 hit(rd, a, b, h, baba, baoa, bard, oa, ob, oaoa, obob, r)
+                                && t < scratch.depth[i]
                             {
-                                if t < scratch.depth[i] {
-                                    let p = [rd[0] * t, rd[1] * t, rd[2] * t];
-                                    let direct = point_light(p, normal, view.light);
-                                    scratch.depth[i] = t;
-                                    scratch.shade[i] =
-                                        albedo * (ambient + (1.0 - ambient) * direct);
-                                    scratch.cover[i] = cover.0.max(0.5);
-                                }
+                                let p = [rd[0] * t, rd[1] * t, rd[2] * t];
+                                let direct = point_light(p, normal, view.light);
+                                scratch.depth[i] = t;
+                                scratch.shade[i] = albedo * (ambient + (1.0 - ambient) * direct);
+                                scratch.cover[i] = cover.0.max(0.5);
                             }
                             continue;
                         }

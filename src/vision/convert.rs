@@ -74,7 +74,7 @@ impl FrameInput for Frame {
     fn load(&self, space: ColorSpace, out: &mut Planes, what: &str) -> Result<(), VisionError> {
         self.validate().map_err(|source| VisionError::Input {
             what: what.into(),
-            source,
+            source: Box::new(source),
         })?;
         let data = &self.data;
         match self.format {

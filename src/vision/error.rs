@@ -19,7 +19,11 @@ pub enum VisionError {
     #[error(transparent)]
     Frame(#[from] FrameError),
     #[error("{what}: {source}")]
-    Input { what: String, source: FrameError },
+    Input {
+        what: String,
+        /// Boxed: the error stays small on the frame path's `Result`s.
+        source: Box<FrameError>,
+    },
     #[error(
         "{what} is gray, but vision.color = \"rgb\" compares colour; give colour frames or set vision.color = \"gray\""
     )]

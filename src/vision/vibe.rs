@@ -613,9 +613,8 @@ mod tests {
         let mut p = Planes::new(w, h, 3);
         let n = (w * h) as usize;
         for i in 0..n {
-            let v = rgb(i);
-            for c in 0..3 {
-                p.data_mut()[c * n + i] = v[c];
+            for (c, v) in rgb(i).into_iter().enumerate() {
+                p.data_mut()[c * n + i] = v;
             }
         }
         p
