@@ -213,16 +213,25 @@ mod tests {
                     if k % 7 == 0 {
                         let caps = forward(&cfg.arm, q).capsules(&cfg.arm.radii_m);
                         let n = 220 * 165;
-                        let (mut img, mut mask) = (vec![0; n], vec![0; n]);
+                        let (mut rgb, mut mask) = (vec![0; 3 * n], vec![0; n]);
                         renderer.render_view_into(
                             cam,
                             Some(&caps),
                             p.seq[cam],
-                            &mut img,
+                            &mut rgb,
                             &mut mask,
                             &mut Scratch::default(),
                         );
-                        assert_eq!(ds.frame(cam, k).unwrap().pixels(), img.as_slice());
+                        let rendered = visroad_camera::Frame {
+                            seq: p.seq[cam],
+                            t_ns: 0,
+                            format: visroad_camera::PixelFormat::Rgb8,
+                            width: 220,
+                            height: 165,
+                            data: rgb,
+                        };
+                        let gray = visroad::vision::to_gray(&rendered).unwrap();
+                        assert_eq!(ds.frame(cam, k).unwrap().pixels(), gray.pixels());
                     }
                 }
                 worst

@@ -47,6 +47,18 @@ pub const DRIFT_PERIOD: SecondsLimit = SecondsLimit {
     min_s: 0.001,
     max_s: 86_400.0,
 };
+/// The simulated light steps' period and ramp (`sim.light_step_period_s`,
+/// `sim.light_step_ramp_s`).
+pub const LIGHT_STEP: SecondsLimit = SecondsLimit {
+    min_s: 0.001,
+    max_s: 86_400.0,
+};
+/// How long a camera's view must stay implausible (or sane again) before
+/// its health changes (`vision.health.hold_s`).
+pub const VIEW_HOLD: SecondsLimit = SecondsLimit {
+    min_s: 0.001,
+    max_s: 3_600.0,
+};
 /// How long `visroad goal` waits for each response (`--timeout-s`).
 pub const GOAL_WAIT: SecondsLimit = SecondsLimit {
     min_s: 0.1,

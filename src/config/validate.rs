@@ -98,6 +98,10 @@ fn ordered_range(key: &str, r: [f64; 2]) -> Result<(), Violation> {
 
 impl Config {
     pub(super) fn validate(&self) -> Result<(), Violation> {
+        // Seconds first: the checks below compare some of them.
+        for (key, v, limit) in self.seconds_keys() {
+            seconds_within(key, v, limit)?;
+        }
         self.validate_arm()?;
         self.validate_cameras()?;
         self.validate_sim()?;
@@ -119,16 +123,12 @@ impl Config {
         }
         millis("serial.write_timeout_ms", self.serial.write_timeout_ms)?;
         let limits: Vec<[f64; 2]> = self.arm.joints.iter().map(|j| j.limits_deg).collect();
-        self.crs.validate(&limits)?;
-        for (key, v, limit) in self.seconds_keys() {
-            seconds_within(key, v, limit)?;
-        }
-        Ok(())
+        self.crs.validate(&limits)
     }
 
     /// Every key that gives seconds, with its limit. A test checks that no
     /// `*_s` key of the embedded configuration is missing here.
-    pub(super) fn seconds_keys(&self) -> [(&'static str, f64, SecondsLimit); 13] {
+    pub(super) fn seconds_keys(&self) -> [(&'static str, f64, SecondsLimit); 16] {
         let (c, d) = (&self.crs, &self.daemon);
         [
             (
@@ -183,6 +183,21 @@ impl Config {
                 "sim.drift_period_s",
                 self.sim.drift_period_s,
                 seconds::DRIFT_PERIOD,
+            ),
+            (
+                "sim.light_step_period_s",
+                self.sim.light_step_period_s,
+                seconds::LIGHT_STEP,
+            ),
+            (
+                "sim.light_step_ramp_s",
+                self.sim.light_step_ramp_s,
+                seconds::LIGHT_STEP,
+            ),
+            (
+                "vision.health.hold_s",
+                self.vision.health.hold_s,
+                seconds::VIEW_HOLD,
             ),
         ]
     }
@@ -347,6 +362,7 @@ impl Config {
                 format!("must be within [0, 0.5), got {}", s.drift_amplitude),
             );
         }
+        s.validate_light_step()?;
         if s.light_dir.iter().all(|&v| v == 0.0) || s.light_dir.iter().any(|v| !v.is_finite()) {
             return fail("sim.light_dir", "must be a finite, non-zero direction");
         }

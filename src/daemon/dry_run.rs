@@ -21,8 +21,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use serde_json::json;
 use visroad_camera::pairing::PairedSources;
-use visroad_camera::{FrameSource, GrayImage};
-use visroad_ipc::{Mode, PixelCode, ValidGoal};
+use visroad_camera::{FrameSource, Picture};
+use visroad_ipc::{Mode, ValidGoal};
 
 use super::control_core::{ControlCore, ControlSettings, Goal, Input};
 use super::dry_arm::DryArm;
@@ -285,10 +285,10 @@ fn goal_input(cfg: &Config, planning: &Planning, k: usize, g: &TimedGoal) -> any
         GoalSpec::Joints(q) => ValidGoal::Joints(q.clone()),
         GoalSpec::Images(paths) => {
             images = [
-                imageio::read_gray(&paths[0])?,
-                imageio::read_gray(&paths[1])?,
+                imageio::read_picture(&paths[0])?,
+                imageio::read_picture(&paths[1])?,
             ];
-            gray_goal(&images)
+            picture_goal(&images)
         }
     };
     let goal = goal_angles(
@@ -312,12 +312,13 @@ fn goal_input(cfg: &Config, planning: &Planning, k: usize, g: &TimedGoal) -> any
     })
 }
 
-/// An image goal as the IPC would carry it: two gray frames.
-fn gray_goal(images: &[GrayImage; 2]) -> ValidGoal<'_> {
+/// An image goal as the IPC would carry it: two frames, gray or colour.
+fn picture_goal(images: &[Picture; 2]) -> ValidGoal<'_> {
+    use super::client::GoalImage;
     ValidGoal::Images {
-        format: [PixelCode::Gray8; 2],
-        cam0: images[0].pixels(),
-        cam1: images[1].pixels(),
+        format: [images[0].code(), images[1].code()],
+        cam0: images[0].bytes(),
+        cam1: images[1].bytes(),
     }
 }
 

@@ -39,6 +39,17 @@ fn frame(format: PixelFormat, seq: u64, t_ns: u64, width: u32, height: u32) -> F
     }
 }
 
+/// Where the configuration text in the metadata record ends.
+fn after_config(bytes: &[u8]) -> usize {
+    let tail = DEFAULT_TOML.trim_end().as_bytes();
+    let tail = &tail[tail.len() - 40..];
+    bytes
+        .windows(tail.len())
+        .position(|w| w == tail)
+        .expect("the configuration text is in the metadata record")
+        + tail.len()
+}
+
 fn jpeg(seq: u64) -> Frame {
     let (w, h) = (32u16, 16u16);
     let gray: Vec<u8> = (0..w as usize * h as usize)
@@ -262,7 +273,9 @@ fn a_truncated_file_names_the_offset_and_keeps_what_was_read() {
     }
     w.finish().unwrap();
     let full = std::fs::read(&path).unwrap();
-    let cut = full.len() * 2 / 3;
+    // Two thirds into the frames, whatever the size of the configuration text.
+    let after_config = after_config(&full);
+    let cut = after_config + (full.len() - after_config) * 2 / 3;
     std::fs::write(&path, &full[..cut]).unwrap();
     let (r0, _, _, end) = read_all(&path);
     let e = end.unwrap_err();
@@ -304,13 +317,7 @@ fn a_corrupt_chunk_is_an_error_with_its_offset() {
     let mut bytes = std::fs::read(&path).unwrap();
     // The metadata record holds the whole configuration text (not checksummed,
     // and larger than the tiny frames): corrupt the middle of what follows it.
-    let tail = DEFAULT_TOML.trim_end().as_bytes();
-    let tail = &tail[tail.len() - 40..];
-    let after_config = bytes
-        .windows(tail.len())
-        .position(|w| w == tail)
-        .expect("the configuration text is in the metadata record")
-        + tail.len();
+    let after_config = after_config(&bytes);
     let mid = after_config + (bytes.len() - after_config) / 2;
     for b in &mut bytes[mid..mid + 64] {
         *b ^= 0x5A;

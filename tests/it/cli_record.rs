@@ -253,8 +253,9 @@ fn record_sim_films_the_simulated_arm_with_its_w2_readings() {
                 continue;
             }
             let caps = visroad::kinematics::forward(&cfg.arm, &q).capsules(&cfg.arm.radii_m);
+            // Colour frames: three bytes a pixel, one mask byte.
             let n = f.data.len();
-            let (mut img, mut mask) = (vec![0; n], vec![0; n]);
+            let (mut img, mut mask) = (vec![0; n], vec![0; n / 3]);
             renderer.render_view_into(
                 cam,
                 Some(&caps),

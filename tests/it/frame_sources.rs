@@ -27,7 +27,8 @@ fn promise(cfg: &Config, frames: usize) -> Promise {
     Promise {
         width: cfg.cameras[0].width,
         height: cfg.cameras[0].height,
-        format: PixelFormat::Gray8,
+        // The simulator renders colour, whatever the scene.
+        format: PixelFormat::Rgb8,
         frames,
     }
 }

@@ -9,7 +9,7 @@ mod controller;
 
 use crate::cli::exit::BadInput;
 use crate::cli::{Angles, Context, check_learned_count};
-use visroad::imageio;
+use visroad::imageio::{self, PngImage};
 use visroad::kinematics::collision;
 use visroad::sim::Renderer;
 
@@ -64,7 +64,7 @@ fn render(ctx: &Context, args: RenderArgs) -> anyhow::Result<()> {
         .with_context(|| format!("creating {}", args.out.display()))?;
     let pair = Renderer::new(cfg).render(&q, args.frame);
     for c in 0..2 {
-        imageio::write_gray(&args.out.join(format!("cam{c}.png")), &pair.frames[c])?;
+        pair.frames[c].write_png(&args.out.join(format!("cam{c}.png")))?;
         imageio::write_gray(&args.out.join(format!("mask{c}.png")), &pair.masks[c])?;
     }
     println!(
