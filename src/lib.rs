@@ -17,6 +17,7 @@
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
 //! - [`rig`]: the arm and the cameras, real or simulated, opened in one place;
 //! - [`bundle`]: a model file as planning uses it (model, config, roadmap);
+//! - [`experiment`]: fitting and scoring methods on dataset splits (`eval`, `train`);
 //! - [`daemon`]: the online daemon (threads, IPC, supervision).
 //!
 //! Modules import downward in this list: drivers (the `visroad-*` crates)
@@ -29,6 +30,7 @@ pub mod cpu_clock;
 pub mod daemon;
 pub mod dataset;
 pub mod error;
+pub mod experiment;
 pub mod imageio;
 pub mod kinematics;
 pub mod learn;

@@ -15,7 +15,6 @@ pub mod exit;
 mod generate;
 mod goal;
 mod halt;
-mod learn_data;
 mod plan;
 mod progress;
 mod record;

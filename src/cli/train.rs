@@ -9,8 +9,8 @@ use clap::Args;
 
 use super::Context;
 use super::exit::BadInput;
-use super::learn_data::{Stages, angles, dataset_features, project};
 use visroad::bundle::{build_roadmap, describe};
+use visroad::experiment::data::{Stages, angles, dataset_features, project};
 use visroad::learn::features::Source;
 use visroad::learn::setup::{basis_sketch, split, split_sizes, stored_method};
 use visroad::learn::{AnyMethod, Basis, Gp, Method, Model, Reducer, ReducerKind};
@@ -68,7 +68,7 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
     };
     let mut stages = Stages::default();
     let (ds, set) = stages.run("front end", || {
-        dataset_features(&cfg, &args.dataset, source, ctx.quiet)
+        dataset_features(&cfg, &args.dataset, source)
     })?;
     let (n_train, n_test) = match (args.train, args.test) {
         (Some(a), Some(b)) => (a, b),

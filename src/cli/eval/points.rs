@@ -10,17 +10,8 @@ use std::path::Path;
 
 use anyhow::Context as _;
 
+use visroad::experiment::Scored;
 use visroad::learn::{Points, sq_dist};
-
-/// One method's per-test-pair results.
-pub struct Scored {
-    pub truth: Vec<Vec<f64>>,
-    pub pred: Vec<Vec<f64>>,
-    pub sigma: Vec<Vec<f64>>,
-    pub latent: Vec<Vec<f64>>,
-    /// The basis coordinates the method read.
-    pub input: Vec<Vec<f64>>,
-}
 
 fn header(out: &mut String, first: &str, groups: &[(&str, usize)]) {
     out.push_str(first);

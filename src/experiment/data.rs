@@ -1,24 +1,24 @@
-//! What `train`, `eval` and `estimate` share: features of a dataset with a
-//! progress bar (through the feature cache), the basis projection of a split,
-//! and a stage timer for the per-stage timings they print.
+//! What training and evaluation share: the features of a dataset (through
+//! the feature cache, reporting progress to the installed observer), the
+//! angles and basis projection of a split, and a stage timer for the
+//! per-stage timings the commands print.
 
 use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Context as _;
 
-use super::progress;
-use visroad::config::Config;
-use visroad::dataset::Dataset;
-use visroad::learn::features::{self, FeatureSet, Source};
-use visroad::learn::{Basis, Points};
+use crate::config::Config;
+use crate::dataset::Dataset;
+use crate::learn::features::{self, FeatureSet, Source};
+use crate::learn::progress;
+use crate::learn::{Basis, Points};
 
 /// Opens `dir` and computes (or reads cached) features of all its pairs.
 pub fn dataset_features(
     cfg: &Config,
     dir: &Path,
     source: Source,
-    quiet: bool,
 ) -> anyhow::Result<(Dataset, FeatureSet)> {
     let ds =
         Dataset::open(dir, cfg).with_context(|| format!("opening dataset {}", dir.display()))?;
@@ -26,10 +26,17 @@ pub fn dataset_features(
         Source::Frames => "front end",
         Source::Masks => "masks",
     };
-    let bar = progress::bar(ds.len() as u64, what, quiet);
-    let (set, hit) = features::cached(cfg, &ds, source, &|k| bar.set_position(k as u64))
-        .with_context(|| format!("computing features of {}", dir.display()))?;
-    bar.finish_and_clear();
+    let task = progress::start(what, ds.len() as u64);
+    let report = |k: usize| {
+        if let Some(t) = &task {
+            t.set(k as u64, what);
+        }
+    };
+    let got = features::cached(cfg, &ds, source, &report);
+    if let Some(t) = &task {
+        t.finish();
+    }
+    let (set, hit) = got.with_context(|| format!("computing features of {}", dir.display()))?;
     if hit {
         tracing::info!(dataset = %dir.display(), "features read from the cache");
     }
@@ -51,7 +58,7 @@ pub fn project(basis: &Basis, set: &FeatureSet, idx: &[usize]) -> anyhow::Result
 }
 
 /// Wall time of named stages, printed at the end of a command.
-#[derive(Default)]
+#[derive(Debug, Default)]
 pub struct Stages {
     done: Vec<(String, f64)>,
 }

@@ -1,0 +1,182 @@
+//! The report's Table 3.1 as a library call: methods fitted on the training
+//! part of a [`Split`] and scored on its test part, or a trained model
+//! scored on one. The command line (`visroad eval`) parses, calls
+//! [`evaluate`] and prints; training shares the [`data`] helpers.
+
+pub mod data;
+mod score;
+mod split;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context as _;
+
+pub use score::Scored;
+pub use split::{Part, Split, Validation};
+
+use crate::config::{Config, ConfigSource};
+use crate::error::BadInput;
+use crate::learn::features::Source;
+use crate::learn::metrics::MethodReport;
+use crate::learn::setup::{METHODS, basis_sketch, method};
+use crate::learn::{Basis, Method, Model, Points};
+use data::{Stages, angles, project};
+use score::score;
+
+/// What is evaluated.
+pub enum Fit {
+    /// Fit and compare these methods (names of [`METHODS`]).
+    Compare(Vec<String>),
+    /// Score the model in this file.
+    Model(PathBuf),
+}
+
+/// One evaluation, as `visroad eval` takes it.
+pub struct Request<'a> {
+    /// Split for protocol (a) or validation; all of it trains for protocol (b).
+    pub dataset: &'a Path,
+    /// The independent test dataset of protocol (b).
+    pub test_dataset: Option<&'a Path>,
+    pub validation: Option<Validation>,
+    pub source: Source,
+    pub fit: Fit,
+}
+
+/// One method's outcome.
+pub struct MethodResult {
+    pub report: MethodReport,
+    pub scored: Scored,
+    /// The method's embedding of the training pairs, if it has a latent space.
+    pub training_latent: Option<Points>,
+}
+
+/// Everything an evaluation found.
+pub struct Evaluation {
+    pub methods: Vec<MethodResult>,
+    pub split: Split,
+    /// Pairs the methods were fitted on (the model's nodes, for a model).
+    pub n_train: usize,
+    /// Learned-joint angles of the training pairs (the model's nodes, for a model).
+    pub train_angles: Points,
+    /// Basis coordinates of the training pairs (when methods were fitted here).
+    pub train_inputs: Option<Points>,
+    pub stages: Stages,
+}
+
+/// Runs `req` under `cfg` (a model is scored under its stored configuration);
+/// `fitted` hears of each method as soon as it is scored.
+pub fn evaluate(
+    cfg: &Config,
+    req: &Request,
+    fitted: &mut dyn FnMut(&MethodReport),
+) -> anyhow::Result<Evaluation> {
+    let mut stages = Stages::default();
+    match &req.fit {
+        Fit::Model(path) => {
+            let model = stages.run("load", || Model::load(path).map_err(Into::into))?;
+            let cfg =
+                Config::from_stored_toml(&model.config_toml, ConfigSource::File(path.clone()))
+                    .with_context(|| {
+                        format!("the configuration stored in model {}", path.display())
+                    })?;
+            model.check_nodes(&cfg.arm, path)?;
+            if cfg.n_learned() != model.n_joints() {
+                return Err(BadInput(format!(
+                    "model {} is inconsistent: its config learns {} joints, its nodes have {}",
+                    path.display(),
+                    cfg.n_learned(),
+                    model.n_joints()
+                ))
+                .into());
+            }
+            let split = split::make_split(
+                &cfg,
+                req.dataset,
+                req.test_dataset,
+                req.validation,
+                req.source,
+            )
+            .with_context(|| {
+                format!(
+                    "the dataset must match model {} ({} learned joints)",
+                    path.display(),
+                    model.n_joints()
+                )
+            })?;
+            let name = model.pipeline.name();
+            let (report, scored) = score(&name, &model.pipeline, &model.basis, &split.test)?;
+            fitted(&report);
+            let result = MethodResult {
+                report,
+                scored,
+                training_latent: model.pipeline.training_latent().cloned(),
+            };
+            Ok(Evaluation {
+                methods: vec![result],
+                split,
+                n_train: model.nodes.len(),
+                train_angles: model.nodes,
+                train_inputs: None,
+                stages,
+            })
+        }
+        Fit::Compare(names) => {
+            if let Some(name) = names.iter().find(|n| !METHODS.contains(&n.as_str())) {
+                return Err(BadInput(format!(
+                    "--compare: unknown method `{name}`; expected some of {}",
+                    METHODS.join(",")
+                ))
+                .into());
+            }
+            let split = split::make_split(
+                cfg,
+                req.dataset,
+                req.test_dataset,
+                req.validation,
+                req.source,
+            )?;
+            let train = &split.train;
+            let n = train.pairs.len();
+            let basis = stages.run("basis", || {
+                Ok(Basis::fit(
+                    &train.features.select_rows(&train.pairs),
+                    n,
+                    train.features.dim,
+                    cfg.learn.basis_dims.min(n - 1),
+                    &basis_sketch(cfg),
+                )?)
+            })?;
+            let y = stages.run("projection", || {
+                project(&basis, &train.features, &train.pairs)
+            })?;
+            let target = angles(&train.dataset, &train.pairs);
+            let mut methods = Vec::new();
+            for name in names {
+                let mut m = method(cfg, name)?;
+                let t = Instant::now();
+                stages.run(name, || {
+                    m.fit(&y, &target)
+                        .with_context(|| format!("fitting {name}"))
+                })?;
+                let fit_s = t.elapsed().as_secs_f64();
+                let (mut report, scored) = score(name, m.as_ref(), &basis, &split.test)?;
+                report.fit_s = Some(fit_s);
+                fitted(&report);
+                methods.push(MethodResult {
+                    report,
+                    scored,
+                    training_latent: m.training_latent().cloned(),
+                });
+            }
+            Ok(Evaluation {
+                methods,
+                split,
+                n_train: n,
+                train_angles: target,
+                train_inputs: Some(y),
+                stages,
+            })
+        }
+    }
+}
