@@ -14,6 +14,17 @@ pub struct DaemonConfig {
     pub ipc_prefix: String,
     /// Image goals whose estimate has a larger σ on any joint are rejected (`Uncertain`).
     pub max_goal_sigma_deg: f64,
+    /// The training pairs nearest to a goal's input that must agree with its
+    /// estimate (`eval --gating` measures this rule).
+    #[serde(default = "goal_neighbours")]
+    pub goal_neighbours: usize,
+    /// …within this many degrees on every joint, else the goal is `Ambiguous`.
+    #[serde(default = "max_goal_spread_deg")]
+    pub max_goal_spread_deg: f64,
+    /// A goal input farther from every training input than this many times
+    /// the training inputs' median nearest-neighbour distance is `Unseen`.
+    #[serde(default = "max_goal_novelty")]
+    pub max_goal_novelty: f64,
     /// The visual estimate and the controller's position may differ by this much…
     pub divergence_deg: f64,
     /// …for at most this long before the arm is halted (`Diverged`).
@@ -33,4 +44,16 @@ pub struct DaemonConfig {
     /// A lost link (or lost cameras) for this long ends the process with a
     /// non-zero exit, so that systemd restarts it.
     pub fault_exit_s: f64,
+}
+
+fn goal_neighbours() -> usize {
+    8
+}
+
+fn max_goal_spread_deg() -> f64 {
+    5.0
+}
+
+fn max_goal_novelty() -> f64 {
+    3.0
 }

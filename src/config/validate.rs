@@ -217,6 +217,14 @@ impl Config {
             );
         }
         positive("daemon.max_goal_sigma_deg", d.max_goal_sigma_deg)?;
+        if !(1..=256).contains(&d.goal_neighbours) {
+            return fail(
+                "daemon.goal_neighbours",
+                format!("must be within 1..=256, got {}", d.goal_neighbours),
+            );
+        }
+        positive("daemon.max_goal_spread_deg", d.max_goal_spread_deg)?;
+        positive("daemon.max_goal_novelty", d.max_goal_novelty)?;
         positive("daemon.divergence_deg", d.divergence_deg)
     }
 

@@ -4,8 +4,10 @@
 //! [`evaluate`] and prints; training shares the [`data`] helpers.
 
 pub mod data;
+pub mod gating;
 mod score;
 mod split;
+pub mod task_space;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -22,7 +24,9 @@ use crate::learn::metrics::MethodReport;
 use crate::learn::setup::{METHODS, basis_sketch, method};
 use crate::learn::{Basis, Method, Model, Points};
 use data::{Stages, angles, project};
+use gating::{Gating, Neighbourhood, Rule, gate};
 use score::score;
+use task_space::TipErrors;
 
 /// What is evaluated.
 pub enum Fit {
@@ -41,6 +45,8 @@ pub struct Request<'a> {
     pub validation: Option<Validation>,
     pub source: Source,
     pub fit: Fit,
+    /// Judge every test estimate by the daemon's acceptance rule ([`gating`]).
+    pub gating: bool,
 }
 
 /// One method's outcome.
@@ -49,6 +55,9 @@ pub struct MethodResult {
     pub scored: Scored,
     /// The method's embedding of the training pairs, if it has a latent space.
     pub training_latent: Option<Points>,
+    pub tip: TipErrors,
+    /// How the acceptance rule did, when asked for.
+    pub gating: Option<Gating>,
 }
 
 /// Everything an evaluation found.
@@ -104,13 +113,21 @@ pub fn evaluate(
                     model.n_joints()
                 )
             })?;
+            if req.gating {
+                return Err(BadInput(
+                    "--gating judges methods fitted here (--compare): a model file keeps no training inputs".into(),
+                )
+                .into());
+            }
             let name = model.pipeline.name();
             let (report, scored) = score(&name, &model.pipeline, &model.basis, &split.test)?;
             fitted(&report);
             let result = MethodResult {
                 report,
+                tip: TipErrors::of(&cfg, &scored.truth, &scored.pred),
                 scored,
                 training_latent: model.pipeline.training_latent().cloned(),
+                gating: None,
             };
             Ok(Evaluation {
                 methods: vec![result],
@@ -151,6 +168,7 @@ pub fn evaluate(
                 project(&basis, &train.features, &train.pairs)
             })?;
             let target = angles(&train.dataset, &train.pairs);
+            let rule = Rule::from_config(cfg);
             let mut methods = Vec::new();
             for name in names {
                 let mut m = method(cfg, name)?;
@@ -163,10 +181,17 @@ pub fn evaluate(
                 let (mut report, scored) = score(name, m.as_ref(), &basis, &split.test)?;
                 report.fit_s = Some(fit_s);
                 fitted(&report);
+                let gating = req.gating.then(|| {
+                    let dims = scored.input.first().map_or(0, Vec::len);
+                    let hood = Neighbourhood::new(&y, &target, dims);
+                    gate(cfg, &rule, &hood, &scored)
+                });
                 methods.push(MethodResult {
                     report,
+                    tip: TipErrors::of(cfg, &scored.truth, &scored.pred),
                     scored,
                     training_latent: m.training_latent().cloned(),
+                    gating,
                 });
             }
             Ok(Evaluation {

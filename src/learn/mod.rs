@@ -24,7 +24,7 @@ mod lle;
 mod method;
 pub mod metrics;
 pub mod model;
-mod neighbors;
+pub(crate) mod neighbors;
 
 mod optim;
 mod pca;

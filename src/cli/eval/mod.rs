@@ -14,7 +14,9 @@ use clap::Args;
 use serde::Serialize;
 
 use crate::cli::Context;
-use visroad::experiment::{Evaluation, Fit, Request, Validation, evaluate};
+use visroad::experiment::gating::Gating;
+use visroad::experiment::task_space::TipErrors;
+use visroad::experiment::{Evaluation, Fit, MethodResult, Request, Validation, evaluate};
 use visroad::learn::features::Source;
 use visroad::learn::metrics::MethodReport;
 use visroad::learn::plots;
@@ -50,6 +52,12 @@ pub struct EvalArgs {
     /// Use the datasets' ground-truth masks instead of background subtraction.
     #[arg(long)]
     masks: bool,
+    /// Judge every test estimate by the daemon's acceptance rule (σ,
+    /// nearest-training-pair agreement, novelty: daemon.max_goal_sigma_deg,
+    /// goal_neighbours, max_goal_spread_deg, max_goal_novelty) and report
+    /// per method how many wrong estimates it refuses and good ones it loses.
+    #[arg(long, conflicts_with = "model")]
+    gating: bool,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     json: bool,
@@ -69,9 +77,20 @@ pub struct EvalArgs {
     points: Option<PathBuf>,
 }
 
+/// A method's figures: the report's, the tool tip's, the gating's.
+#[derive(Serialize)]
+struct MethodJson<'a> {
+    #[serde(flatten)]
+    report: &'a MethodReport,
+    #[serde(flatten)]
+    tip: &'a TipErrors,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gating: Option<&'a Gating>,
+}
+
 #[derive(Serialize)]
 struct EvalJson<'a> {
-    methods: Vec<&'a MethodReport>,
+    methods: Vec<MethodJson<'a>>,
     n_train: usize,
     n_test: usize,
     protocol: &'a str,
@@ -96,6 +115,7 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
             Some(path) => Fit::Model(path.clone()),
             None => Fit::Compare(args.compare.clone()),
         },
+        gating: args.gating,
     };
     let talk = !ctx.quiet && !args.json;
     let ev = evaluate(&ctx.config, &req, &mut |r| {
@@ -120,18 +140,29 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
     if let Some(dir) = &args.plots {
         write_plots(ctx, &ev, dir, args.plot_clusters as usize)?;
     }
-    let reports: Vec<&MethodReport> = ev.methods.iter().map(|m| &m.report).collect();
     let n_test = ev.split.test.pairs.len();
     if args.json {
+        let methods = ev
+            .methods
+            .iter()
+            .map(|m| MethodJson {
+                report: &m.report,
+                tip: &m.tip,
+                gating: m.gating.as_ref(),
+            })
+            .collect();
         let out = EvalJson {
-            methods: reports,
+            methods,
             n_train: ev.n_train,
             n_test,
             protocol: &ev.split.protocol,
         };
         println!("{}", serde_json::to_string(&out)?);
     } else {
-        print_table(&reports, &ev.split.protocol, ev.n_train, n_test);
+        print_table(&ev.methods, &ev.split.protocol, ev.n_train, n_test);
+        if args.gating {
+            print_gating(&ev.methods);
+        }
         println!("stages: {}", ev.stages.summary());
     }
     Ok(())
@@ -189,12 +220,14 @@ fn write_plots(ctx: &Context, ev: &Evaluation, dir: &Path, clusters: usize) -> a
     Ok(())
 }
 
-fn print_table(reports: &[&MethodReport], protocol: &str, n_train: usize, n_test: usize) {
+fn print_table(methods: &[MethodResult], protocol: &str, n_train: usize, n_test: usize) {
     println!("protocol {protocol}");
     println!(
         "{n_train} training pairs, {n_test} test pairs; absolute errors in degrees over all test points and learned joints"
     );
-    let joints = reports.first().map_or(0, |r| r.per_joint_mean_deg.len());
+    let joints = methods
+        .first()
+        .map_or(0, |m| m.report.per_joint_mean_deg.len());
     let mut head = format!(
         "{:<8} {:>7} {:>7} {:>7} {:>7}",
         "method", "mean", "min", "max", "std"
@@ -203,11 +236,12 @@ fn print_table(reports: &[&MethodReport], protocol: &str, n_train: usize, n_test
         head.push_str(&format!(" {:>7}", format!("j{j}")));
     }
     head.push_str(&format!(
-        " {:>6} {:>6} {:>8} {:>12} {:>10}",
-        "in1σ", "in2σ", "fit s", "transform µs", "predict µs"
+        " {:>6} {:>6} {:>8} {:>8} {:>8} {:>12} {:>10}",
+        "in1σ", "in2σ", "tip mm", "tip p95", "fit s", "transform µs", "predict µs"
     ));
     println!("{head}");
-    for r in reports {
+    for m in methods {
+        let r = &m.report;
         let mut line = format!(
             "{:<8} {:>7.3} {:>7.3} {:>7.3} {:>7.3}",
             r.name, r.mean_deg, r.min_deg, r.max_deg, r.std_deg
@@ -217,13 +251,38 @@ fn print_table(reports: &[&MethodReport], protocol: &str, n_train: usize, n_test
         }
         let fit = r.fit_s.map_or("-".into(), |s| format!("{s:.2}"));
         line.push_str(&format!(
-            " {:>5.1}% {:>5.1}% {:>8} {:>12.1} {:>10.1}",
+            " {:>5.1}% {:>5.1}% {:>8.1} {:>8.1} {:>8} {:>12.1} {:>10.1}",
             100.0 * r.coverage_1sigma,
             100.0 * r.coverage_2sigma,
+            m.tip.tip_mm_mean,
+            m.tip.tip_mm_p95,
             fit,
             r.transform_us_per_sample,
             r.predict_us_per_sample
         ));
         println!("{line}");
+    }
+}
+
+fn print_gating(methods: &[MethodResult]) {
+    println!(
+        "gating (daemon's acceptance rule): refused of err>5°, refused of err<1°, accepted with err>5° / accepted, worst accepted, tip p95 of accepted; refusals uncertain/unseen/ambiguous"
+    );
+    for m in methods {
+        if let Some(g) = &m.gating {
+            println!(
+                "{:<12} {:>6.1}% {:>6.1}% {:>5} / {:<5} {:>7.2}° {:>8.1} mm   {}/{}/{}",
+                m.report.name,
+                100.0 * g.refused_of_err_gt5,
+                100.0 * g.refused_of_err_lt1,
+                g.accepted_err_gt5,
+                g.accepted,
+                g.accepted_max_deg,
+                g.tip_mm_p95,
+                g.uncertain,
+                g.unseen,
+                g.ambiguous
+            );
+        }
     }
 }
