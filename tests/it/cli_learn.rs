@@ -212,9 +212,28 @@ fn train_eval_estimate_and_bench_a_model() {
         "--validation",
         "--validation-segments",
         "--json",
+        "--gating",
         "--points",
         pts.to_str().unwrap(),
     ])));
+    // Tool-tip errors and the gating report per method, consistent with the pair count.
+    for m in v["methods"].as_array().unwrap() {
+        let tip = |k: &str| m[k].as_f64().unwrap();
+        assert!(tip("tip_mm_mean") <= tip("tip_mm_max") && tip("tip_mm_p95") <= tip("tip_mm_max"));
+        assert!(tip("tip_mm_mean") > 0.0, "{m}");
+        let g = &m["gating"];
+        let n = |k: &str| g[k].as_u64().unwrap();
+        assert_eq!(n("pairs"), v["n_test"].as_u64().unwrap(), "{g}");
+        assert_eq!(
+            n("accepted") + n("uncertain") + n("unseen") + n("ambiguous"),
+            n("pairs"),
+            "{g}"
+        );
+        assert!(n("accepted_err_gt5") <= n("accepted"), "{g}");
+        for k in ["refused_of_err_gt5", "refused_of_err_lt1"] {
+            assert!((0.0..=1.0).contains(&g[k].as_f64().unwrap()), "{k}: {g}");
+        }
+    }
     let protocol = v["protocol"].as_str().unwrap();
     assert!(protocol.contains("trajectory segments"), "{protocol}");
     let n_val = v["n_test"].as_u64().unwrap() as usize;
