@@ -47,13 +47,13 @@ pub struct DaemonConfig {
 }
 
 fn goal_neighbours() -> usize {
-    8
+    4
 }
 
 fn max_goal_spread_deg() -> f64 {
-    5.0
+    15.0
 }
 
 fn max_goal_novelty() -> f64 {
-    3.0
+    10.0
 }
