@@ -133,7 +133,7 @@ mod tests {
     use visroad::sim::camera::JointsNow;
     use visroad::sim::camera::SimCamera;
     use visroad::sim::{Renderer, Scratch};
-    use visroad_camera::CaptureThread;
+    use visroad_camera::{CaptureThread, Picture};
 
     /// Runs a short simulated collection, returning the dataset folder, what
     /// each camera's frame `seq` really showed, and the export report.
@@ -230,8 +230,10 @@ mod tests {
                             height: 165,
                             data: rgb,
                         };
-                        let gray = visroad::vision::to_gray(&rendered).unwrap();
-                        assert_eq!(ds.frame(cam, k).unwrap().pixels(), gray.pixels());
+                        // Exported in colour, pixel for pixel.
+                        let want = visroad::vision::to_picture(&rendered).unwrap();
+                        assert!(matches!(want, Picture::Rgb(_)));
+                        assert_eq!(ds.picture(cam, k).unwrap(), want);
                     }
                 }
                 worst

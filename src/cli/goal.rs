@@ -71,7 +71,7 @@ pub fn run(ctx: &Context, args: GoalArgs) -> anyhow::Result<()> {
         print_response(&r, n, args.json);
         match GoalEvent::try_from(r.event) {
             Ok(GoalEvent::Rejected) => return Err(rejected(&r)),
-            Ok(GoalEvent::Aborted) => bail!("goal aborted: {}", AbortReason::describe(r.reason)),
+            Ok(GoalEvent::Aborted) => bail!("goal aborted: {}", reason(&r).unwrap_or_default()),
             Ok(GoalEvent::Done) => return Ok(()),
             Ok(GoalEvent::Accepted) if !args.wait => return Ok(()),
             Ok(_) => {}
@@ -81,19 +81,24 @@ pub fn run(ctx: &Context, args: GoalArgs) -> anyhow::Result<()> {
 }
 
 fn rejected(r: &GoalResponse) -> anyhow::Error {
-    let msg = format!("goal rejected: {}", RejectReason::describe(r.reason));
+    let msg = format!("goal rejected: {}", reason(r).unwrap_or_default());
     match RejectReason::try_from(r.reason) {
         Ok(RejectReason::BadRequest | RejectReason::OutOfLimits) => BadInput(msg).into(),
         _ => anyhow::anyhow!(msg),
     }
 }
 
+/// The reply's reason code, and its words where the daemon gave them.
 fn reason(r: &GoalResponse) -> Option<String> {
-    match GoalEvent::try_from(r.event) {
-        Ok(GoalEvent::Rejected) => Some(RejectReason::describe(r.reason)),
-        Ok(GoalEvent::Aborted) => Some(AbortReason::describe(r.reason)),
-        _ => None,
-    }
+    let code = match GoalEvent::try_from(r.event) {
+        Ok(GoalEvent::Rejected) => RejectReason::describe(r.reason),
+        Ok(GoalEvent::Aborted) => AbortReason::describe(r.reason),
+        _ => return None,
+    };
+    Some(match r.detail.get() {
+        Some(why) => format!("{code}: {why}"),
+        None => code,
+    })
 }
 
 fn print_response(r: &GoalResponse, n: usize, json: bool) {

@@ -44,14 +44,21 @@ pub fn run(ctx: &Context, args: WatchArgs) -> anyhow::Result<()> {
         }
         while let Some(s) = status.receive().ok().flatten() {
             let s = *s;
-            let key = (s.mode, s.arm_state, s.camera_state, s.last_error_len);
+            let views = [0, 1].map(|c| s.view_disturbed(c).is_some());
+            let key = (s.mode, s.arm_state, s.camera_state, s.last_error_len, views);
             if last_status != Some(key) && !args.json {
                 last_status = Some(key);
+                let view = |c: usize| match s.view_disturbed(c) {
+                    Some(why) => format!("disturbed ({why})"),
+                    None => "healthy".into(),
+                };
                 eprintln!(
-                    "status: mode {}, arm {}, cameras {}{}",
+                    "status: mode {}, arm {}, cameras {} (camera 0 {}, camera 1 {}){}",
                     Mode::describe(s.mode),
                     ArmState::describe(s.arm_state),
                     CameraState::describe(s.camera_state),
+                    view(0),
+                    view(1),
                     s.last_error()
                         .map(|e| format!(", last error: {e}"))
                         .unwrap_or_default()

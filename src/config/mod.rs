@@ -39,7 +39,7 @@ pub use plan::{GraphKind, KeepOutBox, PlanConfig};
 pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
-pub use sim::{BoxObstacle, ScenePreset, SimConfig};
+pub use sim::{BoxObstacle, Disturbance, DisturbanceKind, MAX_SHIFT_PX, ScenePreset, SimConfig};
 pub use vision::{
     ColorSpace, GainConfig, GaussianConfig, HealthConfig, PostFilterStep, ShadowConfig,
     SubtractorKind, VibeConfig, VisionConfig,

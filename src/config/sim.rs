@@ -53,6 +53,45 @@ pub struct SimConfig {
     /// Static boxes in the scene, rendered in both views.
     #[serde(default)]
     pub obstacles: Vec<BoxObstacle>,
+    /// Time windows in which a live simulated camera is disturbed (shifted
+    /// or covered), to test how the daemon reacts.
+    #[serde(default)]
+    pub disturb: Vec<Disturbance>,
+}
+
+/// What happens to a disturbed simulated camera.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DisturbanceKind {
+    /// The picture moves `px` pixels sideways (a knocked camera).
+    Shift,
+    /// A dark, noisy frame (a hand over the lens).
+    Cover,
+}
+
+/// `sim.disturb = [{ camera, kind, from_s, to_s, px }]`: camera `camera`
+/// is disturbed from `from_s` to `to_s` (seconds of its own frame clock,
+/// frame number / `sim.fps`, counted from when it started streaming).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Disturbance {
+    pub camera: usize,
+    pub kind: DisturbanceKind,
+    pub from_s: f64,
+    pub to_s: f64,
+    /// Pixels to the right (negative: left); `shift` only.
+    #[serde(default)]
+    pub px: i32,
+}
+
+/// The largest shift `sim.disturb` takes: "a few pixels", not a new view.
+pub const MAX_SHIFT_PX: i32 = 64;
+
+impl Disturbance {
+    /// Whether camera `cam` is disturbed by this at `t_s`.
+    pub fn covers(&self, cam: usize, t_s: f64) -> bool {
+        self.camera == cam && (self.from_s..self.to_s).contains(&t_s)
+    }
 }
 
 /// `[[sim.obstacles]]`: an axis-aligned box in world coordinates.
@@ -105,6 +144,44 @@ impl SimConfig {
         Ok(())
     }
 
+    /// `sim.disturb`: each window's camera, times and shift.
+    pub(super) fn validate_disturb(&self) -> Result<(), Violation> {
+        for (k, d) in self.disturb.iter().enumerate() {
+            let key = |field: &str| format!("sim.disturb[{k}].{field}");
+            if d.camera > 1 {
+                return fail(key("camera"), format!("must be 0 or 1, got {}", d.camera));
+            }
+            if !(d.from_s.is_finite() && d.from_s >= 0.0) {
+                return fail(
+                    key("from_s"),
+                    format!("must be a time of 0 s or later, got {}", d.from_s),
+                );
+            }
+            if !(d.to_s.is_finite() && d.to_s > d.from_s) {
+                return fail(
+                    key("to_s"),
+                    format!("must be after from_s = {}, got {}", d.from_s, d.to_s),
+                );
+            }
+            match d.kind {
+                DisturbanceKind::Shift if d.px == 0 || d.px.abs() > MAX_SHIFT_PX => {
+                    return fail(
+                        key("px"),
+                        format!(
+                            "a shift must move 1 to {MAX_SHIFT_PX} pixels either way, got {}",
+                            d.px
+                        ),
+                    );
+                }
+                DisturbanceKind::Cover if d.px != 0 => {
+                    return fail(key("px"), "only a shift takes px; a cover has none");
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
     /// Light level at `t_s`: 1 or 1 + `light_step`, switched every
     /// `light_step_period_s` (first up, then down) along a linear ramp of
     /// `light_step_ramp_s`.
@@ -146,5 +223,58 @@ mod tests {
         assert!((s.light_level(20.5) - 1.0).abs() < 1e-9);
         s.light_step = 0.0;
         assert_eq!(s.light_level(12.0), 1.0);
+    }
+
+    /// The embedded configuration with `disturb = ...` in `[sim]`.
+    fn with_disturb(list: &str) -> Result<Config, String> {
+        let text =
+            crate::config::DEFAULT_TOML.replace("[sim]\n", &format!("[sim]\ndisturb = {list}\n"));
+        Config::from_toml(&text, crate::config::ConfigSource::Embedded).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn disturbances_are_read_and_checked_naming_the_key() {
+        let cfg = with_disturb(
+            r#"[{ camera = 0, kind = "shift", from_s = 2.0, to_s = 5.0, px = 6 }, { camera = 1, kind = "cover", from_s = 1.0, to_s = 1.5 }]"#,
+        )
+        .unwrap();
+        let d = &cfg.sim.disturb;
+        assert_eq!(d.len(), 2);
+        assert!(d[0].covers(0, 2.0) && d[0].covers(0, 4.9));
+        assert!(!d[0].covers(0, 5.0) && !d[0].covers(1, 3.0) && !d[0].covers(0, 1.9));
+        assert_eq!(d[1].kind, super::DisturbanceKind::Cover);
+        for (list, key, says) in [
+            (
+                r#"[{ camera = 2, kind = "cover", from_s = 1.0, to_s = 2.0 }]"#,
+                "sim.disturb[0].camera",
+                "0 or 1",
+            ),
+            (
+                r#"[{ camera = 0, kind = "cover", from_s = 1.0, to_s = 2.0 }, { camera = 0, kind = "cover", from_s = 3.0, to_s = 3.0 }]"#,
+                "sim.disturb[1].to_s",
+                "after from_s",
+            ),
+            (
+                r#"[{ camera = 0, kind = "shift", from_s = 1.0, to_s = 2.0 }]"#,
+                "sim.disturb[0].px",
+                "1 to 64",
+            ),
+            (
+                r#"[{ camera = 0, kind = "cover", from_s = 1.0, to_s = 2.0, px = 3 }]"#,
+                "sim.disturb[0].px",
+                "only a shift",
+            ),
+            (
+                r#"[{ camera = 0, kind = "shift", from_s = -1.0, to_s = 2.0, px = 3 }]"#,
+                "sim.disturb[0].from_s",
+                "0 s or later",
+            ),
+        ] {
+            let e = with_disturb(list).unwrap_err();
+            assert!(e.contains(key) && e.contains(says), "{list}: {e}");
+        }
+        let e = with_disturb(r#"[{ camera = 0, kind = "tilt", from_s = 1.0, to_s = 2.0 }]"#)
+            .unwrap_err();
+        assert!(e.contains("tilt"), "{e}");
     }
 }

@@ -363,6 +363,7 @@ impl Config {
             );
         }
         s.validate_light_step()?;
+        s.validate_disturb()?;
         if s.light_dir.iter().all(|&v| v == 0.0) || s.light_dir.iter().any(|v| !v.is_finite()) {
             return fail("sim.light_dir", "must be a finite, non-zero direction");
         }

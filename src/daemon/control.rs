@@ -112,6 +112,7 @@ impl Control {
                     Some(e) = self.links.estimates.recv() => match e {
                         EstimatorEvent::Estimate(e) => Input::Estimate(e),
                         EstimatorEvent::CamerasLost(why) => Input::CamerasLost(why),
+                        EstimatorEvent::View { camera, disturbed } => Input::View { camera, disturbed },
                     },
                     _ = tick.tick() => {
                         self.feed_watchdog();
@@ -195,8 +196,11 @@ impl Control {
                     let arm = visroad_ipc::ArmState::describe(s.arm_state);
                     let cams = visroad_ipc::CameraState::describe(s.camera_state);
                     let err = s.last_error().map(|e| format!("; last error: {e}"));
+                    let views: String = (0..2)
+                        .filter_map(|c| s.view_disturbed(c).map(|w| format!("; camera {c}: {w}")))
+                        .collect();
                     self.notifier.status(&format!(
-                        "arm {arm}, cameras {cams}{}",
+                        "arm {arm}, cameras {cams}{views}{}",
                         err.unwrap_or_default()
                     ));
                 }

@@ -145,7 +145,7 @@ impl Log {
     ) -> Option<Value> {
         let k = goal_of(ticket);
         let position = learned(&r.position_deg, r.n_joints);
-        Some(match GoalEvent::try_from(r.event).ok()? {
+        let mut v = match GoalEvent::try_from(r.event).ok()? {
             GoalEvent::Accepted => {
                 self.accepted += 1;
                 let mut v = json!({
@@ -192,6 +192,11 @@ impl Log {
                 "t_s": self.t_s(k),
                 "rejected": RejectReason::describe(r.reason),
             }),
-        })
+        };
+        // The daemon's words, where it gave them.
+        if let Some(why) = r.detail.get() {
+            v["why"] = json!(why);
+        }
+        Some(v)
     }
 }

@@ -8,7 +8,10 @@
 //! and every refusal are decided exactly as online. The recorded arm does
 //! not follow the commands, so supervision is off: divergence is logged,
 //! never acted on (each estimate while a plan is under way is compared
-//! with where the commanded arm is at that recorded instant).
+//! with where the commanded arm is at that recorded instant). The front
+//! end's view verdicts reach the control plane as online, so a recorded
+//! camera that was moved or covered halts the goal in flight and refuses
+//! the next, logged as `{"view": camera, "disturbed": why}` lines.
 //!
 //! The log is JSON lines of estimates, goals, plans, waypoints reached,
 //! halts and how each goal ended. Nothing in it comes from the wall clock,
@@ -27,7 +30,7 @@ use visroad_ipc::{Mode, ValidGoal};
 use super::control_core::{ControlCore, ControlSettings, Goal, Input};
 use super::dry_arm::DryArm;
 use super::dry_log::{Log, Planned};
-use super::estimator::Estimator;
+use super::estimator::{Estimator, ViewReports};
 use super::goal_input::goal_angles;
 use crate::bundle::Planning;
 use crate::config::Config;
@@ -146,6 +149,7 @@ pub fn run(cfg: &Config, planning: &Planning, opts: &DryRunOptions) -> anyhow::R
     let mut next_goal = 0;
     let (mut first_t, mut last_t) = (None, 0);
     let (mut estimated, mut diverged) = (0u64, 0u64);
+    let mut views = ViewReports::default();
     while let Some(pair) = pairs.next_pair()? {
         let t_ns = pair.t_ns();
         last_t = t_ns;
@@ -165,6 +169,12 @@ pub fn run(cfg: &Config, planning: &Planning, opts: &DryRunOptions) -> anyhow::R
             .estimate(&pair)
             .with_context(|| format!("the pair at {t_ns} ns"))?;
         estimated += 1;
+        // As in the daemon: a changed view verdict before the estimate.
+        for (camera, disturbed) in views.changes(estimator.view_health()) {
+            run.log
+                .line(json!({ "t_ns": t_ns, "view": camera, "disturbed": disturbed }))?;
+            run.feed(Input::View { camera, disturbed }, t_ns)?;
+        }
         let mut line = json!({
             "t_ns": t_ns,
             "angles_deg": e.mean,

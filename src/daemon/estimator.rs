@@ -3,7 +3,8 @@
 //! frames), the PCA basis, the reducer and the GP, to joint angles with
 //! their σ. [`Estimator`] does one pair; [`run`] is the estimator thread,
 //! which pairs the two cameras' frames and hands every estimate to the
-//! control plane and the IPC thread.
+//! control plane and the IPC thread, and with it each change of a camera's
+//! view health ([`ViewReports`]).
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -20,7 +21,7 @@ use super::ipc_server::ToIpc;
 use super::recorder::{RecordItem, Recorder};
 use crate::config::Config;
 use crate::learn::{Model, Prediction};
-use crate::vision::{FrameInput, Frontend};
+use crate::vision::{DisturbanceReason, FrameInput, Frontend, ViewHealth};
 
 /// One estimate of the learned joints.
 #[derive(Debug, Clone, PartialEq)]
@@ -86,6 +87,11 @@ impl Estimator {
         Ok(self.frontend.learn()?)
     }
 
+    /// Each camera's view health after the last estimated pair.
+    pub fn view_health(&self) -> [ViewHealth; 2] {
+        self.frontend.view_health()
+    }
+
     /// Angles of one frame pair (the front end's background models learn
     /// from it at [`learn`](Self::learn) or the next call).
     pub fn estimate(&mut self, pair: &Pair) -> anyhow::Result<Estimate> {
@@ -131,10 +137,43 @@ pub fn predict<I: FrameInput + ?Sized>(
     Ok(model.predict(&frontend.features(pair)?)?)
 }
 
+/// Each camera's last reported view verdict, so that the control plane
+/// hears of changes only (a disturbed verdict's foreground share changes
+/// every frame; its reason is what counts).
+#[derive(Debug, Clone, Default)]
+pub struct ViewReports {
+    last: [Option<DisturbanceReason>; 2],
+}
+
+impl ViewReports {
+    /// The cameras whose verdict changed with `health`: `(camera, Some(why))`
+    /// when it became (or is now otherwise) disturbed, `(camera, None)` when
+    /// healthy again.
+    pub fn changes(&mut self, health: [ViewHealth; 2]) -> Vec<(usize, Option<String>)> {
+        let mut out = Vec::new();
+        for (camera, (h, last)) in health.iter().zip(&mut self.last).enumerate() {
+            let now = match h {
+                ViewHealth::Healthy => None,
+                ViewHealth::Disturbed { reason, .. } => Some(*reason),
+            };
+            if now != *last {
+                *last = now;
+                out.push((camera, now.map(|_| h.to_string())));
+            }
+        }
+        out
+    }
+}
+
 /// What the estimator thread tells the control plane.
 #[derive(Debug, Clone, PartialEq)]
 pub enum EstimatorEvent {
     Estimate(Estimate),
+    /// Camera `camera`'s view became disturbed (`Some(why)`) or healthy again.
+    View {
+        camera: usize,
+        disturbed: Option<String>,
+    },
     /// The cameras stopped delivering pairs; the thread has ended.
     CamerasLost(String),
 }
@@ -163,6 +202,7 @@ pub fn run(
     } = out;
     let [c0, c1] = &mut cams;
     let mut pairs = PairedSources::new(c0.as_mut(), c1.as_mut(), tolerance_ns);
+    let mut views = ViewReports::default();
     let lost = |why: String| {
         tracing::error!(%why, "cameras lost");
         let _ = to_control.blocking_send(EstimatorEvent::CamerasLost(why));
@@ -183,6 +223,16 @@ pub fn run(
                 r.record(RecordItem::Estimate(e.clone()));
             }
         }
+        // A verdict goes before the estimate it may discredit, and is never
+        // dropped (the estimates may be: the newest counts).
+        for (camera, disturbed) in views.changes(estimator.view_health()) {
+            if to_control
+                .blocking_send(EstimatorEvent::View { camera, disturbed })
+                .is_err()
+            {
+                return;
+            }
+        }
         match estimated {
             Ok(e) => {
                 let _ = to_ipc.try_send(ToIpc::Estimate(e.to_msg()));
@@ -195,5 +245,40 @@ pub fn run(
         if let Err(e) = estimator.learn() {
             tracing::warn!(error = %format!("{e:#}"), "background models did not learn from a pair");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn disturbed(reason: DisturbanceReason, foreground: f64) -> ViewHealth {
+        ViewHealth::Disturbed {
+            reason,
+            foreground,
+            since_ns: 0,
+        }
+    }
+
+    #[test]
+    fn only_changes_of_a_verdict_are_reported() {
+        let mut r = ViewReports::default();
+        let ok = ViewHealth::Healthy;
+        assert!(r.changes([ok, ok]).is_empty());
+        let flooded = disturbed(DisturbanceReason::Flooded, 0.9);
+        let got = r.changes([ok, flooded]);
+        assert_eq!(got.len(), 1);
+        assert_eq!(got[0].0, 1);
+        assert!(got[0].1.as_deref().unwrap().contains("90%"), "{got:?}");
+        // Another share, the same reason: nothing new.
+        assert!(
+            r.changes([ok, disturbed(DisturbanceReason::Flooded, 0.8)])
+                .is_empty()
+        );
+        let odd = disturbed(DisturbanceReason::ImplausibleSilhouette, 0.2);
+        let got = r.changes([odd, ok]);
+        assert_eq!(got.len(), 2);
+        assert!(got[0].1.as_deref().unwrap().contains("hold_s"), "{got:?}");
+        assert_eq!(got[1], (1, None));
     }
 }

@@ -18,7 +18,8 @@ use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::prelude::*;
 use visroad_ipc::{
     EstimateMsg, GoalEvent, GoalLimits, GoalRequestHeader, GoalResponse, HaltRequest, HaltResponse,
-    IpcError, PROTOCOL_VERSION, RejectReason, Services, StatusMsg, node_config, validate_goal,
+    IpcError, PROTOCOL_VERSION, ReasonText, RejectReason, Services, StatusMsg, node_config,
+    validate_goal,
 };
 
 use super::health::Heartbeat;
@@ -201,7 +202,7 @@ impl Ports {
                     why,
                     "goal rejected"
                 );
-                let _ = req.send_copy(rejection(header.request_id, reason));
+                let _ = req.send_copy(rejection(header.request_id, reason, why));
             };
             if let Err((reason, why)) = validate_goal(&header, req.payload(), &settings.limits) {
                 reject(reason, &why);
@@ -293,12 +294,13 @@ impl Ports {
     }
 }
 
-/// The response that rejects a goal.
-pub fn rejection(request_id: u64, reason: RejectReason) -> GoalResponse {
+/// The response that rejects a goal, saying why in words.
+pub fn rejection(request_id: u64, reason: RejectReason, why: &str) -> GoalResponse {
     GoalResponse {
         request_id,
         event: GoalEvent::Rejected as u32,
         reason: reason as u32,
+        detail: ReasonText::new(why),
         ..Default::default()
     }
 }

@@ -155,19 +155,21 @@ pub fn export(
                 rejected += 1;
                 continue;
             }
-            let gray = |f: &visroad_camera::Frame| {
+            // In the camera's own colour: a colour front end trained on
+            // the export must see what it will see live.
+            let picture = |f: &visroad_camera::Frame| {
                 if (f.width, f.height) != (width, height) {
                     return Err(ConvertError::from(content(format!(
                         "frames are {}x{}, but the config's cameras are {width}x{height}",
                         f.width, f.height
                     ))));
                 }
-                crate::vision::to_gray(f).map_err(|error| ConvertError::Vision {
+                crate::vision::to_picture(f).map_err(|error| ConvertError::Vision {
                     path: rec.to_path_buf(),
                     error,
                 })
             };
-            let frames = [gray(&pair.frames[0])?, gray(&pair.frames[1])?];
+            let frames = [picture(&pair.frames[0])?, picture(&pair.frames[1])?];
             let index = indices.len() as u64;
             writer.write_pair(index, &frames, None)?;
             indices.push(index);

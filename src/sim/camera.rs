@@ -2,7 +2,8 @@
 //! the arm at whatever joint state a function reports now (the simulated
 //! controller's), paced at `sim.fps` and stamped on `CLOCK_MONOTONIC` like
 //! a V4L2 frame (RGB8, as a colour camera), so recording, pairing and
-//! labelling run on it unchanged.
+//! labelling run on it unchanged; `sim.disturb` shifts or covers it for
+//! its configured windows.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -88,9 +89,10 @@ impl FrameSource for SimCamera {
         let q = (self.joints)();
         let caps = forward(&self.arm, &q).capsules(&self.arm.radii_m);
         let cam = self.renderer.camera(self.cam);
-        let data = self
-            .renderer
-            .render_view(self.cam, Some(&caps), self.seq, &mut self.scratch);
+        let mut data =
+            self.renderer
+                .render_view(self.cam, Some(&caps), self.seq, &mut self.scratch);
+        self.renderer.disturb(self.cam, self.seq, &mut data);
         tracing::trace!(
             camera = self.cam,
             render_us = (monotonic_ns() - t_ns) / 1000,

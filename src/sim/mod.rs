@@ -3,6 +3,7 @@
 //! with the exact silhouettes, and the motion profiles the arm moves with.
 
 pub mod camera;
+mod disturb;
 mod footprint;
 mod lab;
 mod noise;

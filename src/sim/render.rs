@@ -211,6 +211,14 @@ impl Renderer {
         RgbImage::from_vec(view.cam.width, view.cam.height, px).expect("3 bytes per pixel")
     }
 
+    /// Applies `sim.disturb` to camera `c`'s frame number `frame` (RGB), as
+    /// a live simulated camera delivers it.
+    pub fn disturb(&self, c: usize, frame: u64, rgb: &mut [u8]) {
+        let t_s = frame as f64 / self.sim.fps;
+        let width = self.views[c].cam.width as usize;
+        super::disturb::apply(&self.sim.disturb, c, t_s, frame, width, rgb);
+    }
+
     /// Noise samples per pixel: one in studio (gray frames as before), one
     /// per channel in the lab.
     fn noise_channels(&self) -> usize {

@@ -171,6 +171,35 @@ pub fn to_gray(frame: &Frame) -> Result<GrayImage, VisionError> {
     )?)
 }
 
+/// The frame as a picture in its own colour: gray stays gray; RGB8 as it
+/// is, YUYV with its chroma, MJPEG decoded in colour. What a recording
+/// exports, so a dataset keeps what the camera saw.
+pub fn to_picture(frame: &Frame) -> Result<Picture, VisionError> {
+    frame.validate()?;
+    let (w, h) = (frame.width, frame.height);
+    match frame.format {
+        PixelFormat::Gray8 => Ok(Picture::Gray(GrayImage::from_vec(
+            w,
+            h,
+            frame.data.clone(),
+        )?)),
+        PixelFormat::Rgb8 => Ok(Picture::Rgb(RgbImage::from_vec(w, h, frame.data.clone())?)),
+        PixelFormat::Mjpeg => Ok(Picture::Rgb(mjpeg::decode_rgb(&frame.data, w, h)?)),
+        PixelFormat::Yuyv => {
+            let mut planes = Planes::new(w, h, 3);
+            load_yuyv(&frame.data, ColorSpace::Rgb, &mut planes);
+            let [r, g, b] = [0, 1, 2].map(|c| planes.plane(c));
+            let rgb = r
+                .iter()
+                .zip(g)
+                .zip(b)
+                .flat_map(|((&r, &g), &b)| [r, g, b])
+                .collect();
+            Ok(Picture::Rgb(RgbImage::from_vec(w, h, rgb)?))
+        }
+    }
+}
+
 /// `input` as new planes in `space`.
 pub fn to_planes(
     input: &(impl FrameInput + ?Sized),
@@ -230,6 +259,37 @@ mod tests {
         assert_eq!(rgb.pixels(), &[77, 255]);
         let yuyv = to_gray(&frame(PixelFormat::Yuyv, 2, 1, vec![10, 128, 20, 128])).unwrap();
         assert_eq!(yuyv.pixels(), &[10, 20]);
+    }
+
+    #[test]
+    fn pictures_keep_the_frames_colour() {
+        let g = to_picture(&frame(PixelFormat::Gray8, 2, 1, vec![7, 9])).unwrap();
+        assert!(
+            matches!(&g, Picture::Gray(i) if i.pixels() == [7, 9]),
+            "{g:?}"
+        );
+        let rgb = vec![255, 0, 0, 1, 2, 3];
+        let c = to_picture(&frame(PixelFormat::Rgb8, 2, 1, rgb.clone())).unwrap();
+        assert!(
+            matches!(&c, Picture::Rgb(i) if i.pixels() == rgb.as_slice()),
+            "{c:?}"
+        );
+        // Studio-range white and a saturated red keep their colour.
+        let y = to_picture(&frame(
+            PixelFormat::Yuyv,
+            4,
+            1,
+            vec![235, 128, 235, 128, 81, 90, 81, 240],
+        ))
+        .unwrap();
+        let Picture::Rgb(y) = y else {
+            panic!("YUYV became gray: {y:?}");
+        };
+        assert_eq!(&y.pixels()[..6], &[255; 6]);
+        let red = &y.pixels()[6..9];
+        assert!(red[0] > 240 && red[1] < 10 && red[2] < 10, "{red:?}");
+        let short = to_picture(&frame(PixelFormat::Yuyv, 4, 1, vec![0; 7]));
+        assert!(short.unwrap_err().to_string().contains("expected 8"));
     }
 
     #[test]

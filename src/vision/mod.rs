@@ -30,7 +30,7 @@ mod subtractor;
 mod vibe;
 mod worker;
 
-pub use convert::{FrameInput, to_gray, to_planes};
+pub use convert::{FrameInput, to_gray, to_picture, to_planes};
 pub use downscale::Downscaler;
 pub use error::VisionError;
 pub use frontend::{Frontend, StageTimes};

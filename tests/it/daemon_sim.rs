@@ -311,8 +311,8 @@ fn a_dry_run_gives_a_byte_identical_log() {
     );
     assert!(count("\"reached\"") >= 1, "waypoints reached logged");
     assert!(
-        text.contains("{\"goal\":3,\"rejected\":\"OutOfLimits\",\"t_s\":1.2}"),
-        "the goal beyond the limits is rejected"
+        text.contains("{\"goal\":3,\"rejected\":\"OutOfLimits\",\"t_s\":1.2,\"why\":\"goal "),
+        "the goal beyond the limits is rejected, saying why: {text}"
     );
     // The halt at 1.5 s stops the goal then in flight and is answered.
     assert!(text.contains("\"halt_decided\":\"Halted\""), "{text}");
@@ -415,4 +415,67 @@ fn sigterm_halts_answers_the_goal_flushes_the_recording_and_exits_0() {
         .unwrap()
         .expect("a finished recording");
     assert!(summary.stats.unwrap().message_count > 10);
+}
+
+#[test]
+#[ignore]
+fn diag_image_goal() {
+    let d = SimDaemon::start("diag", &[]);
+    let cfg = &d.cfg;
+    let goal = unseen_configuration(cfg, 11);
+    let pair = Renderer::new(cfg).render(&cfg.arm.full_joints(&goal), 7);
+    let (header, payload) = image_goal(1, [&pair.frames[0], &pair.frames[1]]);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let est = client.estimates().unwrap();
+    let status = client.status().unwrap();
+    let stream = client.send_goal(header, &payload).unwrap().unwrap();
+    let t0 = Instant::now();
+    let mut last_err = String::new();
+    loop {
+        while let Some(e) = est.receive().unwrap() {
+            let truth = learned(cfg, &d.sim().joints_deg());
+            eprintln!(
+                "t {:.2} est {:?} sig {:?} truth {:?} lat {:.0}ms",
+                t0.elapsed().as_secs_f64(),
+                &e.angles_deg[..3]
+                    .iter()
+                    .map(|a| (a * 10.0).round() / 10.0)
+                    .collect::<Vec<_>>(),
+                &e.sigma_deg[..3]
+                    .iter()
+                    .map(|a| (a * 100.0).round() / 100.0)
+                    .collect::<Vec<_>>(),
+                truth
+                    .iter()
+                    .map(|a| (a * 10.0).round() / 10.0)
+                    .collect::<Vec<_>>(),
+                e.latency_ns as f64 / 1e6
+            );
+        }
+        while let Some(s) = status.receive().unwrap() {
+            let e = s.last_error().unwrap_or("").to_string();
+            if e != last_err {
+                eprintln!(
+                    "status: {e} views {:?} {:?}",
+                    s.view_disturbed(0),
+                    s.view_disturbed(1)
+                );
+                last_err = e;
+            }
+        }
+        if let Some(r) = stream.next(Duration::from_millis(5)).unwrap() {
+            eprintln!(
+                "resp {:?} reason {} goal {:?} sig {:?} detail {:?}",
+                GoalEvent::try_from(r.event),
+                r.reason,
+                &r.goal_deg[..3],
+                &r.goal_sigma_deg[..3],
+                r.detail.get()
+            );
+            if crate::common::sim_daemon::is_last(&r) {
+                break;
+            }
+        }
+    }
+    eprintln!("goal truth {goal:?}");
 }

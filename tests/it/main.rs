@@ -15,6 +15,7 @@ mod crs_conformance;
 mod daemon_halts;
 mod daemon_ipc;
 mod daemon_sim;
+mod daemon_view;
 mod frame_sources;
 mod sim_coverage;
 mod systemd_units;

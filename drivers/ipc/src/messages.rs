@@ -62,9 +62,67 @@ pub struct GoalRequestHeader {
     pub images: [ImageDesc; 2],
 }
 
+/// Bytes of a [`ReasonText`].
+pub const REASON_TEXT_BYTES: usize = 192;
+
+/// A short UTF-8 text in a fixed buffer: why a goal was refused or
+/// aborted, why a camera's view is not trusted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[type_name("visroad.ReasonText.v1")]
+#[repr(C)]
+pub struct ReasonText {
+    /// Length of the text in `bytes` (0: none).
+    pub len: u32,
+    pub bytes: [u8; REASON_TEXT_BYTES],
+}
+
+impl Default for ReasonText {
+    fn default() -> Self {
+        Self {
+            len: 0,
+            bytes: [0; REASON_TEXT_BYTES],
+        }
+    }
+}
+
+impl ReasonText {
+    /// `text`, cut at a character boundary to fit.
+    pub fn new(text: &str) -> Self {
+        let mut t = Self::default();
+        t.len = copy_cut(text, &mut t.bytes);
+        t
+    }
+
+    /// The text, or `None` when there is none or it is not valid UTF-8.
+    pub fn get(&self) -> Option<&str> {
+        text_of(&self.bytes, self.len)
+    }
+}
+
+/// Copies `text` into `buf` (zero-filled), cut at a character boundary to
+/// fit; returns the bytes copied.
+fn copy_cut(text: &str, buf: &mut [u8]) -> u32 {
+    let mut end = text.len().min(buf.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    buf.fill(0);
+    buf[..end].copy_from_slice(&text.as_bytes()[..end]);
+    end as u32
+}
+
+/// The first `len` bytes of `buf` as text (a bad length is clamped).
+fn text_of(buf: &[u8], len: u32) -> Option<&str> {
+    let len = (len as usize).min(buf.len());
+    if len == 0 {
+        return None;
+    }
+    std::str::from_utf8(&buf[..len]).ok()
+}
+
 /// One step of a goal's life, streamed as responses to its request.
 #[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("visroad.GoalResponse.v1")]
+#[type_name("visroad.GoalResponse.v2")]
 #[repr(C)]
 pub struct GoalResponse {
     pub request_id: u64,
@@ -84,6 +142,8 @@ pub struct GoalResponse {
     pub goal_sigma_deg: [f64; MAX_JOINTS],
     /// The arm's position when this response was sent (controller reading).
     pub position_deg: [f64; MAX_JOINTS],
+    /// Why, in words (Rejected, Aborted where the daemon knows more than the code).
+    pub detail: ReasonText,
 }
 
 /// Request on `visroad/v1/halt`: stop the arm now, abort the current goal.
@@ -110,7 +170,7 @@ pub struct HaltResponse {
 
 /// Daemon status (`visroad/v1/status`, history 1 so late joiners see it).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("visroad.Status.v1")]
+#[type_name("visroad.Status.v2")]
 #[repr(C)]
 pub struct StatusMsg {
     pub t_ns: u64,
@@ -123,6 +183,8 @@ pub struct StatusMsg {
     /// Length of the UTF-8 text in `last_error` (0: none).
     pub last_error_len: u32,
     pub last_error: [u8; 192],
+    /// Per camera: empty while its view is healthy, else why it is disturbed.
+    pub views: [ReasonText; 2],
 }
 
 impl Default for StatusMsg {
@@ -134,6 +196,7 @@ impl Default for StatusMsg {
             camera_state: 0,
             last_error_len: 0,
             last_error: [0; 192],
+            views: [ReasonText::default(); 2],
         }
     }
 }
@@ -141,22 +204,17 @@ impl Default for StatusMsg {
 impl StatusMsg {
     /// Sets the error text, cut at a character boundary to fit.
     pub fn set_last_error(&mut self, text: &str) {
-        let mut end = text.len().min(self.last_error.len());
-        while !text.is_char_boundary(end) {
-            end -= 1;
-        }
-        self.last_error = [0; 192];
-        self.last_error[..end].copy_from_slice(&text.as_bytes()[..end]);
-        self.last_error_len = end as u32;
+        self.last_error_len = copy_cut(text, &mut self.last_error);
     }
 
     /// The error text, or `None` when there is none or it is not valid UTF-8.
     pub fn last_error(&self) -> Option<&str> {
-        let len = (self.last_error_len as usize).min(self.last_error.len());
-        if len == 0 {
-            return None;
-        }
-        std::str::from_utf8(&self.last_error[..len]).ok()
+        text_of(&self.last_error, self.last_error_len)
+    }
+
+    /// Why camera `cam`'s view is disturbed, `None` while it is healthy.
+    pub fn view_disturbed(&self, cam: usize) -> Option<&str> {
+        self.views.get(cam).and_then(ReasonText::get)
     }
 }
 
@@ -179,6 +237,15 @@ mod tests {
             s.last_error().is_some(),
             "a bad length is clamped, not trusted"
         );
+        let t = ReasonText::new(&long);
+        assert!(t.get().unwrap().len() <= REASON_TEXT_BYTES);
+        assert_eq!(ReasonText::default().get(), None);
+        s.views[1] = ReasonText::new("covered");
+        assert_eq!(
+            (s.view_disturbed(0), s.view_disturbed(1)),
+            (None, Some("covered"))
+        );
+        assert_eq!(s.view_disturbed(2), None);
     }
 
     #[test]

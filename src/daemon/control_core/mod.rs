@@ -26,7 +26,7 @@ use std::time::Duration;
 
 use visroad_ipc::{
     AbortReason, ArmState, CameraState, GoalEvent, GoalResponse, HaltResponse, MAX_JOINTS, Mode,
-    RejectReason, StatusMsg,
+    ReasonText, RejectReason, StatusMsg,
 };
 
 use super::divergence::DivergenceWatch;
@@ -172,6 +172,8 @@ struct Active {
     reached: u32,
     /// Set when the control plane halted the stream, with why and when.
     abort: Option<(AbortReason, u64)>,
+    /// The abort's reason in words, where the code alone says too little.
+    abort_detail: Option<String>,
 }
 
 /// The link to the controller as the serial thread reported it.
@@ -303,7 +305,7 @@ impl<P: GoalPlanner> ControlCore<P> {
             why = %r.message,
             "goal rejected"
         );
-        self.respond(ticket, rejection(request_id, r.reason), true);
+        self.respond(ticket, rejection(request_id, r.reason, &r.message), true);
     }
 
     fn response(&self, event: GoalEvent, a: &Active) -> GoalResponse {
@@ -320,6 +322,9 @@ impl<P: GoalPlanner> ControlCore<P> {
             },
             ..Default::default()
         };
+        if let (GoalEvent::Aborted, Some(why)) = (event, &a.abort_detail) {
+            r.detail = ReasonText::new(why);
+        }
         let n = a.goal.mean.len().min(MAX_JOINTS);
         r.goal_deg[..n].copy_from_slice(&a.goal.mean[..n]);
         r.goal_sigma_deg[..n].copy_from_slice(&a.goal.sigma[..n]);
@@ -437,6 +442,7 @@ impl<P: GoalPlanner> ControlCore<P> {
             total: waypoints.len() as u32,
             reached: 0,
             abort: None,
+            abort_detail: None,
         };
         tracing::info!(
             plan_id,
@@ -518,11 +524,18 @@ impl<P: GoalPlanner> ControlCore<P> {
             return tracing::warn!(camera, "a view verdict for a camera that does not exist");
         };
         *slot = disturbed.clone();
-        if let Some(why) = disturbed {
-            self.last_error = format!("camera {camera} view disturbed: {why}");
-            self.refuse_next(RejectReason::ViewDisturbed, &self.last_error.clone());
-            if self.s.supervise {
-                self.stop(AbortReason::ViewDisturbed, now_ns);
+        let Some(why) = disturbed else {
+            return tracing::info!(camera, "view healthy again");
+        };
+        tracing::warn!(camera, %why, "view disturbed");
+        self.last_error = format!("camera {camera}'s view is disturbed: {why}");
+        self.refuse_next(RejectReason::ViewDisturbed, &self.last_error.clone());
+        // Not a matter of `supervise`: a dry run's recorded frames are what
+        // the daemon would have seen, so it halts on them as the daemon would.
+        if self.stop(AbortReason::ViewDisturbed, now_ns).is_some() {
+            let why = self.last_error.clone();
+            if let Some(a) = self.active.as_mut() {
+                a.abort_detail = Some(why);
             }
         }
     }

@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use visroad_ipc::{AbortReason, CameraState, GoalEvent, RejectReason, StatusMsg};
+use visroad_ipc::{AbortReason, CameraState, GoalEvent, ReasonText, RejectReason, StatusMsg};
 
 use super::{ControlCore, Effect, GoalPlanner, Link};
 use crate::daemon::goal_input::Refusal;
@@ -99,6 +99,9 @@ impl<P: GoalPlanner> ControlCore<P> {
             ..Default::default()
         };
         s.set_last_error(&self.last_error);
+        for (view, why) in s.views.iter_mut().zip(&self.disturbed) {
+            *view = ReasonText::new(why.as_deref().unwrap_or(""));
+        }
         s
     }
 }

@@ -168,6 +168,14 @@ fn halts(fx: &[Effect]) -> Vec<(Option<u64>, &'static str, u64)> {
         .collect()
 }
 
+/// The words of the last goal response in `fx`.
+fn detail(fx: &[Effect]) -> Option<String> {
+    fx.iter().rev().find_map(|e| match e {
+        Effect::Respond { response, .. } => response.detail.get().map(str::to_string),
+        _ => None,
+    })
+}
+
 fn rejected(fx: &[Effect], ticket: u64) -> RejectReason {
     match answers(fx).as_slice() {
         [(t, GoalEvent::Rejected, reason, true)] if *t == ticket => {
@@ -592,6 +600,39 @@ fn control_a_disturbed_view_halts_the_motion() {
         1200 * MS,
     );
     assert_eq!(halts(&fx), vec![(Some(p1), "ViewDisturbed", 1)]);
+    // The status says which camera and why; so do the goal replies.
+    let s = t.core.status(1200 * MS);
+    assert_eq!(s.view_disturbed(0), Some("occluded"));
+    assert_eq!(s.view_disturbed(1), None);
+    let fx = t.on(finished(p1, Err(ArmError::HaltRequested)), 1300 * MS);
+    assert_eq!(
+        answers(&fx),
+        vec![(
+            1,
+            GoalEvent::Aborted,
+            AbortReason::ViewDisturbed as u32,
+            true
+        )]
+    );
+    assert_eq!(
+        detail(&fx).as_deref(),
+        Some("camera 0's view is disturbed: occluded")
+    );
+    let fx = t.on(t.goal(2, [1.0; 3]), 1300 * MS);
+    assert_eq!(rejected(&fx, 2), RejectReason::ViewDisturbed);
+    assert_eq!(
+        detail(&fx).as_deref(),
+        Some("camera 0's view is disturbed: occluded")
+    );
+    // Clear again: the status forgets it and goals are taken.
+    t.on(
+        Input::View {
+            camera: 0,
+            disturbed: None,
+        },
+        1400 * MS,
+    );
+    assert_eq!(t.core.status(1400 * MS).view_disturbed(0), None);
     let fx = t.on(
         Input::View {
             camera: 7,

@@ -17,7 +17,7 @@ use visroad::daemon::run::{Daemon, Signals, load_model};
 use visroad::dataset::Dataset;
 use visroad::rig::Rig;
 use visroad_crs::sim::SimHandle;
-use visroad_ipc::{GoalEvent, GoalResponse};
+use visroad_ipc::{GoalEvent, GoalResponse, StatusMsg};
 
 use super::trained_model;
 
@@ -147,6 +147,30 @@ impl SimDaemon {
     /// A configuration between two samples of the training sequence.
     pub fn unseen(&self, seed: u64) -> Vec<f64> {
         unseen_configuration(&self.cfg, seed)
+    }
+
+    /// The first status message within `timeout` that `pred` accepts
+    /// (panics naming `what` otherwise).
+    pub fn wait_status(
+        &self,
+        what: &str,
+        timeout: Duration,
+        pred: impl Fn(&StatusMsg) -> bool,
+    ) -> StatusMsg {
+        let status = self.client.status().unwrap();
+        let deadline = Instant::now() + timeout;
+        loop {
+            while let Some(s) = status.receive().unwrap() {
+                if pred(&s) {
+                    return *s;
+                }
+            }
+            assert!(
+                Instant::now() < deadline,
+                "no status within {timeout:?} with {what}"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
     }
 }
 
