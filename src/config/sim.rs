@@ -70,8 +70,8 @@ pub enum DisturbanceKind {
 }
 
 /// `sim.disturb = [{ camera, kind, from_s, to_s, px }]`: camera `camera`
-/// is disturbed from `from_s` to `to_s` (seconds of its own frame clock,
-/// frame number / `sim.fps`, counted from when it started streaming).
+/// is disturbed from `from_s` to `to_s` (seconds since it started, by the
+/// wall clock: a busy machine renders fewer frames, not later knocks).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Disturbance {

@@ -54,10 +54,11 @@ pub enum FromIpc {
 /// What the control plane sends out through the IPC thread.
 #[derive(Debug)]
 pub enum ToIpc {
-    /// One response of a goal's stream; `last` ends the request.
+    /// One response of a goal's stream; `last` ends the request (boxed:
+    /// with its reason text it outweighs the other variants).
     Goal {
         ticket: Ticket,
-        response: GoalResponse,
+        response: Box<GoalResponse>,
         last: bool,
     },
     Halt {
@@ -65,7 +66,8 @@ pub enum ToIpc {
         response: HaltResponse,
     },
     Estimate(EstimateMsg),
-    Status(StatusMsg),
+    /// Boxed: with the views' reasons it outweighs the other variants.
+    Status(Box<StatusMsg>),
 }
 
 /// Settings of the IPC thread.
@@ -274,7 +276,7 @@ impl Ports {
             } => {
                 // A failed send means the client is gone; either way the request may end here.
                 if let Some(req) = goals.get(&ticket)
-                    && (req.send_copy(response).is_err() || last)
+                    && (req.send_copy(*response).is_err() || last)
                 {
                     goals.remove(&ticket);
                 }
@@ -288,7 +290,7 @@ impl Ports {
                 let _ = self.estimate.send_copy(e);
             }
             ToIpc::Status(s) => {
-                let _ = self.status.send_copy(s);
+                let _ = self.status.send_copy(*s);
             }
         }
     }

@@ -92,7 +92,11 @@ impl FrameSource for SimCamera {
         let mut data =
             self.renderer
                 .render_view(self.cam, Some(&caps), self.seq, &mut self.scratch);
-        self.renderer.disturb(self.cam, self.seq, &mut data);
+        // Disturbances keep the wall clock: a camera that renders slower
+        // than `fps` is still knocked when the configuration says.
+        let since_start = self.start.elapsed().as_secs_f64();
+        self.renderer
+            .disturb(self.cam, since_start, self.seq, &mut data);
         tracing::trace!(
             camera = self.cam,
             render_us = (monotonic_ns() - t_ns) / 1000,

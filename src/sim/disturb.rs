@@ -1,5 +1,5 @@
 //! `sim.disturb`: a live simulated camera knocked sideways by a few pixels
-//! or covered by a hand for a window of its frame clock, so that the
+//! or covered by a hand for a window of seconds, so that the
 //! daemon's reaction to a disturbed view can be tested end to end. Applied
 //! to the rendered RGB frame, after the scene and its noise.
 

@@ -211,10 +211,10 @@ impl Renderer {
         RgbImage::from_vec(view.cam.width, view.cam.height, px).expect("3 bytes per pixel")
     }
 
-    /// Applies `sim.disturb` to camera `c`'s frame number `frame` (RGB), as
-    /// a live simulated camera delivers it.
-    pub fn disturb(&self, c: usize, frame: u64, rgb: &mut [u8]) {
-        let t_s = frame as f64 / self.sim.fps;
+    /// Applies `sim.disturb` to camera `c`'s frame number `frame` (RGB),
+    /// exposed `t_s` seconds after the camera started, as a live simulated
+    /// camera delivers it.
+    pub fn disturb(&self, c: usize, t_s: f64, frame: u64, rgb: &mut [u8]) {
         let width = self.views[c].cam.width as usize;
         super::disturb::apply(&self.sim.disturb, c, t_s, frame, width, rgb);
     }

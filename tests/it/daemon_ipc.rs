@@ -141,7 +141,7 @@ fn goals_are_validated_forwarded_and_answered() {
         h.to_ipc
             .send(ToIpc::Goal {
                 ticket: goal.ticket,
-                response,
+                response: Box::new(response),
                 last,
             })
             .unwrap();
@@ -213,7 +213,7 @@ fn halts_are_answered_and_vanished_clients_reported() {
     h.to_ipc
         .send(ToIpc::Goal {
             ticket,
-            response,
+            response: Box::new(response),
             last: true,
         })
         .unwrap();

@@ -2,7 +2,7 @@
 //! motion is no reason to stop; a camera knocked sideways mid-goal halts
 //! the arm and refuses goals, with the reason in the status and in the
 //! goal replies, until its view is back; a covered camera likewise.
-//! Disturbances come from `sim.disturb`, on the cameras' frame clock.
+//! Disturbances come from `sim.disturb`, in seconds since the cameras started.
 
 use std::time::{Duration, Instant};
 
@@ -43,10 +43,10 @@ fn far_goal(d: &SimDaemon, id: u64) -> (Vec<GoalResponse>, Duration) {
 
 #[test]
 fn a_light_step_during_motion_halts_nothing() {
-    // Steps every 3 s (up, down, up, ...), each within 0.5 s.
+    // Steps every 2 s of frame clock (up, down, up, ...), each within 0.5 s.
     let d = SimDaemon::start(
         "view_light",
-        &[("light_step_period_s = 30.0", "light_step_period_s = 3.0")],
+        &[("light_step_period_s = 30.0", "light_step_period_s = 2.0")],
     );
     let began = Instant::now();
     let mut moving = Duration::ZERO;

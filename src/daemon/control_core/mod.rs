@@ -134,10 +134,11 @@ pub enum ArmOut {
 /// What the control plane does.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Effect {
-    /// One response of a goal's stream; `last` ends the request.
+    /// One response of a goal's stream; `last` ends the request (boxed:
+    /// with its reason text it outweighs the other variants).
     Respond {
         ticket: Ticket,
-        response: GoalResponse,
+        response: Box<GoalResponse>,
         last: bool,
     },
     HaltAnswer {
@@ -152,7 +153,8 @@ pub enum Effect {
         token: u64,
     },
     Arm(ArmOut),
-    Status(StatusMsg),
+    /// Boxed: with the views' reasons it outweighs the other variants.
+    Status(Box<StatusMsg>),
     /// Model loaded, cameras streaming: tell systemd.
     Ready,
     /// Give up: end the process non-zero.
@@ -293,7 +295,7 @@ impl<P: GoalPlanner> ControlCore<P> {
     fn respond(&mut self, ticket: Ticket, response: GoalResponse, last: bool) {
         self.out.push(Effect::Respond {
             ticket,
-            response,
+            response: Box::new(response),
             last,
         });
     }
@@ -731,7 +733,7 @@ impl<P: GoalPlanner> ControlCore<P> {
         self.check_exit(now_ns);
         if self.last_status_ns.is_none_or(|t| ago(t) >= STATUS_PERIOD) {
             self.last_status_ns = Some(now_ns);
-            self.out.push(Effect::Status(self.status(now_ns)));
+            self.out.push(Effect::Status(Box::new(self.status(now_ns))));
         }
         if self.stopping.is_some() {
             self.maybe_stopped(now_ns);
