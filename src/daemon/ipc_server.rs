@@ -18,7 +18,8 @@ use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::prelude::*;
 use visroad_ipc::{
     EstimateMsg, GoalEvent, GoalLimits, GoalRequestHeader, GoalResponse, HaltRequest, HaltResponse,
-    IpcError, PROTOCOL_VERSION, RejectReason, Services, StatusMsg, node_config, validate_goal,
+    IpcError, PROTOCOL_VERSION, ReasonText, RejectReason, Services, StatusMsg, node_config,
+    validate_goal,
 };
 
 use super::health::Heartbeat;
@@ -53,10 +54,11 @@ pub enum FromIpc {
 /// What the control plane sends out through the IPC thread.
 #[derive(Debug)]
 pub enum ToIpc {
-    /// One response of a goal's stream; `last` ends the request.
+    /// One response of a goal's stream; `last` ends the request (boxed:
+    /// with its reason text it outweighs the other variants).
     Goal {
         ticket: Ticket,
-        response: GoalResponse,
+        response: Box<GoalResponse>,
         last: bool,
     },
     Halt {
@@ -64,7 +66,8 @@ pub enum ToIpc {
         response: HaltResponse,
     },
     Estimate(EstimateMsg),
-    Status(StatusMsg),
+    /// Boxed: with the views' reasons it outweighs the other variants.
+    Status(Box<StatusMsg>),
 }
 
 /// Settings of the IPC thread.
@@ -201,7 +204,7 @@ impl Ports {
                     why,
                     "goal rejected"
                 );
-                let _ = req.send_copy(rejection(header.request_id, reason));
+                let _ = req.send_copy(rejection(header.request_id, reason, why));
             };
             if let Err((reason, why)) = validate_goal(&header, req.payload(), &settings.limits) {
                 reject(reason, &why);
@@ -273,7 +276,7 @@ impl Ports {
             } => {
                 // A failed send means the client is gone; either way the request may end here.
                 if let Some(req) = goals.get(&ticket)
-                    && (req.send_copy(response).is_err() || last)
+                    && (req.send_copy(*response).is_err() || last)
                 {
                     goals.remove(&ticket);
                 }
@@ -287,18 +290,19 @@ impl Ports {
                 let _ = self.estimate.send_copy(e);
             }
             ToIpc::Status(s) => {
-                let _ = self.status.send_copy(s);
+                let _ = self.status.send_copy(*s);
             }
         }
     }
 }
 
-/// The response that rejects a goal.
-pub fn rejection(request_id: u64, reason: RejectReason) -> GoalResponse {
+/// The response that rejects a goal, saying why in words.
+pub fn rejection(request_id: u64, reason: RejectReason, why: &str) -> GoalResponse {
     GoalResponse {
         request_id,
         event: GoalEvent::Rejected as u32,
         reason: reason as u32,
+        detail: ReasonText::new(why),
         ..Default::default()
     }
 }

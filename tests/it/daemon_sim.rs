@@ -311,8 +311,8 @@ fn a_dry_run_gives_a_byte_identical_log() {
     );
     assert!(count("\"reached\"") >= 1, "waypoints reached logged");
     assert!(
-        text.contains("{\"goal\":3,\"rejected\":\"OutOfLimits\",\"t_s\":1.2}"),
-        "the goal beyond the limits is rejected"
+        text.contains("{\"goal\":3,\"rejected\":\"OutOfLimits\",\"t_s\":1.2,\"why\":\"goal "),
+        "the goal beyond the limits is rejected, saying why: {text}"
     );
     // The halt at 1.5 s stops the goal then in flight and is answered.
     assert!(text.contains("\"halt_decided\":\"Halted\""), "{text}");
