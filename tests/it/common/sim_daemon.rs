@@ -35,6 +35,25 @@ pub fn model() -> &'static (tempfile::TempDir, PathBuf) {
     })
 }
 
+/// `crs.sim.start_deg` at the first pose of the shared model's dataset.
+///
+/// A synthetic tour starts at a random configuration, and 600 pairs cover
+/// the neighbourhood of the READY pose too thinly for the lab scene: there
+/// the model is off by several degrees with a small σ, and supervision
+/// rightly halts the first move as `Diverged`. A real dataset is collected
+/// from the arm's home position, so the tests start the arm where the
+/// model has seen it.
+fn start_line() -> &'static str {
+    static LINE: OnceLock<String> = OnceLock::new();
+    LINE.get_or_init(|| {
+        let cfg = Config::embedded().unwrap();
+        let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+        let q = cfg.arm.full_joints(ds.angles(0));
+        let list: Vec<String> = q.iter().map(|v| format!("{v:?}")).collect();
+        format!("start_deg = [{}]", list.join(", "))
+    })
+}
+
 /// One daemon at a time.
 pub fn one_at_a_time() -> MutexGuard<'static, ()> {
     static LOCK: Mutex<()> = Mutex::new(());
@@ -55,6 +74,10 @@ pub fn config(tag: &str, edits: &[(&str, &str)]) -> (Config, String) {
         (
             "estimate_stale_s = 0.5",
             "estimate_stale_s = 2.0".to_string(),
+        ),
+        (
+            "start_deg = [0.0, 0.0, 0.0, 0.0, 30.0, 0.0]",
+            start_line().to_string(),
         ),
     ];
     all.extend(edits.iter().map(|(a, b)| (*a, b.to_string())));
