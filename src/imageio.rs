@@ -37,7 +37,7 @@ fn decode_error(path: &Path, message: impl ToString) -> ImageError {
 }
 
 fn open(path: &Path) -> Result<png::Reader<BufReader<File>>, ImageError> {
-    let file = File::open(path).map_err(|source| ImageError::Io {
+    let file = crate::input_file::open(path).map_err(|source| ImageError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -70,7 +70,7 @@ pub fn image_size(path: &Path) -> Result<(u32, u32), ImageError> {
 }
 
 fn read_bytes(path: &Path) -> Result<Vec<u8>, ImageError> {
-    std::fs::read(path).map_err(|source| ImageError::Io {
+    crate::input_file::read(path).map_err(|source| ImageError::Io {
         path: path.to_path_buf(),
         source,
     })

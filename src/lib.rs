@@ -12,6 +12,7 @@
 //! - [`dataset`]: the image-folder dataset format and synthesis;
 //! - [`plan`]: roadmaps, obstacles and waypoints;
 //! - [`imageio`]: PNG in and out;
+//! - [`input_file`]: the files a user names, opened only when regular;
 //! - [`learn`]: reducers, GP regression, the model file;
 //! - [`record`]: MCAP recordings (write, read, play back, convert to datasets);
 //! - [`vision`]: frames to silhouettes to the feature vector `y`;
@@ -30,6 +31,7 @@ pub mod daemon;
 pub mod dataset;
 pub mod error;
 pub mod imageio;
+pub mod input_file;
 pub mod kinematics;
 pub mod learn;
 pub mod plan;

@@ -1,5 +1,5 @@
 //! Which failures are the user's input (exit 2) and which are runtime
-//! failures (exit 1).
+//! failures (exit 1), and the one line that reports a failure.
 
 use visroad_camera::FrameError;
 
@@ -7,6 +7,7 @@ use visroad::config::ConfigError;
 use visroad::dataset::DatasetError;
 pub use visroad::error::BadInput;
 use visroad::imageio::ImageError;
+use visroad::input_file::NotRegularFile;
 use visroad::learn::ModelError;
 use visroad::learn::features::FeatureError;
 use visroad::plan::{PlanError, RoadmapError};
@@ -14,17 +15,18 @@ use visroad::record::{ConvertError, RecordError};
 use visroad::vision::VisionError;
 
 fn image_is_bad_input(e: &ImageError) -> bool {
-    matches!(
-        e,
-        ImageError::Decode { .. } | ImageError::Unsupported { .. }
-    )
+    match e {
+        ImageError::Io { source, .. } => io_is_bad_input(source),
+        ImageError::Decode { .. } | ImageError::Unsupported { .. } => true,
+        ImageError::Encode { .. } => false,
+    }
 }
 
 /// A missing, damaged or unexpected recording is the user's input; other
 /// I/O failures are not.
 fn record_is_bad_input(e: &RecordError) -> bool {
     match e {
-        RecordError::Io { error, .. } => error.kind() == std::io::ErrorKind::NotFound,
+        RecordError::Io { error, .. } => io_is_bad_input(error),
         RecordError::Write { .. } => false,
         _ => true,
     }
@@ -42,17 +44,54 @@ fn frame_is_bad_input(e: &FrameError) -> bool {
 
 fn dataset_is_bad_input(e: &DatasetError) -> bool {
     match e {
-        DatasetError::Io { .. } => false,
+        DatasetError::Io { source, .. } => io_is_bad_input(source),
         DatasetError::Image(i) => image_is_bad_input(i),
         _ => true,
     }
 }
 
+/// A path the user named that does not exist, may not be opened by this
+/// user, or is not the kind of file asked for: whichever typed error
+/// carries it, the input is at fault, not the machine.
+fn io_is_bad_input(e: &std::io::Error) -> bool {
+    use std::io::ErrorKind::*;
+    matches!(
+        e.kind(),
+        NotFound | PermissionDenied | IsADirectory | NotADirectory
+    ) || e
+        .get_ref()
+        .is_some_and(|inner| inner.is::<NotRegularFile>())
+}
+
+/// The failure as one line: each cause of the chain after the last, except
+/// a cause whose text the one before already holds (a typed error that
+/// prints its `source` in its own message, as `ModelError::Io` does), so
+/// the OS error is not printed twice.
+pub fn message(err: &anyhow::Error) -> String {
+    let mut line = String::new();
+    let mut previous = String::new();
+    for cause in err.chain() {
+        let text = cause.to_string();
+        if !previous.is_empty() && previous.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+        previous = text;
+    }
+    line
+}
+
 /// 2 when any cause in the chain is bad input, else 1.
 pub fn code_for(err: &anyhow::Error) -> u8 {
     let bad_input = err.chain().any(|e| {
-        if e.is::<BadInput>() {
+        if e.is::<BadInput>() || e.is::<NotRegularFile>() {
             return true;
+        }
+        if let Some(io) = e.downcast_ref::<std::io::Error>() {
+            return io_is_bad_input(io);
         }
         // An unreadable or invalid config file is the user's input either way.
         if e.is::<ConfigError>() {

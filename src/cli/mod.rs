@@ -123,7 +123,7 @@ pub fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             let code = exit::code_for(&err);
-            eprintln!("error: {err:#}");
+            eprintln!("error: {}", exit::message(&err));
             ExitCode::from(code)
         }
     }
@@ -132,7 +132,7 @@ pub fn main() -> ExitCode {
 fn run(cli: Cli) -> anyhow::Result<()> {
     let config = Config::load(cli.config.as_deref())?;
     let config_text = match &cli.config {
-        Some(p) => std::fs::read_to_string(p)?,
+        Some(p) => visroad::input_file::read_to_string(p)?,
         None => visroad::config::DEFAULT_TOML.to_string(),
     };
     let ctx = Context {

@@ -36,6 +36,12 @@ pub use dataset::{DatasetConfig, Tour};
 pub use learn::LearnConfig;
 pub use methods::{GplvmSettings, LengthScales, Optimizer, ReducerKind, SgplvmSettings};
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};
+/// The limits of `[plan]`'s quantities, also applied to a stored roadmap.
+pub mod plan_limits {
+    pub use super::plan::{
+        CHECK_STEP_DEG, JOINT_WEIGHT, MAX_CLUSTERS, MAX_NEIGHBOURS, MAX_STEP_DEG,
+    };
+}
 pub use record::{RecordCompression, RecordConfig};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
@@ -118,10 +124,11 @@ impl Config {
         match path {
             None => Self::embedded(),
             Some(p) => {
-                let text = std::fs::read_to_string(p).map_err(|source| ConfigError::Read {
-                    path: p.to_path_buf(),
-                    source,
-                })?;
+                let text =
+                    crate::input_file::read_to_string(p).map_err(|source| ConfigError::Read {
+                        path: p.to_path_buf(),
+                        source,
+                    })?;
                 Self::from_toml(&text, ConfigSource::File(p.to_path_buf()))
             }
         }

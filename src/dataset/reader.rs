@@ -33,7 +33,7 @@ impl Dataset {
             });
         }
         let csv = root.join(JOINTS_CSV);
-        let text = std::fs::read_to_string(&csv).map_err(|source| DatasetError::Io {
+        let text = crate::input_file::read_to_string(&csv).map_err(|source| DatasetError::Io {
             path: csv.clone(),
             source,
         })?;
@@ -172,6 +172,26 @@ impl Dataset {
                 _ => None,
             },
         )
+    }
+
+    /// Every file a pass of the vision front end over this dataset reads,
+    /// in a fixed order: the backgrounds, then each pair's two frames (or,
+    /// with `masks`, its two masks).
+    pub fn feature_inputs(&self, masks: bool) -> Vec<PathBuf> {
+        let mut paths = Vec::with_capacity(2 + 2 * self.len());
+        if self.has_background {
+            paths.extend((0..2).map(|cam| resolve(background_path(&self.root, cam))));
+        }
+        for &i in &self.labels.indices {
+            for cam in 0..2 {
+                paths.push(if masks {
+                    mask_path(&self.root, cam, i)
+                } else {
+                    resolve(frame_path(&self.root, cam, i))
+                });
+            }
+        }
+        paths
     }
 
     fn read_checked(&self, path: &Path) -> Result<Picture, DatasetError> {

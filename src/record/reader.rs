@@ -69,7 +69,7 @@ impl RecordingReader {
             path: path.to_path_buf(),
             error,
         };
-        let file = File::open(path).map_err(io)?;
+        let file = crate::input_file::open(path).map_err(io)?;
         let len = file.metadata().map_err(io)?.len();
         let options = LinearReaderOptions::default()
             .with_validate_chunk_crcs(true)

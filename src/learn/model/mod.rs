@@ -216,7 +216,7 @@ impl Model {
 
     /// Reads and checks a model file.
     pub fn load(path: &Path) -> Result<Self, ModelError> {
-        let bytes = std::fs::read(path).map_err(|source| ModelError::Io {
+        let bytes = crate::input_file::read(path).map_err(|source| ModelError::Io {
             path: path.to_path_buf(),
             source,
         })?;
