@@ -63,6 +63,14 @@ enum ArmAction {
 
 pub fn run(ctx: &Context, args: ArmArgs) -> anyhow::Result<()> {
     let cfg = &ctx.config;
+    // Targets are checked before the port is opened: connecting already
+    // sends `SPEED`, and nothing may reach the controller for a command
+    // that is refused.
+    let targets = match &args.action {
+        ArmAction::Move { joints, speed } => vec![waypoint(cfg, &joints.0, *speed, "--joints")?],
+        ArmAction::Stream { waypoints, speed } => read_waypoints(cfg, waypoints, *speed)?,
+        _ => Vec::new(),
+    };
     // A dry run's controller lives as long as the driver talking to it.
     let (mut arm, _sim) = open(cfg, &args)?;
     install_ctrl_c(arm.halt_signal())?;
@@ -89,11 +97,11 @@ pub fn run(ctx: &Context, args: ArmArgs) -> anyhow::Result<()> {
             print_position(cfg, "at READY", &p);
             Ok(())
         }
-        ArmAction::Move { joints, speed } => {
-            let wp = waypoint(cfg, &joints.0, speed, "--joints")?;
+        ArmAction::Move { .. } => {
+            let wp = &targets[0];
             arm.position()?;
             let t0 = Instant::now();
-            let p = arm.move_to(&wp)?;
+            let p = arm.move_to(wp)?;
             let err = max_diff(&p.joints_deg, &wp.joints_deg);
             print_position(cfg, "reached", &p);
             println!(
@@ -102,7 +110,7 @@ pub fn run(ctx: &Context, args: ArmArgs) -> anyhow::Result<()> {
             );
             Ok(())
         }
-        ArmAction::Stream { waypoints, speed } => stream(ctx, &mut arm, &waypoints, speed),
+        ArmAction::Stream { .. } => stream(ctx, &mut arm, &targets),
     }
 }
 
@@ -205,7 +213,9 @@ fn max_diff(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// A full-arm waypoint from learned-joint angles (the others at their
-/// fixed angles); the driver checks the limits again before sending.
+/// fixed angles), refused unless every angle lies inside its joint's hard
+/// limits and the speed inside crs.max_speed_percent; the driver checks
+/// both again before sending.
 fn waypoint(
     cfg: &Config,
     learned: &[f64],
@@ -213,10 +223,24 @@ fn waypoint(
     what: &str,
 ) -> anyhow::Result<Waypoint> {
     check_learned_count(cfg, learned, what)?;
+    for (j, &a) in cfg.arm.learned_joints().zip(learned) {
+        let [lo, hi] = j.limits_deg;
+        if !(a >= lo && a <= hi) {
+            return Err(BadInput(format!(
+                "{what}: {} at {a} deg is outside its limits {lo} to {hi} deg",
+                j.name
+            ))
+            .into());
+        }
+    }
+    let max = cfg.crs.max_speed_percent;
     let speed = speed
         .map(|s| {
-            Percent::new(s)
-                .ok_or_else(|| BadInput(format!("--speed {s}: expected a percent, 1 to 100")))
+            Percent::new(s).filter(|_| s <= max).ok_or_else(|| {
+                BadInput(format!(
+                    "--speed {s}: expected a percent, 1 to {max} (crs.max_speed_percent)"
+                ))
+            })
         })
         .transpose()?;
     Ok(Waypoint {
@@ -225,25 +249,30 @@ fn waypoint(
     })
 }
 
+/// The checked waypoints of the CSV file `path`.
+fn read_waypoints(
+    cfg: &Config,
+    path: &std::path::Path,
+    speed: Option<u8>,
+) -> anyhow::Result<Vec<Waypoint>> {
+    let text = visroad::input_file::read_to_string(path)
+        .with_context(|| format!("reading {}", path.display()))?;
+    let rows = waypoints_csv::parse(path, &text, cfg.n_learned())?;
+    rows.iter()
+        .enumerate()
+        .map(|(i, r)| waypoint(cfg, r, speed, &format!("{} row {}", path.display(), i + 2)))
+        .collect()
+}
+
 fn stream(
     ctx: &Context,
     arm: &mut CrsArm<SerialTransport>,
-    path: &std::path::Path,
-    speed: Option<u8>,
+    wps: &[Waypoint],
 ) -> anyhow::Result<()> {
-    let cfg = &ctx.config;
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let rows = waypoints_csv::parse(path, &text, cfg.n_learned())?;
-    let wps = rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| waypoint(cfg, r, speed, &format!("{} row {}", path.display(), i + 2)))
-        .collect::<anyhow::Result<Vec<_>>>()?;
     arm.position()?;
     let bar = progress::bar(wps.len() as u64, "waypoints", ctx.quiet);
     let t0 = Instant::now();
-    let result = arm.stream(&wps, &mut |p: Progress| match p {
+    let result = arm.stream(wps, &mut |p: Progress| match p {
         Progress::Reached { .. } => bar.inc(1),
         Progress::Unsolicited(lines) => bar.println(format!("controller: {}", lines.join(" | "))),
         Progress::Failed { index, error } => {
