@@ -51,7 +51,7 @@ pub fn load(path: &Path) -> anyhow::Result<Planning> {
             .with_context(|| format!("the configuration stored in model {}", path.display()))?;
     model.check_nodes(&model_cfg.arm, path)?;
     let roadmap = match model.extra.get(&ROADMAP_TAG) {
-        Some(bytes) => Roadmap::from_bytes(bytes)
+        Some(bytes) => Roadmap::from_bytes(bytes, &model_cfg.arm.file_angle_bounds())
             .with_context(|| format!("the roadmap section of model {}", path.display()))?,
         None => {
             let (roadmap, stats) = build_roadmap(&model_cfg, &model.nodes)

@@ -35,6 +35,8 @@ pub const MAX_ITERATIONS: usize = 100_000;
 pub const CHECK_STEP_DEG: [f64; 2] = [0.05, 30.0];
 /// `plan.max_step_deg`: a path's waypoints per degree, so its length in memory.
 pub const MAX_STEP_DEG: [f64; 2] = [0.1, 180.0];
+/// `plan.joint_weights`: a weighted distance must stay far from overflow.
+pub const JOINT_WEIGHT: [f64; 2] = [1e-3, 1e3];
 
 /// `[plan]`
 #[derive(Debug, Clone, Deserialize)]
@@ -129,7 +131,8 @@ impl PlanConfig {
             );
         }
         for &w in &self.joint_weights {
-            number_within("plan.joint_weights", w, 1e-3, 1e3, "")?;
+            let [lo, hi] = JOINT_WEIGHT;
+            number_within("plan.joint_weights", w, lo, hi, "")?;
         }
         count_within("plan.clusters", self.clusters, 1..=MAX_CLUSTERS)?;
         count_within(

@@ -17,7 +17,11 @@ use super::kdtree::KdTree;
 use super::par::par_map;
 use super::report::ReportGraph;
 use super::validity::{Sampling, StaticCheck};
+use crate::config::plan_limits::{
+    CHECK_STEP_DEG, JOINT_WEIGHT, MAX_CLUSTERS, MAX_NEIGHBOURS, MAX_STEP_DEG,
+};
 use crate::config::{ArmConfig, PlanConfig};
+use crate::kinematics::FILE_ANGLE_MARGIN_DEG;
 
 const MAGIC: &[u8; 4] = b"VRRM";
 const VERSION: u32 = 1;
@@ -336,9 +340,14 @@ impl Roadmap {
     }
 
     /// Reads [`Roadmap::to_bytes`] output, checking every count, index and
-    /// number, and rebuilds the derived structures.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, RoadmapError> {
-        decode(bytes).map_err(RoadmapError::Corrupt)
+    /// number, and rebuilds the derived structures. `bounds` is the range
+    /// each joint's angle may take in a file
+    /// ([`ArmConfig::file_angle_bounds`]): node angles and centroids outside
+    /// it, and counts and steps outside the configured limits
+    /// ([`crate::config::plan`]), are refused naming the field, as a
+    /// configuration with them would be.
+    pub fn from_bytes(bytes: &[u8], bounds: &[[f64; 2]]) -> Result<Self, RoadmapError> {
+        decode(bytes, bounds).map_err(RoadmapError::Corrupt)
     }
 }
 
@@ -437,7 +446,33 @@ fn knn_graph(
     Csr::from_edges(n, &edges)
 }
 
-fn decode(bytes: &[u8]) -> Result<Roadmap, String> {
+/// `what`'s angles (`dim` per row) that lie outside `bounds`, as an error
+/// naming the first.
+fn check_angles(values: &[f64], bounds: &[[f64; 2]], what: &str) -> Result<(), String> {
+    for (i, row) in values.chunks_exact(bounds.len()).enumerate() {
+        for (j, (&a, &[lo, hi])) in row.iter().zip(bounds).enumerate() {
+            if !(lo..=hi).contains(&a) {
+                return Err(format!(
+                    "{what} {i}: joint {j} = {a:?} deg lies outside [{lo}, {hi}] (its limits with a {FILE_ANGLE_MARGIN_DEG} degree margin)"
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `value` of `field` inside the configured `[lo, hi]` of its key.
+fn check_within(field: &str, value: f64, [lo, hi]: [f64; 2], key: &str) -> Result<(), String> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{field} {value:?} lies outside [{lo}, {hi}] (the limits of {key})"
+        ))
+    }
+}
+
+fn decode(bytes: &[u8], bounds: &[[f64; 2]]) -> Result<Roadmap, String> {
     let mut r = Reader::new(bytes);
     if r.take(4, "magic")? != MAGIC {
         return Err("not a roadmap (bad magic)".into());
@@ -450,26 +485,35 @@ fn decode(bytes: &[u8]) -> Result<Roadmap, String> {
     }
     let dim = r.u32("joint count")? as usize;
     let n = r.u32("node count")? as usize;
-    if dim == 0 || dim > crate::kinematics::MAX_JOINTS || n == 0 {
-        return Err(format!("{n} nodes of {dim} joints"));
+    if dim == 0 || dim != bounds.len() || n == 0 {
+        return Err(format!(
+            "{n} nodes of {dim} joints, for an arm that learns {} joints",
+            bounds.len()
+        ));
     }
     let weights = r.f64s(dim, "joint weights")?;
-    if weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
-        return Err(format!("joint weights {weights:?} must be positive"));
+    for &w in &weights {
+        check_within("joint weight", w, JOINT_WEIGHT, "plan.joint_weights")?;
     }
     let sampling = Sampling {
         check_step_deg: r.f64("check step")?,
         max_step_deg: r.f64("max step")?,
     };
-    let positive = |v: f64| v.is_finite() && v > 0.0;
-    if !(positive(sampling.check_step_deg) && positive(sampling.max_step_deg)) {
-        return Err(format!("sampling {sampling:?} must be positive"));
-    }
+    check_within(
+        "check step",
+        sampling.check_step_deg,
+        CHECK_STEP_DEG,
+        "plan.check_step_deg",
+    )?;
+    check_within(
+        "max step",
+        sampling.max_step_deg,
+        MAX_STEP_DEG,
+        "plan.max_step_deg",
+    )?;
     let arm = u64::from_le_bytes(r.take(8, "arm fingerprint")?.try_into().expect("8 bytes"));
     let nodes = r.f64s(n * dim, "node angles")?;
-    if nodes.iter().any(|v| !v.is_finite()) {
-        return Err("a node angle is not finite".into());
-    }
+    check_angles(&nodes, bounds, "node")?;
     let valid = r
         .take(n, "node flags")?
         .iter()
@@ -480,6 +524,12 @@ fn decode(bytes: &[u8]) -> Result<Roadmap, String> {
         })
         .collect::<Result<Vec<bool>, String>>()?;
     let n_edges = r.u32("edge count")? as usize;
+    // A kNN graph links each node to at most plan.neighbours others.
+    if n_edges > n.saturating_mul(MAX_NEIGHBOURS) {
+        return Err(format!(
+            "edge count {n_edges} exceeds {n} nodes × {MAX_NEIGHBOURS} (the limit of plan.neighbours)"
+        ));
+    }
     let raw = r.take(
         n_edges.checked_mul(16).ok_or("edge count overflows")?,
         "edges",
@@ -501,10 +551,13 @@ fn decode(bytes: &[u8]) -> Result<Roadmap, String> {
         edges.push((u, v, w));
     }
     let k = r.u32("cluster count")? as usize;
-    if k == 0 || k > n {
-        return Err(format!("{k} clusters for {n} nodes"));
+    if k == 0 || k > n || k > MAX_CLUSTERS {
+        return Err(format!(
+            "cluster count {k} for {n} nodes (at most the nodes and {MAX_CLUSTERS}, the limit of plan.clusters)"
+        ));
     }
     let centroids = r.f64s(k * dim, "centroids")?;
+    check_angles(&centroids, bounds, "centroid")?;
     let assignment = r.u32s(n, "cluster assignment")?;
     r.finish()?;
     let report = ReportGraph::from_parts(dim, centroids, assignment)?;

@@ -40,7 +40,8 @@ fn plan_json(extra: &[&str]) -> serde_json::Value {
 #[test]
 fn train_stores_the_roadmap_over_the_training_configurations() {
     let m = Model::load(&model().1).unwrap();
-    let rm = Roadmap::from_bytes(&m.extra[&ROADMAP_TAG]).unwrap();
+    let bounds = Config::embedded().unwrap().arm.file_angle_bounds();
+    let rm = Roadmap::from_bytes(&m.extra[&ROADMAP_TAG], &bounds).unwrap();
     assert_eq!(rm.len(), m.nodes.len());
     assert_eq!(rm.node(7), m.nodes.row(7));
 }
