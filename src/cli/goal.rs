@@ -81,14 +81,26 @@ pub fn run(ctx: &Context, args: GoalArgs) -> anyhow::Result<()> {
 }
 
 fn rejected(r: &GoalResponse) -> anyhow::Error {
-    let msg = format!("goal rejected: {}", RejectReason::describe(r.reason));
+    let msg = format!("goal rejected: {}", reason(r).unwrap_or_default());
     match RejectReason::try_from(r.reason) {
         Ok(RejectReason::BadRequest | RejectReason::OutOfLimits) => BadInput(msg).into(),
         _ => anyhow::anyhow!(msg),
     }
 }
 
+/// The reason code of a Rejected or Aborted response, followed by the
+/// daemon's words for it when it sent any.
 fn reason(r: &GoalResponse) -> Option<String> {
+    let code = reason_code(r)?;
+    let text = r.reason_text.as_str();
+    Some(if text.is_empty() {
+        code
+    } else {
+        format!("{code}: {text}")
+    })
+}
+
+fn reason_code(r: &GoalResponse) -> Option<String> {
     match GoalEvent::try_from(r.event) {
         Ok(GoalEvent::Rejected) => Some(RejectReason::describe(r.reason)),
         Ok(GoalEvent::Aborted) => Some(AbortReason::describe(r.reason)),
@@ -103,7 +115,8 @@ fn print_response(r: &GoalResponse, n: usize, json: bool) {
             "event": event,
             "request_id": r.request_id,
             "plan_id": r.plan_id,
-            "reason": reason(r),
+            "reason": reason_code(r),
+            "reason_text": r.reason_text.as_str(),
             "goal_deg": &r.goal_deg[..n],
             "goal_sigma_deg": &r.goal_sigma_deg[..n],
             "position_deg": &r.position_deg[..n],

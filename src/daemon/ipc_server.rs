@@ -18,7 +18,8 @@ use iceoryx2::active_request::ActiveRequest;
 use iceoryx2::prelude::*;
 use visroad_ipc::{
     EstimateMsg, GoalEvent, GoalLimits, GoalRequestHeader, GoalResponse, HaltRequest, HaltResponse,
-    IpcError, PROTOCOL_VERSION, RejectReason, Services, StatusMsg, node_config, validate_goal,
+    IpcError, PROTOCOL_VERSION, ReasonText, RejectReason, Services, StatusMsg, node_config,
+    validate_goal,
 };
 
 use super::health::Heartbeat;
@@ -77,8 +78,9 @@ pub struct IpcSettings {
 type GoalRequest = ActiveRequest<ipc::Service, [u8], GoalRequestHeader, GoalResponse, ()>;
 type HaltActive = ActiveRequest<ipc::Service, HaltRequest, (), HaltResponse, ()>;
 
-/// Runs the IPC loop until `stop` is set. Opening the services happens
-/// before `ready` is sent, so the caller knows clients can connect.
+/// Runs the IPC loop until `stop` is set. Opening the services and
+/// creating the ports happen before `ready` is sent, so the caller knows
+/// clients can connect, or why they cannot (another daemon's ports).
 pub fn run(
     settings: IpcSettings,
     to_control: SyncSender<FromIpc>,
@@ -87,21 +89,16 @@ pub fn run(
     heartbeat: Heartbeat,
     ready: SyncSender<Result<(), IpcError>>,
 ) {
-    let opened = open(&settings);
-    let (node, services) = match opened {
+    // The services are kept for as long as their ports run.
+    let opened = open(&settings)
+        .and_then(|(node, services)| Ok((Ports::create(&services)?, node, services)));
+    let (ports, node, _services) = match opened {
         Ok(v) => {
             let _ = ready.send(Ok(()));
             v
         }
         Err(e) => {
             let _ = ready.send(Err(e));
-            return;
-        }
-    };
-    let ports = match Ports::create(&services) {
-        Ok(p) => p,
-        Err(e) => {
-            tracing::error!(%e, "cannot create IPC ports");
             return;
         }
     };
@@ -201,7 +198,7 @@ impl Ports {
                     why,
                     "goal rejected"
                 );
-                let _ = req.send_copy(rejection(header.request_id, reason));
+                let _ = req.send_copy(rejection(header.request_id, reason, why));
             };
             if let Err((reason, why)) = validate_goal(&header, req.payload(), &settings.limits) {
                 reject(reason, &why);
@@ -293,12 +290,13 @@ impl Ports {
     }
 }
 
-/// The response that rejects a goal.
-pub fn rejection(request_id: u64, reason: RejectReason) -> GoalResponse {
+/// The response that rejects a goal, with the daemon's reason in words.
+pub fn rejection(request_id: u64, reason: RejectReason, why: &str) -> GoalResponse {
     GoalResponse {
         request_id,
         event: GoalEvent::Rejected as u32,
         reason: reason as u32,
+        reason_text: ReasonText::new(why),
         ..Default::default()
     }
 }

@@ -17,7 +17,8 @@ pub use codes::{
 };
 pub use goal::{GoalLimits, ValidGoal, validate_goal};
 pub use messages::{
-    EstimateMsg, GoalRequestHeader, GoalResponse, HaltRequest, HaltResponse, ImageDesc, StatusMsg,
+    EstimateMsg, GoalRequestHeader, GoalResponse, HaltRequest, HaltResponse, ImageDesc,
+    REASON_TEXT_LEN, ReasonText, StatusMsg,
 };
 pub use services::{IpcError, Services, node_config};
 

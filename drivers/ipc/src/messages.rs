@@ -64,7 +64,7 @@ pub struct GoalRequestHeader {
 
 /// One step of a goal's life, streamed as responses to its request.
 #[derive(Debug, Default, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("visroad.GoalResponse.v1")]
+#[type_name("visroad.GoalResponse.v2")]
 #[repr(C)]
 pub struct GoalResponse {
     pub request_id: u64,
@@ -84,6 +84,55 @@ pub struct GoalResponse {
     pub goal_sigma_deg: [f64; MAX_JOINTS],
     /// The arm's position when this response was sent (controller reading).
     pub position_deg: [f64; MAX_JOINTS],
+    /// Why, in the daemon's words (Rejected); empty otherwise.
+    pub reason_text: ReasonText,
+}
+
+/// Bytes of [`ReasonText`]: room for a sentence naming the joint, the value
+/// and the limit.
+pub const REASON_TEXT_LEN: usize = 200;
+
+/// A short UTF-8 text in a fixed-size field, NUL-padded; longer text is cut
+/// at a character boundary.
+#[derive(Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+pub struct ReasonText {
+    bytes: [u8; REASON_TEXT_LEN],
+}
+
+impl ReasonText {
+    pub fn new(text: &str) -> Self {
+        let mut bytes = [0; REASON_TEXT_LEN];
+        copy_cut(text, &mut bytes);
+        Self { bytes }
+    }
+
+    /// The text up to the first NUL; a sender's invalid UTF-8 up to where it breaks.
+    pub fn as_str(&self) -> &str {
+        let end = self
+            .bytes
+            .iter()
+            .position(|&b| b == 0)
+            .unwrap_or(REASON_TEXT_LEN);
+        let b = &self.bytes[..end];
+        std::str::from_utf8(b).unwrap_or_else(|e| {
+            std::str::from_utf8(&b[..e.valid_up_to()]).expect("valid up to here")
+        })
+    }
+}
+
+impl Default for ReasonText {
+    fn default() -> Self {
+        Self {
+            bytes: [0; REASON_TEXT_LEN],
+        }
+    }
+}
+
+impl std::fmt::Debug for ReasonText {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.as_str().fmt(f)
+    }
 }
 
 /// Request on `visroad/v1/halt`: stop the arm now, abort the current goal.
@@ -141,13 +190,8 @@ impl Default for StatusMsg {
 impl StatusMsg {
     /// Sets the error text, cut at a character boundary to fit.
     pub fn set_last_error(&mut self, text: &str) {
-        let mut end = text.len().min(self.last_error.len());
-        while !text.is_char_boundary(end) {
-            end -= 1;
-        }
         self.last_error = [0; 192];
-        self.last_error[..end].copy_from_slice(&text.as_bytes()[..end]);
-        self.last_error_len = end as u32;
+        self.last_error_len = copy_cut(text, &mut self.last_error) as u32;
     }
 
     /// The error text, or `None` when there is none or it is not valid UTF-8.
@@ -158,6 +202,17 @@ impl StatusMsg {
         }
         std::str::from_utf8(&self.last_error[..len]).ok()
     }
+}
+
+/// Copies as much of `text` into `buf` as fits without splitting a
+/// character; returns the bytes copied.
+fn copy_cut(text: &str, buf: &mut [u8]) -> usize {
+    let mut end = text.len().min(buf.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    buf[..end].copy_from_slice(&text.as_bytes()[..end]);
+    end
 }
 
 #[cfg(test)]
@@ -182,7 +237,26 @@ mod tests {
     }
 
     #[test]
+    fn reason_text_round_trips_and_is_cut_at_a_character_boundary() {
+        assert_eq!(ReasonText::default().as_str(), "");
+        let why = "joint 1 (shoulder) at 95 deg is outside its limits -90 to 90 deg";
+        assert_eq!(ReasonText::new(why).as_str(), why);
+        let long = "é".repeat(150);
+        let got = ReasonText::new(&long);
+        assert!(got.as_str().len() <= REASON_TEXT_LEN && got.as_str().chars().all(|c| c == 'é'));
+        // Invalid UTF-8 from a foreign sender: the valid start, never a panic.
+        let mut bad = ReasonText::new("ok");
+        bad.bytes[2] = 0xff;
+        bad.bytes[3] = b'x';
+        assert_eq!(bad.as_str(), "ok");
+    }
+
+    #[test]
     fn layouts_are_stable() {
+        assert_eq!(
+            std::mem::size_of::<GoalResponse>(),
+            8 + 4 + 4 + 8 + 4 * 4 + 3 * 48 + REASON_TEXT_LEN
+        );
         assert_eq!(std::mem::size_of::<ImageDesc>(), 16);
         assert_eq!(
             std::mem::size_of::<GoalRequestHeader>(),

@@ -303,7 +303,7 @@ impl<P: GoalPlanner> ControlCore<P> {
             why = %r.message,
             "goal rejected"
         );
-        self.respond(ticket, rejection(request_id, r.reason), true);
+        self.respond(ticket, rejection(request_id, r.reason, &r.message), true);
     }
 
     fn response(&self, event: GoalEvent, a: &Active) -> GoalResponse {
