@@ -3,8 +3,12 @@
 //! with the downscaled silhouettes kept bit-packed. The result is cached in
 //! `DIR/.visroad-cache/` in a versioned, checksummed file whose name and
 //! header carry a hash of everything the features depend on (front-end
-//! configuration and seeds, camera sizes, the labels file, the source), so a
-//! changed configuration or dataset never reads stale features.
+//! configuration and seeds, camera sizes, the labels file, the source, and
+//! the bytes of every frame, mask and background read), so a changed
+//! configuration or dataset never reads stale features. Size and mtime
+//! would not do: a re-render writes frames of the same size, and a copy
+//! can keep the old mtime. Hashing is a plain read of each file, far less
+//! than the PNG decoding and background subtraction it saves.
 
 use std::path::{Path, PathBuf};
 
@@ -116,10 +120,12 @@ fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
     h
 }
 
-/// Hash of everything the features of `ds` depend on.
+/// Hash of everything the features of `ds` depend on, the content of
+/// every input file included.
 pub fn cache_key(cfg: &Config, ds: &Dataset, source: Source) -> Result<u64, FeatureError> {
     let csv = ds.root().join(JOINTS_CSV);
-    let labels = std::fs::read(&csv).map_err(|source| DatasetError::Io { path: csv, source })?;
+    let labels =
+        crate::input_file::read(&csv).map_err(|source| DatasetError::Io { path: csv, source })?;
     let text = format!(
         "{CACHE_MAGIC:?}|{source:?}|{:?}|{:?}|{}|{}|{}|{}|{}",
         cfg.vision,
@@ -130,10 +136,15 @@ pub fn cache_key(cfg: &Config, ds: &Dataset, source: Source) -> Result<u64, Feat
         ds.has_background(),
         ds.len()
     );
-    Ok(fnv1a(
-        &labels,
-        fnv1a(text.as_bytes(), 0xcbf2_9ce4_8422_2325),
-    ))
+    let mut h = fnv1a(&labels, fnv1a(text.as_bytes(), 0xcbf2_9ce4_8422_2325));
+    for path in ds.feature_inputs(source == Source::Masks) {
+        let bytes =
+            crate::input_file::read(&path).map_err(|source| DatasetError::Io { path, source })?;
+        // The length first, so moving bytes from one file to the next changes the key.
+        h = fnv1a(&(bytes.len() as u64).to_le_bytes(), h);
+        h = fnv1a(&bytes, h);
+    }
+    Ok(h)
 }
 
 fn cache_path(ds: &Dataset, key: u64) -> PathBuf {
@@ -252,5 +263,61 @@ mod tests {
         let mut bad = bytes.clone();
         bad[20] ^= 1;
         assert!(decode(&bad, 42).unwrap_err().contains("checksum"));
+    }
+
+    /// A dataset of 3 small gray pairs with backgrounds and masks, and a
+    /// configuration of its size.
+    fn small_dataset(root: &Path) -> Config {
+        use crate::dataset::DatasetWriter;
+        use visroad_camera::GrayImage;
+        let text = crate::config::DEFAULT_TOML
+            .replace("width = 640", "width = 220")
+            .replace("height = 480", "height = 165");
+        let cfg = Config::from_toml(&text, crate::config::ConfigSource::Embedded).unwrap();
+        let img = |v: u8| GrayImage::from_vec(220, 165, vec![v; 220 * 165]).unwrap();
+        let w = DatasetWriter::create(root, false, true).unwrap();
+        for i in 0..3 {
+            w.write_pair(i, &[img(1), img(2)], Some(&[img(0), img(255)]))
+                .unwrap();
+        }
+        w.write_background(0, &img(3)).unwrap();
+        w.write_background(1, &img(3)).unwrap();
+        w.finish((0..3).collect(), vec![vec![0.0, 0.5, -1.0]; 3])
+            .unwrap();
+        cfg
+    }
+
+    #[test]
+    fn a_frame_re_rendered_or_corrupted_in_place_changes_the_cache_key() {
+        let tmp = tempfile::tempdir().unwrap();
+        let cfg = small_dataset(tmp.path());
+        let key = || {
+            let ds = Dataset::open(tmp.path(), &cfg).unwrap();
+            cache_key(&cfg, &ds, Source::Frames).unwrap()
+        };
+        let first = key();
+        assert_eq!(key(), first, "the same bytes give the same key");
+        // Re-rendered: same size, same labels, other pixels.
+        let frame = crate::dataset::frame_path(tmp.path(), 0, 1);
+        let other = visroad_camera::GrayImage::from_vec(220, 165, vec![9; 220 * 165]).unwrap();
+        crate::imageio::write_gray(&frame, &other).unwrap();
+        let rerendered = key();
+        assert_ne!(rerendered, first);
+        // Corrupted: one byte flipped, the length kept.
+        let mut bytes = std::fs::read(&frame).unwrap();
+        let mid = bytes.len() / 2;
+        bytes[mid] ^= 0x40;
+        std::fs::write(&frame, &bytes).unwrap();
+        assert_ne!(key(), rerendered);
+        // A mask changes the key of the masks source, not of the frames.
+        let ds = Dataset::open(tmp.path(), &cfg).unwrap();
+        let (frames, masks) = (
+            cache_key(&cfg, &ds, Source::Frames).unwrap(),
+            cache_key(&cfg, &ds, Source::Masks).unwrap(),
+        );
+        let mask = crate::dataset::mask_path(tmp.path(), 1, 2);
+        crate::imageio::write_gray(&mask, &other).unwrap();
+        assert_eq!(cache_key(&cfg, &ds, Source::Frames).unwrap(), frames);
+        assert_ne!(cache_key(&cfg, &ds, Source::Masks).unwrap(), masks);
     }
 }
