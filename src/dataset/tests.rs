@@ -130,6 +130,64 @@ fn writer_refuses_to_overwrite_without_force() {
     assert!(DatasetWriter::create(tmp.path(), true, true).is_ok());
 }
 
+fn frames_in(root: &Path) -> usize {
+    std::fs::read_dir(root.join("cam0")).unwrap().count()
+}
+
+#[test]
+fn force_replaces_the_whole_dataset_so_no_frame_of_the_old_one_remains() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("ds");
+    write_small(&root, 5);
+    std::fs::create_dir_all(root.join(".visroad-cache")).unwrap();
+    let w = DatasetWriter::create(&root, true, true).unwrap();
+    w.write_pair(0, &[img(220, 165, 1), img(220, 165, 2)], None)
+        .unwrap();
+    w.write_pair(1, &[img(220, 165, 1), img(220, 165, 2)], None)
+        .unwrap();
+    w.finish(vec![0, 1], vec![vec![0.0, 0.5, -1.0]; 2]).unwrap();
+    assert_eq!(frames_in(&root), 2);
+    assert!(!root.join(".visroad-cache").exists());
+    assert_eq!(Dataset::open(&root, &small_config()).unwrap().len(), 2);
+    assert!(!tmp.path().join("ds.visroad-partial").exists());
+}
+
+#[test]
+fn a_run_killed_before_it_finishes_leaves_the_old_dataset_and_a_rerun_succeeds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("ds");
+    write_small(&root, 5);
+    let w = DatasetWriter::create(&root, true, true).unwrap();
+    w.write_pair(0, &[img(220, 165, 9), img(220, 165, 9)], None)
+        .unwrap();
+    drop(w); // killed: finish never runs
+    assert_eq!(Dataset::open(&root, &small_config()).unwrap().len(), 5);
+    assert_eq!(frames_in(&root), 5);
+    let w = DatasetWriter::create(&root, true, true).unwrap();
+    w.write_pair(0, &[img(220, 165, 1), img(220, 165, 2)], None)
+        .unwrap();
+    w.finish(vec![0], vec![vec![0.0, 0.5, -1.0]]).unwrap();
+    assert_eq!(Dataset::open(&root, &small_config()).unwrap().len(), 1);
+    assert!(!tmp.path().join("ds.visroad-partial").exists());
+}
+
+#[test]
+fn force_refuses_a_folder_that_holds_more_than_a_dataset_and_deletes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("home");
+    std::fs::create_dir_all(&root).unwrap();
+    std::fs::write(root.join("thesis.tex"), "x").unwrap();
+    let err = DatasetWriter::create(&root, true, true)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("\"thesis.tex\", which is not part of a dataset"),
+        "{err}"
+    );
+    assert!(root.join("thesis.tex").exists());
+}
+
 #[test]
 fn jpeg_frames_are_read_and_a_corrupt_one_is_named() {
     let tmp = tempfile::tempdir().unwrap();

@@ -1,6 +1,8 @@
-//! Writing a dataset folder. Frames may be written from several threads in
-//! any order; the labels file is written last, through a temporary name, so
-//! a folder with `joints.csv` is always complete.
+//! Writing a dataset folder. Everything is written into a temporary
+//! sibling (`NAME.visroad-partial`) that replaces the folder only once
+//! `joints.csv` is written, so a killed run leaves the old dataset or
+//! nothing, never a mix of two, and `--force` leaves no frame of what it
+//! replaced. Frames may be written from several threads in any order.
 
 use std::path::{Path, PathBuf};
 
@@ -10,21 +12,79 @@ use super::joints_csv::{self, Labels};
 use super::{DatasetError, JOINTS_CSV, background_path, frame_path, mask_path};
 use crate::imageio::{self, PngImage};
 
+/// The names a dataset folder holds; a folder with anything else is not
+/// replaced, so `--force` pointed at the wrong folder deletes nothing.
+const DATASET_ENTRIES: &[&str] = &[
+    "cam0",
+    "cam1",
+    "masks",
+    "background",
+    JOINTS_CSV,
+    "joints.csv.tmp",
+    ".visroad-cache",
+];
+
 /// Creates the folder layout and writes frames, masks, backgrounds, labels.
 pub struct DatasetWriter {
+    /// Where the dataset ends up.
     root: PathBuf,
+    /// Where it is written until [`DatasetWriter::finish`].
+    staging: PathBuf,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DatasetError + '_ {
+    move |source| DatasetError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Refuses `root` when it holds a dataset and not `overwrite`, or holds
+/// anything a dataset does not.
+fn check_replaceable(root: &Path, overwrite: bool) -> Result<(), DatasetError> {
+    if root.join(JOINTS_CSV).exists() && !overwrite {
+        return Err(DatasetError::Mismatch {
+            path: root.to_path_buf(),
+            message: "already holds a dataset; choose another --out or pass --force".into(),
+        });
+    }
+    let entries = match std::fs::read_dir(root) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io(root)(e)),
+    };
+    for e in entries {
+        let name = e.map_err(io(root))?.file_name();
+        if !DATASET_ENTRIES.iter().any(|d| name == *d) {
+            return Err(DatasetError::Mismatch {
+                path: root.to_path_buf(),
+                message: format!(
+                    "holds {:?}, which is not part of a dataset; choose an empty or new --out",
+                    name
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 impl DatasetWriter {
-    /// Creates `root` and its sub-folders. Refuses a folder that already
-    /// holds a dataset unless `overwrite`, so no recording is lost by accident.
+    /// Prepares a dataset for `root` in its temporary sibling. Refuses a
+    /// folder that already holds a dataset unless `overwrite`, so no
+    /// recording is lost by accident, and one that holds other files.
     /// `with_masks` creates the `masks/` folders (a dataset without them has none).
     pub fn create(root: &Path, overwrite: bool, with_masks: bool) -> Result<Self, DatasetError> {
-        if root.join(JOINTS_CSV).exists() && !overwrite {
-            return Err(DatasetError::Mismatch {
-                path: root.to_path_buf(),
-                message: "already holds a dataset; choose another --out or pass --force".into(),
-            });
+        check_replaceable(root, overwrite)?;
+        let name = root.file_name().ok_or_else(|| DatasetError::Mismatch {
+            path: root.to_path_buf(),
+            message: "names no folder; give --out a folder name".into(),
+        })?;
+        let mut staging_name = name.to_os_string();
+        staging_name.push(".visroad-partial");
+        let staging = root.with_file_name(staging_name);
+        // What a killed run left behind.
+        if staging.exists() {
+            std::fs::remove_dir_all(&staging).map_err(io(&staging))?;
         }
         let subs: &[&str] = if with_masks {
             &["cam0", "cam1", "masks/cam0", "masks/cam1"]
@@ -32,22 +92,16 @@ impl DatasetWriter {
             &["cam0", "cam1"]
         };
         for sub in subs {
-            let dir = root.join(sub);
-            std::fs::create_dir_all(&dir)
-                .map_err(|source| DatasetError::Io { path: dir, source })?;
-        }
-        if overwrite {
-            let csv = root.join(JOINTS_CSV);
-            if csv.exists() {
-                std::fs::remove_file(&csv)
-                    .map_err(|source| DatasetError::Io { path: csv, source })?;
-            }
+            let dir = staging.join(sub);
+            std::fs::create_dir_all(&dir).map_err(io(&dir))?;
         }
         Ok(Self {
             root: root.to_path_buf(),
+            staging,
         })
     }
 
+    /// Where the dataset ends up once finished.
     pub fn root(&self) -> &Path {
         &self.root
     }
@@ -60,9 +114,9 @@ impl DatasetWriter {
         masks: Option<&[GrayImage; 2]>,
     ) -> Result<(), DatasetError> {
         for cam in 0..2 {
-            frames[cam].write_png(&frame_path(&self.root, cam, index))?;
+            frames[cam].write_png(&frame_path(&self.staging, cam, index))?;
             if let Some(m) = masks {
-                imageio::write_gray(&mask_path(&self.root, cam, index), &m[cam])?;
+                imageio::write_gray(&mask_path(&self.staging, cam, index), &m[cam])?;
             }
         }
         Ok(())
@@ -70,24 +124,25 @@ impl DatasetWriter {
 
     /// Writes camera `cam`'s arm-free frame.
     pub fn write_background(&self, cam: usize, img: &impl PngImage) -> Result<(), DatasetError> {
-        let dir = self.root.join("background");
-        std::fs::create_dir_all(&dir).map_err(|source| DatasetError::Io { path: dir, source })?;
-        Ok(img.write_png(&background_path(&self.root, cam))?)
+        let dir = self.staging.join("background");
+        std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+        Ok(img.write_png(&background_path(&self.staging, cam))?)
     }
 
-    /// Writes `joints.csv`, completing the dataset.
+    /// Writes `joints.csv`, completing the dataset, and puts it in place of
+    /// whatever `root` held.
     pub fn finish(self, indices: Vec<u64>, angles: Vec<Vec<f64>>) -> Result<PathBuf, DatasetError> {
         let text = joints_csv::format(&Labels { indices, angles });
-        let tmp = self.root.join(format!("{JOINTS_CSV}.tmp"));
-        let dst = self.root.join(JOINTS_CSV);
-        std::fs::write(&tmp, text).map_err(|source| DatasetError::Io {
-            path: tmp.clone(),
-            source,
-        })?;
-        std::fs::rename(&tmp, &dst).map_err(|source| DatasetError::Io {
-            path: dst.clone(),
-            source,
-        })?;
-        Ok(dst)
+        let csv = self.staging.join(JOINTS_CSV);
+        std::fs::write(&csv, text).map_err(io(&csv))?;
+        // Checked again: the folder may have gained files while this ran.
+        check_replaceable(&self.root, true)?;
+        match std::fs::remove_dir_all(&self.root) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(io(&self.root)(e)),
+        }
+        std::fs::rename(&self.staging, &self.root).map_err(io(&self.root))?;
+        Ok(self.root.join(JOINTS_CSV))
     }
 }
