@@ -54,7 +54,8 @@ struct JointsFeed {
     motion: Motion,
 }
 
-/// Set by the first Ctrl-C, so the file is finished; a second one exits at once.
+/// Set by the first Ctrl-C or SIGTERM, so the file is finished; a second
+/// one exits at once.
 pub(super) fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
     let flag = Arc::new(AtomicBool::new(false));
     let set = flag.clone();
@@ -62,7 +63,7 @@ pub(super) fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
         if set.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!("stopping (Ctrl-C again to exit at once)");
+        eprintln!("stopping (Ctrl-C or SIGTERM again to exit at once)");
     })
     .context("installing the Ctrl-C handler")?;
     Ok(flag)
