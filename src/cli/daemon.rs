@@ -84,15 +84,17 @@ pub fn run(ctx: &Context, args: DaemonArgs) -> anyhow::Result<()> {
     let tap = recording
         .as_ref()
         .map(|r| Box::new(r.recorder()) as Box<dyn visroad_crs::TapSink>);
-    let rig = if args.sim {
-        Rig::sim(&cfg, tap)?
-    } else {
-        Rig::live(&cfg, tap)?
+    let open_rig = || {
+        if args.sim {
+            Rig::sim(&cfg, tap)
+        } else {
+            Rig::live(&cfg, tap)
+        }
     };
     let daemon = Daemon::start(
         &cfg,
         planning,
-        rig,
+        open_rig,
         Notifier::from_env(),
         Signals::Handle,
         recording,

@@ -66,11 +66,14 @@ pub fn load_model(path: &Path) -> anyhow::Result<Planning> {
 }
 
 impl Daemon {
-    /// Starts every thread; returns once clients can connect.
+    /// Starts every thread; returns once clients can connect. The IPC
+    /// ports come first and `open_rig` runs only once they exist, so a
+    /// daemon that cannot serve (another one holds this IPC domain) fails
+    /// before it touches the arm or the cameras.
     pub fn start(
         cfg: &Config,
         planning: Planning,
-        rig: Rig,
+        open_rig: impl FnOnce() -> anyhow::Result<Rig>,
         notifier: Notifier,
         signals: Signals,
         recording: Option<Recording>,
@@ -110,6 +113,16 @@ impl Daemon {
         ready_rx
             .recv_timeout(Duration::from_secs(10))
             .context("the IPC thread did not start")??;
+        let rig = match open_rig() {
+            Ok(rig) => rig,
+            Err(e) => {
+                stop.store(true, Ordering::SeqCst);
+                for t in threads {
+                    let _ = t.join();
+                }
+                return Err(e);
+            }
+        };
         let from_ipc = bridge(from_ipc_std, stop.clone(), &mut threads)?;
 
         let Rig {

@@ -343,7 +343,7 @@ fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
     let daemon = Daemon::start(
         &cfg,
         planning,
-        rig,
+        || Ok(rig),
         Notifier::from_env(),
         Signals::Ignore,
         Some(recording),

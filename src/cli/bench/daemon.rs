@@ -74,7 +74,7 @@ pub fn run(ctx: &Context, args: DaemonBenchArgs) -> anyhow::Result<()> {
     let daemon = Daemon::start(
         &cfg,
         planning,
-        Rig::sim(&cfg, None)?,
+        || Rig::sim(&cfg, None),
         Notifier::from_env(),
         Signals::Ignore,
         None,

@@ -93,11 +93,10 @@ impl SimDaemon {
         let one = one_at_a_time();
         let (cfg, text) = config(tag, edits);
         let planning = load_model(&model().1).unwrap();
-        let rig = Rig::sim(&cfg, None).unwrap();
         let daemon = Daemon::start(
             &cfg,
             planning,
-            rig,
+            || Rig::sim(&cfg, None),
             Notifier::from_env(),
             Signals::Ignore,
             None,
