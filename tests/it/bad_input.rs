@@ -188,3 +188,191 @@ fn output_into_a_closed_pipe_ends_quietly_instead_of_panicking() {
     no_panic(&String::from_utf8_lossy(&o.stderr));
     assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{:?}", o.status);
 }
+
+#[test]
+fn a_missing_input_file_exits_2_naming_it_and_printing_the_os_error_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (cam0, cam1) = (tmp.path().join("none0.png"), tmp.path().join("none1.png"));
+    let model = tmp.path().join("none.vrm");
+    let config = tmp.path().join("none.toml");
+    for args in [
+        vec!["goal", "--images", s(&cam0), s(&cam1)],
+        vec![
+            "estimate",
+            "--model",
+            s(&model),
+            "--images",
+            s(&cam0),
+            s(&cam1),
+        ],
+        vec!["--config", s(&config), "halt"],
+    ] {
+        let err = fails(&visroad(&args));
+        no_panic(&err);
+        assert!(
+            err.contains(tmp.path().to_str().unwrap()),
+            "{args:?}: {err}"
+        );
+        assert_eq!(
+            err.matches("No such file or directory").count(),
+            1,
+            "{args:?}: {err}"
+        );
+    }
+}
+
+#[test]
+fn a_fifo_named_as_a_goal_image_is_refused_at_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fifo = tmp.path().join("goal.png");
+    let c = std::ffi::CString::new(s(&fifo)).unwrap();
+    // SAFETY: a valid NUL-terminated path; mkfifo only creates a file.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args(["goal", "--images", s(&fifo), s(&fifo)])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed() > std::time::Duration::from_secs(20) {
+            let _ = child.kill();
+            panic!("visroad goal still blocked on the FIFO after 20 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let err = fails(&child.wait_with_output().unwrap());
+    assert!(
+        err.contains(s(&fifo)) && err.contains("not a regular file (a FIFO)"),
+        "{err}"
+    );
+}
+
+#[test]
+fn arm_refuses_an_out_of_limit_target_before_opening_the_port() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A port that does not exist: had the driver been reached, the error
+    // would be about the port, and on a real one SPEED would have been sent.
+    let port = tmp.path().join("ttyNONE");
+    let err = fails(&visroad(&[
+        "arm",
+        "--port",
+        s(&port),
+        "move",
+        "--joints",
+        "0,95,0",
+    ]));
+    assert!(
+        err.contains("--joints: shoulder at 95 deg is outside its limits -90 to 90 deg"),
+        "{err}"
+    );
+    assert!(!err.contains("ttyNONE"), "{err}");
+    let err = fails(&visroad(&[
+        "arm",
+        "--port",
+        s(&port),
+        "move",
+        "--joints",
+        "0,10,0",
+        "--speed",
+        "90",
+    ]));
+    assert!(
+        err.contains("--speed 90: expected a percent, 1 to 50"),
+        "{err}"
+    );
+    let csv = tmp.path().join("w.csv");
+    std::fs::write(&csv, "j0_deg,j1_deg,j2_deg\n0,0,0\n500,0,0\n").unwrap();
+    let err = fails(&visroad(&[
+        "arm",
+        "--port",
+        s(&port),
+        "stream",
+        "--waypoints",
+        s(&csv),
+    ]));
+    assert!(
+        err.contains("w.csv row 3: waist at 500 deg is outside its limits"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_rejected_goal_prints_the_daemons_reason_not_just_its_code() {
+    use crate::common::sim_daemon::{SimDaemon, config_file};
+    let d = SimDaemon::start("reason", &[]);
+    let (_dir, cfg) = config_file(&d.text);
+    let err = fails(&visroad(&[
+        "--config",
+        s(&cfg),
+        "goal",
+        "--joints",
+        "0,0,500",
+    ]));
+    assert!(
+        err.contains(
+            "goal rejected: OutOfLimits: goal [0.0, 0.0, 500.0]° is outside the joint limits"
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn record_stopped_by_sigterm_finishes_its_file_as_on_ctrl_c() {
+    use visroad::record::{Entry, RecordingReader};
+    let tmp = tempfile::tempdir().unwrap();
+    let rec = tmp.path().join("r.mcap");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args(["-q", "record", "--sim", "--out", s(&rec)])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Long enough for frames to be written whatever the machine's load.
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    // SAFETY: signalling the child this test started.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{:?}: {err}", o.status);
+    // An unfinished file ends in an error here; a finished one in `None`.
+    let mut reader = RecordingReader::open(&rec).unwrap();
+    let mut frames = 0;
+    while let Some(e) = reader.next_entry().unwrap() {
+        frames += usize::from(matches!(e, Entry::Frame { .. }));
+    }
+    assert!(frames > 0, "no frame in {err}");
+}
+
+#[test]
+fn a_second_daemon_on_the_same_ipc_prefix_exits_before_it_opens_any_device() {
+    use crate::common::sim_daemon::{SimDaemon, config_file, model};
+    let d = SimDaemon::start("second", &[]);
+    let (dir, cfg) = config_file(&d.text);
+    // Hardware that does not exist: had the devices been opened first,
+    // the error would name the port.
+    let port = dir.path().join("ttyNONE");
+    let o = visroad(&[
+        "--config",
+        s(&cfg),
+        "daemon",
+        "--model",
+        s(&model().1),
+        "--port",
+        s(&port),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    no_panic(&err);
+    assert!(
+        err.contains("another visroad daemon already serves this IPC domain"),
+        "{err}"
+    );
+    assert!(!err.contains("ttyNONE"), "{err}");
+    // The first daemon still serves.
+    assert!(
+        d.client
+            .halt(1, std::time::Duration::from_secs(5))
+            .unwrap()
+            .is_some()
+    );
+}
