@@ -140,7 +140,7 @@ fn force_replaces_the_whole_dataset_so_no_frame_of_the_old_one_remains() {
     let root = tmp.path().join("ds");
     write_small(&root, 5);
     std::fs::create_dir_all(root.join(".visroad-cache")).unwrap();
-    let w = DatasetWriter::create(&root, true, true).unwrap();
+    let w = DatasetWriter::create(&root, true, false).unwrap();
     w.write_pair(0, &[img(220, 165, 1), img(220, 165, 2)], None)
         .unwrap();
     w.write_pair(1, &[img(220, 165, 1), img(220, 165, 2)], None)
@@ -157,13 +157,13 @@ fn a_run_killed_before_it_finishes_leaves_the_old_dataset_and_a_rerun_succeeds()
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path().join("ds");
     write_small(&root, 5);
-    let w = DatasetWriter::create(&root, true, true).unwrap();
+    let w = DatasetWriter::create(&root, true, false).unwrap();
     w.write_pair(0, &[img(220, 165, 9), img(220, 165, 9)], None)
         .unwrap();
     drop(w); // killed: finish never runs
     assert_eq!(Dataset::open(&root, &small_config()).unwrap().len(), 5);
     assert_eq!(frames_in(&root), 5);
-    let w = DatasetWriter::create(&root, true, true).unwrap();
+    let w = DatasetWriter::create(&root, true, false).unwrap();
     w.write_pair(0, &[img(220, 165, 1), img(220, 165, 2)], None)
         .unwrap();
     w.finish(vec![0], vec![vec![0.0, 0.5, -1.0]]).unwrap();

@@ -176,15 +176,16 @@ fn train_on_a_label_of_1e200_degrees_names_the_file_and_row() {
 #[test]
 fn output_into_a_closed_pipe_ends_quietly_instead_of_panicking() {
     use std::os::unix::process::ExitStatusExt;
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_visroad"))
+    // The reader is gone before the child starts, as after `| head` exits:
+    // closing it after the spawn would race the child's first write.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_visroad"))
         .args(["cameras", "list"])
-        .stdout(std::process::Stdio::piped())
+        .stdout(writer)
         .stderr(std::process::Stdio::piped())
-        .spawn()
+        .output()
         .unwrap();
-    // The reader goes away before anything is written, as `| head` does.
-    drop(child.stdout.take());
-    let o = child.wait_with_output().unwrap();
     no_panic(&String::from_utf8_lossy(&o.stderr));
     assert_eq!(o.status.signal(), Some(libc::SIGPIPE), "{:?}", o.status);
 }
