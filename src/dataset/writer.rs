@@ -21,6 +21,8 @@ const DATASET_ENTRIES: &[&str] = &[
     "background",
     JOINTS_CSV,
     "joints.csv.tmp",
+    // `dataset export`'s per-pair label uncertainty.
+    "labels_sigma.csv",
     ".visroad-cache",
 ];
 
@@ -104,6 +106,12 @@ impl DatasetWriter {
     /// Where the dataset ends up once finished.
     pub fn root(&self) -> &Path {
         &self.root
+    }
+
+    /// Where the dataset's files go until [`DatasetWriter::finish`]: a
+    /// caller's own files of the dataset are written here too.
+    pub fn staging(&self) -> &Path {
+        &self.staging
     }
 
     /// Writes both frames of pair `index`, and their masks when given.

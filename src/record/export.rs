@@ -214,7 +214,7 @@ pub fn export(
         .into());
     }
     if matches!(opts.label, LabelMode::Interpolated { .. }) {
-        write_sigma_csv(out, &exported)?;
+        write_sigma_csv(writer.staging(), &exported)?;
     }
     writer.finish(indices, angles)?;
     Ok(ExportReport {
