@@ -88,17 +88,22 @@ fn rejected(r: &GoalResponse) -> anyhow::Error {
     }
 }
 
-/// The reply's reason code, and its words where the daemon gave them.
+/// The reason code of a Rejected or Aborted response, followed by the
+/// daemon's words for it when it sent any.
 fn reason(r: &GoalResponse) -> Option<String> {
-    let code = match GoalEvent::try_from(r.event) {
-        Ok(GoalEvent::Rejected) => RejectReason::describe(r.reason),
-        Ok(GoalEvent::Aborted) => AbortReason::describe(r.reason),
-        _ => return None,
-    };
+    let code = reason_code(r)?;
     Some(match r.detail.get() {
         Some(why) => format!("{code}: {why}"),
         None => code,
     })
+}
+
+fn reason_code(r: &GoalResponse) -> Option<String> {
+    match GoalEvent::try_from(r.event) {
+        Ok(GoalEvent::Rejected) => Some(RejectReason::describe(r.reason)),
+        Ok(GoalEvent::Aborted) => Some(AbortReason::describe(r.reason)),
+        _ => None,
+    }
 }
 
 fn print_response(r: &GoalResponse, n: usize, json: bool) {
@@ -108,7 +113,8 @@ fn print_response(r: &GoalResponse, n: usize, json: bool) {
             "event": event,
             "request_id": r.request_id,
             "plan_id": r.plan_id,
-            "reason": reason(r),
+            "reason": reason_code(r),
+            "reason_text": r.detail.get().unwrap_or(""),
             "goal_deg": &r.goal_deg[..n],
             "goal_sigma_deg": &r.goal_sigma_deg[..n],
             "position_deg": &r.position_deg[..n],

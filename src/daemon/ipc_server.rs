@@ -80,8 +80,9 @@ pub struct IpcSettings {
 type GoalRequest = ActiveRequest<ipc::Service, [u8], GoalRequestHeader, GoalResponse, ()>;
 type HaltActive = ActiveRequest<ipc::Service, HaltRequest, (), HaltResponse, ()>;
 
-/// Runs the IPC loop until `stop` is set. Opening the services happens
-/// before `ready` is sent, so the caller knows clients can connect.
+/// Runs the IPC loop until `stop` is set. Opening the services and
+/// creating the ports happen before `ready` is sent, so the caller knows
+/// clients can connect, or why they cannot (another daemon's ports).
 pub fn run(
     settings: IpcSettings,
     to_control: SyncSender<FromIpc>,
@@ -90,21 +91,16 @@ pub fn run(
     heartbeat: Heartbeat,
     ready: SyncSender<Result<(), IpcError>>,
 ) {
-    let opened = open(&settings);
-    let (node, services) = match opened {
+    // The services are kept for as long as their ports run.
+    let opened = open(&settings)
+        .and_then(|(node, services)| Ok((Ports::create(&services)?, node, services)));
+    let (ports, node, _services) = match opened {
         Ok(v) => {
             let _ = ready.send(Ok(()));
             v
         }
         Err(e) => {
             let _ = ready.send(Err(e));
-            return;
-        }
-    };
-    let ports = match Ports::create(&services) {
-        Ok(p) => p,
-        Err(e) => {
-            tracing::error!(%e, "cannot create IPC ports");
             return;
         }
     };

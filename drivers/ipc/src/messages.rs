@@ -249,7 +249,26 @@ mod tests {
     }
 
     #[test]
+    fn reason_text_round_trips_and_is_cut_at_a_character_boundary() {
+        assert_eq!(ReasonText::default().get(), None);
+        let why = "joint 1 (shoulder) at 95 deg is outside its limits -90 to 90 deg";
+        assert_eq!(ReasonText::new(why).get(), Some(why));
+        let long = "é".repeat(150);
+        let got = ReasonText::new(&long);
+        let text = got.get().unwrap();
+        assert!(text.len() <= REASON_TEXT_BYTES && text.chars().all(|c| c == 'é'));
+        // Invalid UTF-8 from a foreign sender: no text, never a panic.
+        let mut bad = ReasonText::new("ok");
+        bad.bytes[1] = 0xff;
+        assert_eq!(bad.get(), None);
+    }
+
+    #[test]
     fn layouts_are_stable() {
+        assert_eq!(
+            std::mem::size_of::<GoalResponse>(),
+            8 + 4 + 4 + 8 + 4 * 4 + 3 * 48 + std::mem::size_of::<ReasonText>()
+        );
         assert_eq!(std::mem::size_of::<ImageDesc>(), 16);
         assert_eq!(
             std::mem::size_of::<GoalRequestHeader>(),
