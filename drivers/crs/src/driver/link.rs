@@ -12,7 +12,7 @@
 
 use std::time::{Duration, Instant};
 
-use crate::arm::HaltSignal;
+use crate::arm::{Beat, HaltSignal};
 use crate::codec::{Command, ErrorLine, RawReply, ReplyParser};
 use crate::error::ArmError;
 use crate::transport::{Transport, TransportError};
@@ -47,6 +47,8 @@ pub struct Link<T> {
     /// Interrupts the wait for a motion command's prompt, which may only
     /// come when the motion ends.
     halt: HaltSignal,
+    /// Called before every read slice: the owner's proof of life.
+    pub beat: Beat,
 }
 
 impl<T: Transport> Link<T> {
@@ -59,6 +61,7 @@ impl<T: Transport> Link<T> {
             stale: Stale::default(),
             connecting: false,
             halt,
+            beat: Beat::default(),
         }
     }
 
@@ -109,6 +112,7 @@ impl<T: Transport> Link<T> {
             if left.is_zero() {
                 break;
             }
+            self.beat.beat();
             let r = self.port()?.read(&mut b, left.min(READ_SLICE));
             match r {
                 Ok(1) => got.push(b[0]),
@@ -123,6 +127,7 @@ impl<T: Transport> Link<T> {
     fn fill(&mut self, deadline: Instant) -> Result<(), ArmError> {
         let left = deadline.saturating_duration_since(Instant::now());
         let mut buf = [0u8; 512];
+        self.beat.beat();
         let r = self.port()?.read(&mut buf, left.min(READ_SLICE));
         match r {
             Ok(n) => {
@@ -153,6 +158,7 @@ impl<T: Transport> Link<T> {
     pub fn settle(&mut self, quiet: Duration) -> Result<(), ArmError> {
         let mut buf = [0u8; 512];
         loop {
+            self.beat.beat();
             let r = self.port()?.read(&mut buf, quiet);
             match r {
                 Ok(0) => break,
@@ -278,7 +284,7 @@ impl<T: Transport> Link<T> {
     /// output nobody asked for (kept as unsolicited).
     fn classify(&mut self, raw: RawReply, text: &str) -> Result<Option<Reply>, ArmError> {
         let head = raw.head.trim();
-        if !head.eq_ignore_ascii_case(text) && self.stale.answers(head) {
+        if head != text && self.stale.answers(head) {
             tracing::debug!(echo = head, waiting_for = text, "late reply dropped");
             return Ok(None);
         }
@@ -291,7 +297,10 @@ impl<T: Transport> Link<T> {
             self.keep_unsolicited(head, Vec::new());
             return Ok(Some(Reply { lines: raw.lines }));
         }
-        if head.eq_ignore_ascii_case(text) {
+        // Byte for byte: the driver sends upper case, so a letter whose case
+        // changed on the way in (one flipped bit) is garbling too; whether
+        // the controller would read it the same is not ours to assume.
+        if head == text {
             self.echo = Some(true);
             return Ok(Some(Reply { lines: raw.lines }));
         }
@@ -305,8 +314,7 @@ impl<T: Transport> Link<T> {
             self.echo = Some(false);
             return Ok(Some(Reply { lines: raw.lines }));
         }
-        let upper = head.to_ascii_uppercase();
-        if let Some(prefix) = upper.strip_suffix(text) {
+        if let Some(prefix) = head.strip_suffix(text) {
             // Unasked text without a line break, then the echo.
             self.keep_unsolicited(prefix.trim(), Vec::new());
             self.echo = Some(true);
@@ -316,5 +324,68 @@ impl<T: Transport> Link<T> {
             sent: text.to_string(),
             echoed: head.to_string(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::VecDeque;
+
+    use super::*;
+    use crate::codec::PointName;
+    use crate::units::Pulses;
+
+    /// A controller that echoes each line through `garble`, then prompts.
+    struct Garbling {
+        out: VecDeque<u8>,
+        garble: fn(&[u8]) -> Vec<u8>,
+    }
+
+    impl Transport for Garbling {
+        fn write_all(&mut self, bytes: &[u8]) -> Result<(), TransportError> {
+            let line = bytes.strip_suffix(b"\r").unwrap_or(bytes);
+            self.out.extend((self.garble)(line));
+            self.out.extend(b"\r\n>>");
+            Ok(())
+        }
+
+        fn read(&mut self, buf: &mut [u8], _: Duration) -> Result<usize, TransportError> {
+            let n = buf.len().min(self.out.len());
+            for (b, o) in buf.iter_mut().zip(self.out.drain(..n)) {
+                *b = o;
+            }
+            Ok(n)
+        }
+    }
+
+    fn point() -> Command {
+        Command::Point {
+            name: PointName::new("WP004").unwrap(),
+            pulses: vec![Pulses(400), Pulses(-100)],
+        }
+    }
+
+    fn exchange(garble: fn(&[u8]) -> Vec<u8>) -> Result<Reply, ArmError> {
+        let port = Garbling {
+            out: VecDeque::new(),
+            garble,
+        };
+        Link::new(port, HaltSignal::new()).exchange(&point(), Duration::from_millis(100))
+    }
+
+    #[test]
+    fn an_echo_answers_only_byte_for_byte() {
+        assert!(exchange(|l| l.to_vec()).is_ok());
+        // Bit 5 of the `W` flipped on the way in: `POINT #wP004,…`.
+        let err = exchange(|l| {
+            let mut l = l.to_vec();
+            l[7] ^= 0x20;
+            l
+        })
+        .unwrap_err();
+        assert!(
+            matches!(&err, ArmError::Echo { echoed, .. } if echoed.starts_with("POINT #wP004")),
+            "{err}"
+        );
     }
 }

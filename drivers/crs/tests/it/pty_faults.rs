@@ -1,11 +1,12 @@
 //! Every injected fault ends in a clear error and a `HALT` (or a closed
 //! port), never a retried move, never a point outside the limits.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::common::*;
+use visroad_crs::codec::Command;
 use visroad_crs::sim::{EstopOutput, Fault, PromptMode, SimSettings, Trigger};
-use visroad_crs::{Arm, ArmError, DriverSettings, JointSpec, Progress, State, Waypoint};
+use visroad_crs::{Arm, ArmError, Beat, DriverSettings, JointSpec, Progress, State, Waypoint};
 
 /// Moves long enough (at 10% speed) that a fault lands mid-motion.
 fn slow() -> DriverSettings {
@@ -136,24 +137,34 @@ fn garbled_input_is_caught_by_the_echo_before_moving() {
         "{err}"
     );
     // Whatever the controller received garbled, it never moved to a point
-    // the driver did not define: every executed MOVE's point came from an
-    // intact POINT line.
+    // the driver did not define: every MOVE it executed names a point whose
+    // last POINT before it, as the controller read it (case-insensitively,
+    // so a letter flipped to lower case is the same command), is one the
+    // driver sent.
     let log = rig.handle().received();
-    let sent = rig.sent_lines();
-    for m in executed(&log, "MOVE") {
-        let name = m.line.split_whitespace().nth(1).unwrap();
-        let def = log
+    let sent: Vec<Command> = rig
+        .sent_lines()
+        .iter()
+        .filter_map(|l| Command::parse(l).ok())
+        .collect();
+    let mut moves = 0;
+    for (k, m) in log.iter().enumerate().filter(|(_, r)| r.executed) {
+        let Some(Command::Move(name)) = &m.command else {
+            continue;
+        };
+        moves += 1;
+        let def = log[..k]
             .iter()
             .rev()
-            .filter(|r| r.at <= m.at && r.executed)
-            .find(|r| r.line.starts_with(&format!("POINT {name},")))
-            .unwrap_or_else(|| panic!("{} has no POINT", m.line));
-        assert!(
-            sent.contains(&def.line),
-            "moved to a garbled point: {}",
-            def.line
-        );
+            .filter(|r| r.executed)
+            .find_map(|r| match &r.command {
+                Some(c @ Command::Point { name: n, .. }) if n == name => Some((c, &r.line)),
+                _ => None,
+            })
+            .unwrap_or_else(|| panic!("{:?} has no POINT before it", m.line));
+        assert!(sent.contains(def.0), "moved to a garbled point: {}", def.1);
     }
+    assert!(moves >= 2, "the fault fires after the second MOVE: {moves}");
     assert_sane(&rig);
 }
 
@@ -231,6 +242,33 @@ fn slow_prompts() {
         "{err}"
     );
     assert_halted(&rig);
+}
+
+#[test]
+fn the_driver_beats_while_it_waits_for_a_slow_reply() {
+    let mut d = driver_settings();
+    d.query_timeout = Duration::from_secs(2);
+    let mut rig = connected(sim_settings(), d);
+    let beats = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let b = beats.clone();
+    rig.arm.set_beat(Beat::new(move || {
+        b.lock().unwrap().push(Instant::now());
+    }));
+    rig.handle()
+        .inject(Fault::SlowPrompt(Duration::from_millis(800)));
+    let start = Instant::now();
+    rig.arm.position().unwrap();
+    let end = Instant::now();
+    let mut at = vec![start];
+    at.extend(beats.lock().unwrap().iter().copied());
+    at.push(end);
+    let gap = at.windows(2).map(|w| w[1] - w[0]).max().unwrap();
+    assert!(
+        end - start >= Duration::from_millis(800),
+        "the reply was held back"
+    );
+    // Without beats inside the wait the gap would be the whole 800 ms.
+    assert!(gap < Duration::from_millis(300), "no beat for {gap:?}");
 }
 
 #[test]
