@@ -114,6 +114,36 @@ impl HaltSignal {
     }
 }
 
+/// Called by the driver at least once per read slice (10 ms) while it
+/// waits on the line: for a reply, between polls, through a reconnect's
+/// probes. The thread that owns the driver passes its watchdog heartbeat,
+/// so a long exchange still counts as alive while a hang does not.
+#[derive(Clone)]
+pub struct Beat(Arc<dyn Fn() + Send + Sync>);
+
+impl Beat {
+    pub fn new(f: impl Fn() + Send + Sync + 'static) -> Self {
+        Self(Arc::new(f))
+    }
+
+    pub fn beat(&self) {
+        (self.0)()
+    }
+}
+
+impl Default for Beat {
+    /// Beats nobody hears (a driver with no watchdog).
+    fn default() -> Self {
+        Self::new(|| {})
+    }
+}
+
+impl std::fmt::Debug for Beat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Beat")
+    }
+}
+
 /// A CRS arm controller. Motion refuses (before sending anything) a target
 /// outside the joint limits, a controller that is not homed or is limp,
 /// and a move without a fresh position reading; any error once something
@@ -147,6 +177,8 @@ pub trait Arm {
     fn halt(&mut self) -> Result<(), ArmError>;
     /// A handle other threads use to stop a move in flight.
     fn halt_signal(&self) -> HaltSignal;
+    /// What to call while waiting on the line (see [`Beat`]).
+    fn set_beat(&mut self, beat: Beat);
 }
 
 #[cfg(test)]

@@ -13,7 +13,9 @@
 //!   bytes to a recorder or a test;
 //! - [`sim`]: a simulated controller on a pseudo-terminal, paced at the baud
 //!   rate, with fault injection;
-//! - [`fixtures`]: the captured transcripts both ends are tested against.
+//! - [`fixtures`]: the captured transcripts both ends are tested against;
+//! - [`priority`]: real-time (or nice) scheduling for the threads that keep
+//!   time on the line.
 //!
 //! The dialect lives in `codec` and the state machine in `driver`, so the
 //! C500C's RAPL-3 `ash` shell or a helper program on the controller
@@ -26,6 +28,7 @@ pub mod driver;
 pub mod error;
 pub mod fixtures;
 pub mod model;
+pub mod priority;
 pub mod settings;
 pub mod sim;
 pub mod state;
@@ -36,7 +39,7 @@ pub mod units;
 #[cfg(any(test, feature = "mocks"))]
 pub use arm::MockArm;
 pub use arm::{
-    Arm, ControllerInfo, HaltSignal, Position, Progress, ProgressSink, StreamReport, Waypoint,
+    Arm, Beat, ControllerInfo, HaltSignal, Position, Progress, ProgressSink, StreamReport, Waypoint,
 };
 pub use driver::CrsArm;
 pub use error::ArmError;

@@ -10,7 +10,7 @@ mod stale;
 use std::time::{Duration, Instant};
 
 use crate::arm::{
-    Arm, ControllerInfo, HaltSignal, Position, Progress, ProgressSink, StreamReport, Waypoint,
+    Arm, Beat, ControllerInfo, HaltSignal, Position, Progress, ProgressSink, StreamReport, Waypoint,
 };
 use crate::codec::{Command, ErrorLine, PointName, Status, W2};
 use crate::error::ArmError;
@@ -317,5 +317,9 @@ impl<T: Transport> Arm for CrsArm<T> {
 
     fn halt_signal(&self) -> HaltSignal {
         self.halt.clone()
+    }
+
+    fn set_beat(&mut self, beat: Beat) {
+        self.link.beat = beat;
     }
 }

@@ -28,6 +28,7 @@ impl<T: Transport> CrsArm<T> {
     /// halt is asked for, so a poll period never delays a `HALT`.
     fn nap(&self, until: Instant) -> bool {
         loop {
+            self.link.beat.beat();
             if self.halt.take() {
                 return true;
             }

@@ -35,6 +35,9 @@ pub(super) fn run(
     baud: u32,
     seed: u64,
 ) {
+    // A real controller's timing does not suffer from this machine's load.
+    let priority = crate::priority::raise_this_thread();
+    tracing::debug!(?priority, "simulated controller's line thread");
     let byte_time = Duration::from_secs_f64(10.0 / f64::from(baud.max(1)));
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
     let mut rx: VecDeque<(Instant, u8)> = VecDeque::new();
