@@ -309,13 +309,21 @@ async fn terminated() {
     }
 }
 
+/// Starts thread `name` at a nice value ahead of ordinary work (the serial
+/// thread then asks for real time itself).
 fn spawn<T: Send + 'static>(
     name: &str,
     f: impl FnOnce() -> T + Send + 'static,
 ) -> anyhow::Result<JoinHandle<T>> {
+    let thread = name.to_string();
     std::thread::Builder::new()
         .name(name.to_string())
-        .spawn(f)
+        .spawn(move || {
+            if let Err(error) = visroad_crs::priority::nice_this_thread() {
+                tracing::debug!(thread, error, "default priority kept");
+            }
+            f()
+        })
         .with_context(|| format!("starting the {name} thread"))
 }
 

@@ -19,7 +19,8 @@ use std::time::{Duration, Instant};
 
 use tokio::sync::mpsc;
 use visroad_camera::clock::monotonic_ns;
-use visroad_crs::{Arm, ArmError, Progress, State, Waypoint};
+use visroad_crs::priority::Priority;
+use visroad_crs::{Arm, ArmError, Beat, Progress, State, Waypoint};
 
 use super::halt_gate::HaltGate;
 use super::health::Heartbeat;
@@ -115,7 +116,7 @@ struct Serial {
 
 /// Runs until `stop` is set or the command channel closes.
 pub fn run(
-    arm: Box<dyn Arm + Send>,
+    mut arm: Box<dyn Arm + Send>,
     settings: SerialSettings,
     commands: Receiver<ArmCmd>,
     events: mpsc::Sender<ArmEvent>,
@@ -123,6 +124,17 @@ pub fn run(
     stop: Arc<AtomicBool>,
     heartbeat: Heartbeat,
 ) {
+    // HALT within 50 ms of a decision must not wait for CPU-bound threads.
+    match visroad_crs::priority::raise_this_thread() {
+        p @ Priority::Unchanged { .. } => {
+            tracing::warn!(?p, "serial thread keeps the default priority")
+        }
+        p => tracing::info!(?p, "serial thread priority raised"),
+    }
+    // The driver beats while it waits on the line, so a long exchange or
+    // a reconnect's probes keep the watchdog fed; only a hang starves it.
+    let hb = heartbeat.clone();
+    arm.set_beat(Beat::new(move || hb.beat()));
     let mut s = Serial {
         arm,
         next_poll: Instant::now() + settings.idle_poll,
@@ -140,7 +152,7 @@ pub fn run(
         match commands.recv_timeout(SLICE) {
             Ok(cmd) => {
                 s.serve_pending_halt();
-                s.command(cmd, &heartbeat);
+                s.command(cmd);
             }
             Err(RecvTimeoutError::Timeout) if Instant::now() >= s.next_poll => s.idle_read(),
             Err(RecvTimeoutError::Timeout) => {}
@@ -269,13 +281,13 @@ impl Serial {
         }
     }
 
-    fn command(&mut self, cmd: ArmCmd, heartbeat: &Heartbeat) {
+    fn command(&mut self, cmd: ArmCmd) {
         match cmd {
             ArmCmd::Read => {
                 let r = self.read();
                 self.report(ArmEvent::Read(r));
             }
-            ArmCmd::Execute { plan_id, waypoints } => self.execute(plan_id, &waypoints, heartbeat),
+            ArmCmd::Execute { plan_id, waypoints } => self.execute(plan_id, &waypoints),
             ArmCmd::Halt { token, asked } => {
                 let served = self.last_halt.as_ref().filter(|(at, _)| *at >= asked);
                 let result = match served {
@@ -292,7 +304,7 @@ impl Serial {
         }
     }
 
-    fn execute(&mut self, plan_id: u64, waypoints: &[Waypoint], heartbeat: &Heartbeat) {
+    fn execute(&mut self, plan_id: u64, waypoints: &[Waypoint]) {
         if self.gate.cancelled(plan_id) {
             tracing::info!(plan_id, "plan halted before it started; not streamed");
             return self.report(ArmEvent::Finished {
@@ -317,28 +329,25 @@ impl Serial {
                 let _ = events.blocking_send(e);
             }
         };
-        let result = self.arm.stream(waypoints, &mut |p: Progress| {
-            heartbeat.beat();
-            match p {
-                Progress::Polled { joints_deg, .. } => report(ArmEvent::Position(Reading {
-                    joints_deg,
+        let result = self.arm.stream(waypoints, &mut |p: Progress| match p {
+            Progress::Polled { joints_deg, .. } => report(ArmEvent::Position(Reading {
+                joints_deg,
+                t_ns: monotonic_ns(),
+            })),
+            Progress::Reached {
+                index, position, ..
+            } => {
+                let at = Reading {
+                    joints_deg: position.joints_deg,
                     t_ns: monotonic_ns(),
-                })),
-                Progress::Reached {
-                    index, position, ..
-                } => {
-                    let at = Reading {
-                        joints_deg: position.joints_deg,
-                        t_ns: monotonic_ns(),
-                    };
-                    report(ArmEvent::Position(at.clone()));
-                    report(ArmEvent::Reached { plan_id, index, at });
-                }
-                Progress::Unsolicited(lines) => {
-                    tracing::warn!(?lines, "controller printed unasked")
-                }
-                Progress::Accepted { .. } | Progress::Failed { .. } => {}
+                };
+                report(ArmEvent::Position(at.clone()));
+                report(ArmEvent::Reached { plan_id, index, at });
             }
+            Progress::Unsolicited(lines) => {
+                tracing::warn!(?lines, "controller printed unasked")
+            }
+            Progress::Accepted { .. } | Progress::Failed { .. } => {}
         });
         self.next_poll = Instant::now() + self.settings.idle_poll;
         let halted = matches!(result, Err(ArmError::HaltRequested));
@@ -370,11 +379,12 @@ mod tests {
 
     /// Runs the serial thread on `arm`, sends `cmds`, collects events until `until` matches.
     fn drive(
-        arm: MockArm,
+        mut arm: MockArm,
         gate: HaltGate,
         cmds: Vec<ArmCmd>,
         until: impl Fn(&ArmEvent) -> bool,
     ) -> Vec<ArmEvent> {
+        arm.expect_set_beat().return_const(());
         let (tx, rx) = sync_channel(8);
         let (etx, mut erx) = mpsc::channel(64);
         let stop = Arc::new(AtomicBool::new(false));

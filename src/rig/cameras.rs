@@ -23,6 +23,7 @@ pub fn open_cameras(cfg: &Config, queue: usize) -> Result<[CaptureThread; 2], Fr
         let path = std::path::PathBuf::from(&cfg.cameras[cam].device);
         let spec = cfg.capture.spec(&cfg.cameras[cam]);
         CaptureThread::spawn(&format!("cam{cam}"), queue, move || {
+            capture_priority(cam);
             V4l2Camera::open(&path, &spec)
         })
     };
@@ -50,7 +51,19 @@ pub fn sim_cameras(
             joints.clone(),
             start,
         );
-        CaptureThread::spawn(&format!("cam{c}"), queue, move || Ok(cam))
+        CaptureThread::spawn(&format!("cam{c}"), queue, move || {
+            capture_priority(c);
+            Ok(cam)
+        })
     };
     Ok([open(0)?, open(1)?])
+}
+
+/// Runs on the capture thread: ahead of ordinary work, so frames (and so
+/// the estimates a moving arm is supervised by) keep coming on a busy
+/// machine.
+fn capture_priority(cam: usize) {
+    if let Err(error) = visroad_crs::priority::nice_this_thread() {
+        tracing::debug!(cam, error, "capture thread keeps the default priority");
+    }
 }
