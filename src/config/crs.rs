@@ -104,6 +104,9 @@ pub struct CrsSimConfig {
     pub version: String,
     pub robot: String,
     pub max_linear_speed_mm_s: f64,
+    /// Fault injection: seconds after its first `W2` (the connect's) the
+    /// controller stops answering; 0: never.
+    pub silent_after_s: f64,
 }
 
 fn percent(key: &str, v: u8) -> Result<(), Violation> {

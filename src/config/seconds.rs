@@ -32,6 +32,12 @@ pub const SUPERVISION: SecondsLimit = SecondsLimit {
     min_s: 0.001,
     max_s: 3_600.0,
 };
+/// When the simulated controller falls silent (`crs.sim.silent_after_s`);
+/// zero: never.
+pub const SIM_FAULT: SecondsLimit = SecondsLimit {
+    min_s: 0.0,
+    max_s: 86_400.0,
+};
 /// How long the simulated arm holds still at a target (`dataset.dwell_s`).
 pub const DWELL: SecondsLimit = SecondsLimit {
     min_s: 0.0,

@@ -128,7 +128,7 @@ impl Config {
 
     /// Every key that gives seconds, with its limit. A test checks that no
     /// `*_s` key of the embedded configuration is missing here.
-    pub(super) fn seconds_keys(&self) -> [(&'static str, f64, SecondsLimit); 16] {
+    pub(super) fn seconds_keys(&self) -> [(&'static str, f64, SecondsLimit); 17] {
         let (c, d) = (&self.crs, &self.daemon);
         [
             (
@@ -145,6 +145,11 @@ impl Config {
                 "crs.deadline_cap_s",
                 c.deadline_cap_s,
                 seconds::CONTROLLER_TIMEOUT,
+            ),
+            (
+                "crs.sim.silent_after_s",
+                c.sim.silent_after_s,
+                seconds::SIM_FAULT,
             ),
             ("daemon.divergence_s", d.divergence_s, seconds::SUPERVISION),
             (

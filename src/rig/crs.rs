@@ -11,7 +11,9 @@ use visroad_crs::aci::Variant;
 use visroad_crs::codec::{Command, PointName};
 use visroad_crs::serialport::SerialPort as _;
 use visroad_crs::settings::{STATUS_REPLY_BYTES, W2_REPLY_BYTES};
-use visroad_crs::sim::{EstopOutput, PromptMode, SimController, SimSettings, WorldFn};
+use visroad_crs::sim::{
+    EstopOutput, Fault, PromptMode, SimController, SimSettings, Trigger, WorldFn,
+};
 use visroad_crs::transport::{FlowControl, Parity, StopBits, Transport};
 use visroad_crs::{
     AciMode, ArmModel, Completion, Coupling, CrsArm, DeadlineModel, DriverSettings, JointSpec,
@@ -189,6 +191,12 @@ pub fn sim_arm_with<T: Transport>(
     sim.start_limp = false;
     sim.start_in_aci = false;
     let (controller, slave) = SimController::pair(sim, Some(world(cfg)))?;
+    let silent_after = secs(cfg.crs.sim.silent_after_s);
+    if !silent_after.is_zero() {
+        controller
+            .handle()
+            .schedule(Trigger::after("W2", 1, silent_after), Fault::Silence);
+    }
     tracing::info!(
         pty = slave.name().unwrap_or_default(),
         "in-process simulated controller"

@@ -13,8 +13,11 @@
 
 use std::time::{Duration, Instant};
 
-use crate::common::sim_daemon::{SimDaemon, events, follow, is_last, wait_until_moving};
-use visroad::daemon::client::GoalStream;
+use crate::common::sim_daemon::{
+    SimDaemon, config, config_file, events, follow, is_last, model, one_at_a_time,
+    unseen_configuration, wait_streaming, wait_until_moving,
+};
+use visroad::daemon::client::{GoalStream, IpcClient, joint_goal};
 use visroad::daemon::halt_gate::HaltRecord;
 use visroad_crs::sim::{Fault, Received};
 use visroad_ipc::{AbortReason, GoalEvent, GoalResponse, RejectReason};
@@ -269,6 +272,86 @@ fn a_silent_controller_is_refused_as_a_driver_fault_and_the_daemon_gives_up_in_t
     let why = daemon.wait().expect_err("giving up is an error exit");
     assert!(why.to_string().contains("link"), "{why}");
     eprintln!("silent controller: gave up after {gave_up:?} ({why}); refusals {reasons:?}");
+}
+
+/// The same fault through the binary: `visroad daemon --sim` as a child
+/// whose in-process controller falls silent 2 s after connecting
+/// (`crs.sim.silent_after_s`). Goals
+/// meanwhile are refused with a reason that says so, and the process exits
+/// non-zero (so systemd restarts it) once `daemon.fault_exit_s` has passed.
+#[test]
+fn the_daemon_process_exits_non_zero_when_the_controller_stays_silent() {
+    let _one = one_at_a_time();
+    let (cfg, text) = config(
+        "silent_bin",
+        &[
+            ("silent_after_s = 0.0", "silent_after_s = 2.0"),
+            ("fault_exit_s = 30.0", "fault_exit_s = 10.0"),
+        ],
+    );
+    let (_tmp, cfg_path) = config_file(&text);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .args([
+            "-q",
+            "--config",
+            cfg_path.to_str().unwrap(),
+            "daemon",
+            "--sim",
+        ])
+        .args(["--model", model().1.to_str().unwrap()])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_streaming(&cfg);
+    let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
+    let started = Instant::now();
+    // Past the silence's start and daemon.position_fresh_s.
+    std::thread::sleep(Duration::from_secs(3));
+    let mut reasons = Vec::new();
+    let mut id = 10;
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("the daemon did not give up within 60 s; refusals {reasons:?}");
+        }
+        id += 1;
+        let goal = unseen_configuration(&cfg, id);
+        if let Ok(Some(s)) = client.send_goal(joint_goal(id, &goal), &[]) {
+            // The answer, unless the process ends before the goal reaches it.
+            let mut last = None;
+            while last.is_none() && child.try_wait().unwrap().is_none() {
+                last = s
+                    .next(Duration::from_millis(200))
+                    .ok()
+                    .flatten()
+                    .filter(is_last);
+            }
+            if let Some(r) = last {
+                assert_eq!(
+                    GoalEvent::try_from(r.event),
+                    Ok(GoalEvent::Rejected),
+                    "{r:?}"
+                );
+                reasons.push(RejectReason::try_from(r.reason).unwrap());
+            }
+        }
+        std::thread::sleep(Duration::from_millis(300));
+    };
+    assert_eq!(status.code(), Some(1), "exit status {status:?}");
+    assert!(!reasons.is_empty(), "no goal was refused before the exit");
+    assert!(
+        reasons
+            .iter()
+            .all(|r| matches!(r, RejectReason::DriverFault | RejectReason::Unavailable)),
+        "{reasons:?}"
+    );
+    eprintln!(
+        "silent controller (binary): exit {status:?} {:?} after streaming; refusals {reasons:?}",
+        started.elapsed()
+    );
 }
 
 /// The process's resident set, kB.
