@@ -132,21 +132,37 @@ fn garbled_input_is_caught_by_the_echo_before_moving() {
         Fault::GarbleInput(0.05),
     );
     let (err, _) = stream_fails(&mut rig, 60);
+    // A garbled echo, the controller's error to a garbled line, or a line
+    // whose CR was garbled (it never ends, so no prompt comes).
     assert!(
-        matches!(err, ArmError::Echo { .. } | ArmError::Controller { .. }),
+        matches!(
+            err,
+            ArmError::Echo { .. } | ArmError::Controller { .. } | ArmError::Timeout { .. }
+        ),
         "{err}"
     );
-    // Whatever the controller received garbled, it never moved to a point
-    // the driver did not define: every MOVE it executed names a point whose
-    // last POINT before it, as the controller read it (case-insensitively,
-    // so a letter flipped to lower case is the same command), is one the
-    // driver sent.
-    let log = rig.handle().received();
+    // The driver sends MOVE only for a point it has just sent.
     let sent: Vec<Command> = rig
         .sent_lines()
         .iter()
         .filter_map(|l| Command::parse(l).ok())
         .collect();
+    for (k, c) in sent.iter().enumerate() {
+        if let Command::Move(name) = c {
+            assert!(
+                matches!(&sent[..k].last(), Some(Command::Point { name: n, .. }) if n == name),
+                "MOVE {name} does not follow its POINT: {sent:?}"
+            );
+        }
+    }
+    // Whatever the controller received garbled, it never moved to a point
+    // the driver did not define: every MOVE it executed names either a
+    // point it never saw defined (it refuses those with `NO POINT`, and
+    // nothing moves; e.g. `MOVE #WP004` garbled into `MOVE #WP204`) or one
+    // whose last POINT before it, as the controller read it
+    // (case-insensitively, so a letter flipped to lower case is the same
+    // command), is one the driver sent.
+    let log = rig.handle().received();
     let mut moves = 0;
     for (k, m) in log.iter().enumerate().filter(|(_, r)| r.executed) {
         let Some(Command::Move(name)) = &m.command else {
@@ -160,9 +176,10 @@ fn garbled_input_is_caught_by_the_echo_before_moving() {
             .find_map(|r| match &r.command {
                 Some(c @ Command::Point { name: n, .. }) if n == name => Some((c, &r.line)),
                 _ => None,
-            })
-            .unwrap_or_else(|| panic!("{:?} has no POINT before it", m.line));
-        assert!(sent.contains(def.0), "moved to a garbled point: {}", def.1);
+            });
+        if let Some((c, line)) = def {
+            assert!(sent.contains(c), "moved to a garbled point: {line}");
+        }
     }
     assert!(moves >= 2, "the fault fires after the second MOVE: {moves}");
     assert_sane(&rig);
