@@ -42,7 +42,7 @@ pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, ScenePreset, SimConfig};
 pub use vision::{
     ColorSpace, GainConfig, GaussianConfig, HealthConfig, PostFilterStep, ShadowConfig,
-    SubtractorKind, VibeConfig, VisionConfig,
+    SubtractorKind, VibeConfig, VibeInit, VisionConfig,
 };
 
 /// The embedded default configuration's text.

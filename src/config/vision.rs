@@ -192,6 +192,29 @@ pub struct VibeConfig {
     /// shadow) update no model, their own or a neighbour's (ViBe+).
     #[serde(default)]
     pub update_margin: u32,
+    /// Where the first samples come from (the background frame, or the
+    /// first frame without one).
+    #[serde(default)]
+    pub init: VibeInit,
+    /// Each first sample's channels get uniform noise in
+    /// `[-init_noise, init_noise]` grey levels (0: none), so that the
+    /// sensor noise of the frames that follow lies within the model's
+    /// spread instead of outside a copy of one noisy frame.
+    #[serde(default)]
+    pub init_noise: u32,
+}
+
+/// How ViBe fills its model from one frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VibeInit {
+    /// Every sample is a random 8-neighbour's value (the paper).
+    Neighbours,
+    /// Every sample is the pixel's own value (the authors' reference code,
+    /// with `init_noise = 10` there): a textured background keeps its
+    /// detail, and the model starts as tight as the frame allows.
+    #[default]
+    Pixel,
 }
 
 fn color_radius_scale() -> f64 {
@@ -288,6 +311,12 @@ impl VisionConfig {
             return fail(
                 "vision.vibe.update_margin",
                 format!("must be within 0..=16 pixels, got {}", v.update_margin),
+            );
+        }
+        if v.init_noise > 64 {
+            return fail(
+                "vision.vibe.init_noise",
+                format!("must be within 0..=64 grey levels, got {}", v.init_noise),
             );
         }
         let scaled = v.radius as f64 * v.color_radius_scale;

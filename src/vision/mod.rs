@@ -19,6 +19,7 @@ mod frontend;
 mod gain;
 mod gaussian;
 mod health;
+mod huge_pages;
 mod iou;
 mod mjpeg;
 mod planes;

@@ -14,10 +14,12 @@
 //! replaces a random one of its own samples with probability 1/φ, and,
 //! independently, a random sample of a random 8-neighbour with probability
 //! 1/φ. The model starts from one frame: every sample is the value of a
-//! random 8-neighbour.
+//! random 8-neighbour (the paper) or the pixel's own (the authors' code),
+//! optionally with uniform noise.
 //!
-//! Layout, for the cache: the model is N sample planes, each one image of
-//! bytes. A block of 64 pixels is compared plane by plane and stops as soon
+//! Layout, for the cache: the model is N sample planes, each one image
+//! (in colour the three channels of each 64-pixel block side by side). A
+//! block of 64 pixels is compared plane by plane and stops as soon
 //! as every pixel of the block has #min matches, which for background blocks
 //! happens after #min planes. So a frame reads about #min planes plus all N
 //! only where the arm is, instead of the whole 6 MB model that a
@@ -31,11 +33,12 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use visroad_camera::GrayImage;
 
 use super::VisionError;
+use super::huge_pages;
 use super::planes::Planes;
 use super::postfilter::dilate;
 use super::shadow::ShadowTest;
 use super::subtractor::{FOREGROUND, SHADOW, Subtractor, check_planes, check_size};
-use crate::config::{ShadowConfig, VibeConfig};
+use crate::config::{ShadowConfig, VibeConfig, VibeInit};
 
 /// Pixels compared together; planes are padded to a whole number of blocks.
 const BLOCK: usize = 64;
@@ -65,8 +68,9 @@ pub struct Vibe {
     channels: usize,
     /// Length of each sample plane: pixels rounded up to whole blocks.
     stride: usize,
-    /// `samples * channels` planes of `stride` bytes; plane `k * channels
-    /// + c` holds channel c of every pixel's k-th sample.
+    /// `samples` planes of `channels * stride` bytes; in plane k, block b
+    /// of 64 pixels holds their k-th samples' channel 0, then channel 1,
+    /// then channel 2 ([`index`](Self::index)).
     model: Vec<u8>,
     samples: usize,
     /// A sample matches when its L1 distance over the channels is at most
@@ -110,7 +114,7 @@ impl Vibe {
             height,
             channels,
             stride,
-            model: vec![0; samples * channels * stride],
+            model: huge_pages::zeroed(samples * channels * stride),
             samples,
             max_distance,
             min_matches: params.min_matches as u8,
@@ -122,14 +126,20 @@ impl Vibe {
             gaps: gap_table(params.subsampling),
             rng,
         };
-        vibe.fill_from(init);
+        vibe.fill_from(init, params.init, params.init_noise);
         vibe
     }
 
-    /// Sets every sample to the value of a random 8-neighbour in `frame`
-    /// (edges replicated, so border pixels sample from the image only); all
-    /// channels of a sample come from the same neighbour.
-    fn fill_from(&mut self, frame: &Planes) {
+    /// Fills every sample from `frame` (edges replicated, so border pixels
+    /// sample from the image only): with the value of a random 8-neighbour
+    /// (the paper; all channels of a sample from the same neighbour) or the
+    /// pixel's own, each channel plus uniform noise in ±`noise`. The
+    /// paper's neighbours make a model that tolerates a pixel of jitter but
+    /// never holds the pixel's own value, so on fine texture (print,
+    /// posters) a pixel unlike all its neighbours starts, and stays,
+    /// foreground; the noise spreads a single noisy frame's copy over the
+    /// range the sensor noise of later frames covers.
+    fn fill_from(&mut self, frame: &Planes, init: VibeInit, noise: u32) {
         let (w, h, ch) = (self.width, self.height, self.channels);
         let pw = w + 2;
         let plen = pw * (h + 2);
@@ -146,38 +156,87 @@ impl Vibe {
                 dst[w + 1] = row[w - 1];
             }
         }
-        let offsets = NEIGHBOURS.map(|(dx, dy)| dy * pw as isize + dx);
+        let offsets = match init {
+            VibeInit::Neighbours => NEIGHBOURS.map(|(dx, dy)| dy * pw as isize + dx),
+            VibeInit::Pixel => [0; 8],
+        };
+        let span = 2 * noise + 1;
         let (mut bits, mut left) = (0u64, 0u32);
+        let mut noise_bits = NoiseBits::default();
         for k in 0..self.samples {
             for y in 0..h {
                 let centre = (y + 1) * pw + 1;
                 for x in 0..w {
-                    if left == 0 {
-                        bits = self.rng.next_u64();
-                        left = 21;
-                    }
-                    let off = offsets[(bits & 7) as usize];
-                    bits >>= 3;
-                    left -= 1;
-                    let from = (centre + x).wrapping_add_signed(off);
+                    let from = if init == VibeInit::Neighbours {
+                        if left == 0 {
+                            bits = self.rng.next_u64();
+                            left = 21;
+                        }
+                        let off = offsets[(bits & 7) as usize];
+                        bits >>= 3;
+                        left -= 1;
+                        (centre + x).wrapping_add_signed(off)
+                    } else {
+                        centre + x
+                    };
                     for c in 0..ch {
-                        self.model[(k * ch + c) * self.stride + y * w + x] =
-                            padded[c * plen + from];
+                        let v = padded[c * plen + from];
+                        let at = self.index(k, c, y * w + x);
+                        self.model[at] = if noise == 0 {
+                            v
+                        } else {
+                            // Multiply-shift of 8 random bits onto 0..span.
+                            let u = (noise_bits.next(&mut self.rng) * span) >> 8;
+                            (v as i32 + u as i32 - noise as i32).clamp(0, 255) as u8
+                        };
                     }
                 }
             }
         }
     }
 
+    /// Where channel `c` of pixel `p`'s sample `k` lives. The channels of
+    /// a block sit side by side, so that an update event, which writes one
+    /// pixel's channels into a random sample plane, touches one page of
+    /// memory rather than one per channel (the model is 18 MB in colour,
+    /// far beyond what the TLB maps: the page walks, not the writes, were
+    /// most of the update's time).
+    #[inline(always)]
+    fn index(&self, k: usize, c: usize, p: usize) -> usize {
+        let ch = self.channels;
+        k * ch * self.stride + (p / BLOCK) * ch * BLOCK + c * BLOCK + p % BLOCK
+    }
+
     /// Foreground (255) where fewer than #min samples match, shadow (127)
     /// where the shadow test explains it, else 0.
+    /// The block loop is plain code the compiler vectorises; where the CPU
+    /// has AVX2 it runs compiled for it (32 bytes a step instead of the
+    /// x86_64 baseline's 16), with the same integer results.
     fn segment(&self, frame: &Planes, mask: &mut [u8]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2, checked just above.
+            unsafe { self.segment_avx2(frame, mask) };
+            return;
+        }
+        self.segment_any(frame, mask);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn segment_avx2(&self, frame: &Planes, mask: &mut [u8]) {
+        self.segment_any(frame, mask);
+    }
+
+    #[inline(always)]
+    fn segment_any(&self, frame: &Planes, mask: &mut [u8]) {
         match self.channels {
             1 => self.segment_planes::<1>(frame, mask),
             _ => self.segment_planes::<3>(frame, mask),
         }
     }
 
+    #[inline(always)]
     fn segment_planes<const C: usize>(&self, frame: &Planes, mask: &mut [u8]) {
         let n = frame.len();
         let full = n / BLOCK * BLOCK;
@@ -219,7 +278,7 @@ impl Vibe {
         for k in 0..self.samples {
             let mut dist = [0u16; BLOCK];
             for (c, fc) in f.iter().enumerate() {
-                let plane: &[u8; BLOCK] = self.model[(k * C + c) * self.stride + start..][..BLOCK]
+                let plane: &[u8; BLOCK] = self.model[self.index(k, c, start)..][..BLOCK]
                     .try_into()
                     .expect("block inside the plane");
                 for p in 0..BLOCK {
@@ -252,7 +311,7 @@ impl Vibe {
         let xs = [x(0), x(1), x(2)];
         let mut found = 0;
         for k in 0..self.samples {
-            let b: [u8; 3] = std::array::from_fn(|c| self.model[(k * 3 + c) * self.stride + i]);
+            let b: [u8; 3] = std::array::from_fn(|c| self.model[self.index(k, c, i)]);
             if test.explains(xs, b) {
                 found += 1;
                 if found >= self.min_matches {
@@ -325,9 +384,9 @@ impl Vibe {
                     } else {
                         pos
                     };
-                    let at = self.sample_index(bits) * ch * self.stride + target;
+                    let at = self.index(self.sample_index(bits), 0, target);
                     for c in 0..ch {
-                        prefetch(&self.model[at + c * self.stride]);
+                        prefetch(&self.model[at + c * BLOCK]);
                     }
                     next[next_len] = (at, pos);
                     next_len += 1;
@@ -356,7 +415,7 @@ impl Vibe {
     fn write(&mut self, events: &[(usize, usize)], data: &[u8], n: usize) {
         for &(at, src) in events {
             for c in 0..self.channels {
-                self.model[at + c * self.stride] = data[c * n + src];
+                self.model[at + c * BLOCK] = data[c * n + src];
             }
         }
     }
@@ -396,7 +455,7 @@ impl Subtractor for Vibe {
     /// The pixel's first sample: a background value it has seen.
     fn reference(&self, pixel: usize) -> u32 {
         (0..self.channels)
-            .map(|c| self.model[c * self.stride + pixel] as u32)
+            .map(|c| self.model[self.index(0, c, pixel)] as u32)
             .sum()
     }
 }
@@ -413,6 +472,27 @@ fn prefetch(byte: &u8) {
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = byte;
+}
+
+/// Eight random bits at a time, cut from 64-bit draws.
+#[derive(Default)]
+struct NoiseBits {
+    bits: u64,
+    left: u32,
+}
+
+impl NoiseBits {
+    #[inline(always)]
+    fn next(&mut self, rng: &mut Xoshiro256PlusPlus) -> u32 {
+        if self.left == 0 {
+            self.bits = rng.next_u64();
+            self.left = 8;
+        }
+        let b = (self.bits & 0xFF) as u32;
+        self.bits >>= 8;
+        self.left -= 1;
+        b
+    }
 }
 
 /// Inverse CDF of the geometric distribution on {1, 2, ...} with p = 1/φ,
@@ -447,6 +527,8 @@ mod tests {
             propagation: true,
             color_radius_scale: 3.0,
             update_margin: 0,
+            init: VibeInit::Neighbours,
+            init_noise: 0,
         }
     }
 
@@ -589,6 +671,94 @@ mod tests {
     }
 
     #[test]
+    fn pixel_init_keeps_fine_texture_that_neighbour_init_loses() {
+        // A one-pixel checkerboard: every 8-neighbour of a dark pixel is
+        // bright or diagonal-dark, so half its neighbour samples are wrong.
+        let (w, h) = (64u32, 32u32);
+        let board = colour(w, h, |i| {
+            let (x, y) = (i % 64, i / 64);
+            if (x + y) % 2 == 0 {
+                [40, 50, 60]
+            } else {
+                [200, 190, 180]
+            }
+        });
+        let noisy = VibeConfig {
+            init: VibeInit::Pixel,
+            init_noise: 10,
+            ..params()
+        };
+        let v = vibe(&noisy, &board, 6);
+        let n = (w * h) as usize;
+        for k in 0..v.samples {
+            for c in 0..3 {
+                for p in 0..n {
+                    let s = v.model[v.index(k, c, p)] as i32;
+                    let x = board.plane(c)[p] as i32;
+                    assert!((s - x).abs() <= 10, "sample {k} of pixel {p}: {s} vs {x}");
+                }
+            }
+        }
+        // The noise is spread, not a constant offset.
+        let first: Vec<u8> = (0..v.samples).map(|k| v.model[v.index(k, 0, 0)]).collect();
+        assert!(first.iter().min() < first.iter().max(), "{first:?}");
+        let mut mask = GrayImage::new(w, h);
+        let mut v = v;
+        v.classify(&board, &mut mask).unwrap();
+        assert_eq!(mask.nonzero_fraction(), 0.0);
+        // The paper's neighbour init draws only the opposite colour for
+        // 4 of 8 neighbours and the same for the diagonals: about half
+        // the samples match, so this board passes too, but a pixel with
+        // no like neighbour (a lone dot) does not.
+        let dot = colour(w, h, |i| {
+            if i == 64 * 10 + 20 {
+                [230, 30, 30]
+            } else {
+                [90, 90, 90]
+            }
+        });
+        let mut paper = vibe(&params(), &dot, 6);
+        paper.classify(&dot, &mut mask).unwrap();
+        assert_eq!(mask.pixels()[64 * 10 + 20], FOREGROUND);
+        let mut own = vibe(&noisy, &dot, 6);
+        own.classify(&dot, &mut mask).unwrap();
+        assert_eq!(mask.nonzero_fraction(), 0.0);
+    }
+
+    #[test]
+    fn neighbour_init_without_noise_is_unchanged_by_the_init_keys() {
+        let bg = textured(48, 20, 4);
+        let a = vibe(&params(), &bg, 3);
+        let explicit = VibeConfig {
+            init: VibeInit::Neighbours,
+            init_noise: 0,
+            ..params()
+        };
+        assert_eq!(a.model, vibe(&explicit, &bg, 3).model);
+        // Noise on neighbours stays within the bound around some neighbour.
+        let noisy = VibeConfig {
+            init_noise: 5,
+            ..params()
+        };
+        let v = vibe(&noisy, &bg, 3);
+        assert_ne!(v.model, a.model);
+        let px = bg.plane(0);
+        for k in 0..v.samples {
+            for y in 0..20usize {
+                for x in 0..48usize {
+                    let s = v.model[k * v.stride + y * 48 + x] as i32;
+                    let near = NEIGHBOURS.iter().any(|&(dx, dy)| {
+                        let nx = x.saturating_add_signed(dx).min(47);
+                        let ny = y.saturating_add_signed(dy).min(19);
+                        (px[ny * 48 + nx] as i32 - s).abs() <= 5
+                    });
+                    assert!(near, "sample {k} at ({x}, {y}): {s}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn gap_table_is_geometric() {
         let t = gap_table(16);
         let mean = t.iter().map(|&g| g as f64).sum::<f64>() / t.len() as f64;
@@ -648,7 +818,7 @@ mod tests {
                     .filter(|&k| {
                         let d: u32 = (0..3)
                             .map(|c| {
-                                let s = v.model[(k * 3 + c) * v.stride + p];
+                                let s = v.model[v.index(k, c, p)];
                                 frame.plane(c)[p].abs_diff(s) as u32
                             })
                             .sum();
@@ -699,11 +869,10 @@ mod tests {
         let frame = colour(200, 100, |_| [52, 63, 69]);
         let mut mask = GrayImage::new(200, 100);
         v.apply(&frame, &mut mask).unwrap();
-        let n = v.stride;
         let mut changed = 0;
         for k in 0..v.samples {
             for p in 0..20_000 {
-                let s: Vec<u8> = (0..3).map(|c| v.model[(k * 3 + c) * n + p]).collect();
+                let s: Vec<u8> = (0..3).map(|c| v.model[v.index(k, c, p)]).collect();
                 assert!(s == [50, 60, 70] || s == [52, 63, 69], "{s:?}");
                 changed += (s[0] == 52) as usize;
             }
