@@ -48,7 +48,7 @@ pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, Disturbance, DisturbanceKind, MAX_SHIFT_PX, ScenePreset, SimConfig};
 pub use vision::{
     ColorSpace, GainConfig, GaussianConfig, HealthConfig, PostFilterStep, ShadowConfig,
-    SubtractorKind, VibeConfig, VisionConfig,
+    SubtractorKind, VibeConfig, VibeInit, VisionConfig,
 };
 
 /// The embedded default configuration's text.
