@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 
 pub use error::DatasetError;
 pub use reader::Dataset;
-pub use writer::DatasetWriter;
+pub use writer::{DatasetWriter, KEPT_RECORDING};
 
 /// Name of the labels file inside a dataset folder.
 pub const JOINTS_CSV: &str = "joints.csv";

@@ -24,7 +24,12 @@ const DATASET_ENTRIES: &[&str] = &[
     // `dataset export`'s per-pair label uncertainty.
     "labels_sigma.csv",
     ".visroad-cache",
+    KEPT_RECORDING,
 ];
+
+/// The recording `visroad collect` exports a dataset from, in the dataset's
+/// own folder: carried over when the dataset is rewritten, never deleted.
+pub const KEPT_RECORDING: &str = "recording.mcap";
 
 /// Creates the folder layout and writes frames, masks, backgrounds, labels.
 pub struct DatasetWriter {
@@ -145,6 +150,11 @@ impl DatasetWriter {
         std::fs::write(&csv, text).map_err(io(&csv))?;
         // Checked again: the folder may have gained files while this ran.
         check_replaceable(&self.root, true)?;
+        let kept = self.root.join(KEPT_RECORDING);
+        if kept.is_file() {
+            let to = self.staging.join(KEPT_RECORDING);
+            std::fs::rename(&kept, &to).map_err(io(&to))?;
+        }
         match std::fs::remove_dir_all(&self.root) {
             Ok(()) => {}
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}

@@ -23,7 +23,7 @@ use crate::config::Config;
 use crate::dataset::synth::{path_is_free, sample_free};
 
 /// Name of the recording inside a collected dataset folder.
-pub const RECORDING: &str = "recording.mcap";
+pub const RECORDING: &str = crate::dataset::KEPT_RECORDING;
 
 /// What went wrong while collecting.
 #[derive(Debug, thiserror::Error)]

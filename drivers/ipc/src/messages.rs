@@ -62,8 +62,9 @@ pub struct GoalRequestHeader {
     pub images: [ImageDesc; 2],
 }
 
-/// Bytes of a [`ReasonText`].
-pub const REASON_TEXT_BYTES: usize = 192;
+/// Bytes of a [`ReasonText`]'s text: with its length, 192 bytes, a multiple
+/// of 8, so that no padding hides in the messages that carry it.
+pub const REASON_TEXT_BYTES: usize = 188;
 
 /// A short UTF-8 text in a fixed buffer: why a goal was refused or
 /// aborted, why a camera's view is not trusted.
@@ -267,8 +268,9 @@ mod tests {
     fn layouts_are_stable() {
         assert_eq!(
             std::mem::size_of::<GoalResponse>(),
-            8 + 4 + 4 + 8 + 4 * 4 + 3 * 48 + std::mem::size_of::<ReasonText>()
+            8 + 4 + 4 + 8 + 4 * 4 + 3 * 48 + 192
         );
+        assert_eq!(std::mem::size_of::<ReasonText>(), 192);
         assert_eq!(std::mem::size_of::<ImageDesc>(), 16);
         assert_eq!(
             std::mem::size_of::<GoalRequestHeader>(),

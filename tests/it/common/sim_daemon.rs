@@ -30,14 +30,14 @@ pub fn unique_prefix(kind: &str, tag: &str) -> String {
 pub fn model() -> &'static (tempfile::TempDir, PathBuf) {
     static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     MODEL.get_or_init(|| {
-        let (tmp, m, _) = trained_model(600, &[]);
+        let (tmp, m, _) = trained_model(1500, &[]);
         (tmp, m)
     })
 }
 
 /// `crs.sim.start_deg` at the first pose of the shared model's dataset.
 ///
-/// A synthetic tour starts at a random configuration, and 600 pairs cover
+/// A synthetic tour starts at a random configuration, and a few hundred pairs cover
 /// the neighbourhood of the READY pose too thinly for the lab scene: there
 /// the model is off by several degrees with a small σ, and supervision
 /// rightly halts the first move as `Diverged`. A real dataset is collected
