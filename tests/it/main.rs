@@ -10,6 +10,7 @@ mod cli_docs;
 mod cli_learn;
 mod cli_plan;
 mod cli_record;
+mod collect;
 mod common;
 mod crs_conformance;
 mod daemon_halts;
