@@ -83,6 +83,13 @@ pub fn evaluate(
     let mut stages = Stages::default();
     match &req.fit {
         Fit::Model(path) => {
+            // Refused before the model is loaded and the features computed.
+            if req.gating {
+                return Err(BadInput(
+                    "--gating judges methods fitted here (--compare): a model file keeps no training inputs".into(),
+                )
+                .into());
+            }
             let model = stages.run("load", || Model::load(path).map_err(Into::into))?;
             let cfg =
                 Config::from_stored_toml(&model.config_toml, ConfigSource::File(path.clone()))
@@ -113,12 +120,6 @@ pub fn evaluate(
                     model.n_joints()
                 )
             })?;
-            if req.gating {
-                return Err(BadInput(
-                    "--gating judges methods fitted here (--compare): a model file keeps no training inputs".into(),
-                )
-                .into());
-            }
             let name = model.pipeline.name();
             let (report, scored) = score(&name, &model.pipeline, &model.basis, &split.test)?;
             fitted(&report);
