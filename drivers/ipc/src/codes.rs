@@ -78,6 +78,10 @@ wire_enum! {
         DriverFault = 7,
         /// A camera's view is disturbed (occluded, moved, badly lit), so the arm cannot be watched.
         ViewDisturbed = 8,
+        /// The goal images look like several poses: the training pairs nearest to them disagree.
+        Ambiguous = 9,
+        /// The goal lies where the cameras never filmed the arm: far from every training input or roadmap node.
+        Unseen = 10,
     }
 }
 
