@@ -21,6 +21,7 @@ fn report_nodes(cfg: &Config) -> Vec<Vec<f64>> {
         mode: Mode::Sequence,
         seed: cfg.seeds.dataset,
         configurations: None,
+        frames: visroad::imageio::FileFormat::Png,
     };
     let mut angles = plan_angles(cfg, &spec).0;
     angles.shuffle(&mut Xoshiro256PlusPlus::seed_from_u64(1));

@@ -33,6 +33,7 @@ fn fixture() -> Fixture {
         mode: Mode::Sequence,
         seed: cfg.seeds.dataset,
         configurations: None,
+        frames: visroad::imageio::FileFormat::Png,
     };
     let renderer = Renderer::new(&cfg);
     let pairs = plan_angles(&cfg, &spec)

@@ -1,6 +1,6 @@
-//! Reading and writing of 8-bit images: gray or colour PNG, and JPEG for
-//! reading. [`read_picture`] keeps colour; [`read_gray`] gives the BT.601
-//! luma of a colour file.
+//! Reading and writing of 8-bit images: gray or colour PNG and JPEG.
+//! [`read_picture`] keeps colour; [`read_gray`] gives the BT.601 luma of a
+//! colour file.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter};
@@ -25,7 +25,7 @@ pub enum ImageError {
     Decode { path: PathBuf, message: String },
     #[error("{path}: {message}")]
     Unsupported { path: PathBuf, message: String },
-    #[error("{path}: cannot encode PNG: {message}")]
+    #[error("{path}: cannot encode the image: {message}")]
     Encode { path: PathBuf, message: String },
 }
 
@@ -162,45 +162,108 @@ pub fn read_gray(path: &Path) -> Result<GrayImage, ImageError> {
 
 /// Writes an 8-bit gray PNG (fast compression: datasets are large).
 pub fn write_gray(path: &Path, img: &GrayImage) -> Result<(), ImageError> {
-    let color = png::ColorType::Grayscale;
-    write_png(path, (img.width(), img.height()), color, img.pixels())
+    img.write_png(path)
 }
 
 /// Writes a picture as an 8-bit gray or RGB PNG.
 pub fn write_picture(path: &Path, pic: &Picture) -> Result<(), ImageError> {
-    let color = match pic {
-        Picture::Gray(_) => png::ColorType::Grayscale,
-        Picture::Rgb(_) => png::ColorType::Rgb,
+    pic.write_png(path)
+}
+
+/// The file format an image is written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FileFormat {
+    Png,
+    /// Baseline JPEG at this quality (1–100).
+    Jpeg(u8),
+}
+
+impl FileFormat {
+    /// The file name extension the format is written with.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Png => "png",
+            Self::Jpeg(_) => "jpg",
+        }
+    }
+}
+
+/// An image that can be written as a PNG or JPEG file.
+pub trait ImageFile {
+    /// Width, height, whether the bytes are RGB (gray otherwise), and the bytes.
+    fn layout(&self) -> ((u32, u32), bool, &[u8]);
+
+    fn write_png(&self, path: &Path) -> Result<(), ImageError> {
+        let (size, rgb, data) = self.layout();
+        let color = if rgb {
+            png::ColorType::Rgb
+        } else {
+            png::ColorType::Grayscale
+        };
+        write_png(path, size, color, data)
+    }
+
+    fn write_as(&self, path: &Path, format: FileFormat) -> Result<(), ImageError> {
+        match format {
+            FileFormat::Png => self.write_png(path),
+            FileFormat::Jpeg(quality) => {
+                let (size, rgb, data) = self.layout();
+                write_jpeg(path, size, rgb, data, quality)
+            }
+        }
+    }
+}
+
+impl ImageFile for GrayImage {
+    fn layout(&self) -> ((u32, u32), bool, &[u8]) {
+        ((self.width(), self.height()), false, self.pixels())
+    }
+}
+
+impl ImageFile for RgbImage {
+    fn layout(&self) -> ((u32, u32), bool, &[u8]) {
+        ((self.width(), self.height()), true, self.pixels())
+    }
+}
+
+impl ImageFile for Picture {
+    fn layout(&self) -> ((u32, u32), bool, &[u8]) {
+        let rgb = matches!(self, Picture::Rgb(_));
+        ((self.width(), self.height()), rgb, self.bytes())
+    }
+}
+
+fn write_jpeg(
+    path: &Path,
+    (width, height): (u32, u32),
+    rgb: bool,
+    data: &[u8],
+    quality: u8,
+) -> Result<(), ImageError> {
+    let encode_err = |message: String| ImageError::Encode {
+        path: path.to_path_buf(),
+        message,
     };
-    write_png(path, (pic.width(), pic.height()), color, pic.bytes())
-}
-
-/// An image that can be written as a PNG file.
-pub trait PngImage {
-    fn write_png(&self, path: &Path) -> Result<(), ImageError>;
-}
-
-impl PngImage for GrayImage {
-    fn write_png(&self, path: &Path) -> Result<(), ImageError> {
-        write_gray(path, self)
-    }
-}
-
-impl PngImage for RgbImage {
-    fn write_png(&self, path: &Path) -> Result<(), ImageError> {
-        write_png(
-            path,
-            (self.width(), self.height()),
-            png::ColorType::Rgb,
-            self.pixels(),
-        )
-    }
-}
-
-impl PngImage for Picture {
-    fn write_png(&self, path: &Path) -> Result<(), ImageError> {
-        write_picture(path, self)
-    }
+    let (Ok(w), Ok(h)) = (u16::try_from(width), u16::try_from(height)) else {
+        return Err(encode_err(format!(
+            "{width}x{height} is larger than JPEG's 65535x65535"
+        )));
+    };
+    let color = if rgb {
+        jpeg_encoder::ColorType::Rgb
+    } else {
+        jpeg_encoder::ColorType::Luma
+    };
+    // Encoded in memory: the encoder takes its writer by value, so a
+    // buffered file's last flush (where a full disk shows) would go unseen.
+    let mut bytes = Vec::with_capacity(data.len() / 8);
+    jpeg_encoder::Encoder::new(&mut bytes, quality)
+        .encode(data, w, h, color)
+        .map_err(|e| encode_err(e.to_string()))?;
+    std::fs::write(path, &bytes).map_err(|source| ImageError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 fn write_png(

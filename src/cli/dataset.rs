@@ -13,6 +13,7 @@ use super::progress;
 use visroad::dataset::Dataset;
 use visroad::dataset::coverage::{PoseSet, coverage};
 use visroad::dataset::synth::{self, Mode, SynthSpec};
+use visroad::imageio::FileFormat;
 use visroad::record::export::{self, ExportOptions, LabelMode};
 use visroad::record::import;
 
@@ -146,6 +147,12 @@ pub struct SynthArgs {
     /// Targets visited in sequence mode [default: N / dataset.frames_per_configuration].
     #[arg(long, value_name = "K")]
     configurations: Option<usize>,
+    /// Store frames and backgrounds as JPEG at quality Q (1-100) instead of
+    /// PNG: a lab-scene frame at 95 takes about a third of its PNG's disk,
+    /// at 90 a sixth, with the compression artefacts a camera's MJPEG
+    /// stream shows. Masks stay PNG.
+    #[arg(long, value_name = "Q")]
+    jpeg_quality: Option<u8>,
     /// Replace a dataset already in --out.
     #[arg(long)]
     force: bool,
@@ -167,11 +174,19 @@ fn synth_cmd(ctx: &Context, args: SynthArgs) -> anyhow::Result<()> {
     if args.configurations == Some(0) {
         return Err(BadInput("--configurations 0: expected at least 1".into()).into());
     }
+    let frames = match args.jpeg_quality {
+        None => FileFormat::Png,
+        Some(q @ 1..=100) => FileFormat::Jpeg(q),
+        Some(q) => {
+            return Err(BadInput(format!("--jpeg-quality {q}: expected 1 to 100")).into());
+        }
+    };
     let spec = SynthSpec {
         n: args.n,
         mode: args.mode,
         seed: args.seed.unwrap_or(ctx.config.seeds.dataset),
         configurations: args.configurations,
+        frames,
     };
     let started = Instant::now();
     let bar = progress::bar(args.n as u64, "rendering", ctx.quiet);

@@ -82,7 +82,7 @@ impl Dataset {
         if has_background {
             for cam in 0..2 {
                 check_size(
-                    &background_path(root, cam),
+                    &resolve(background_path(root, cam)),
                     width,
                     height,
                     "background frame",
@@ -234,7 +234,7 @@ fn check_size(path: &Path, width: u32, height: u32, what: &str) -> Result<(), Da
 }
 
 /// `path` (a `.png` name) or, when only that exists, the same name as
-/// `.jpg` or `.jpeg`: frames may be stored either way.
+/// `.jpg` or `.jpeg`: frames and backgrounds may be stored either way.
 fn resolve(path: PathBuf) -> PathBuf {
     if path.is_file() {
         return path;

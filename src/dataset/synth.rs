@@ -19,6 +19,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use super::coverage::PoseSet;
 use super::{DatasetError, DatasetWriter};
 use crate::config::{Config, Tour};
+use crate::imageio::FileFormat;
 use crate::kinematics::collision;
 use crate::sim::trajectory::Move;
 use crate::sim::{Renderer, Scratch};
@@ -40,6 +41,8 @@ pub struct SynthSpec {
     pub seed: u64,
     /// Targets visited in sequence mode; `None` follows `dataset.frames_per_configuration`.
     pub configurations: Option<usize>,
+    /// How frames and backgrounds are stored.
+    pub frames: FileFormat,
 }
 
 /// Summary of a written dataset.
@@ -189,7 +192,7 @@ pub fn write(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<SynthReport, DatasetError> {
     let (angles, configurations) = plan_angles(cfg, spec);
-    let writer = DatasetWriter::create(out, overwrite, true)?;
+    let writer = DatasetWriter::create(out, overwrite, true)?.frames_as(spec.frames);
     let renderer = Renderer::new(cfg);
     // Background plates in the light of frame 0, noise no pair uses.
     for cam in 0..2 {
@@ -240,6 +243,7 @@ mod tests {
             mode,
             seed: 3,
             configurations: None,
+            frames: FileFormat::Png,
         }
     }
 

@@ -214,3 +214,29 @@ fn jpeg_frames_are_read_and_a_corrupt_one_is_named() {
     let err = ds.picture(0, 1).unwrap_err().to_string();
     assert!(err.contains("000001.jpg") && err.contains("JPEG"), "{err}");
 }
+
+#[test]
+fn a_dataset_written_as_jpeg_reads_back_frames_and_backgrounds_in_colour() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("ds");
+    let w = DatasetWriter::create(&root, false, false)
+        .unwrap()
+        .frames_as(imageio::FileFormat::Jpeg(90));
+    let rgb = |v: u8| {
+        let px: Vec<u8> = (0..220 * 165).flat_map(|_| [v, 40, 200]).collect();
+        visroad_camera::RgbImage::from_vec(220, 165, px).unwrap()
+    };
+    w.write_pair(0, &[rgb(10), rgb(250)], None).unwrap();
+    w.write_background(0, &rgb(100)).unwrap();
+    w.write_background(1, &rgb(100)).unwrap();
+    w.finish(vec![0], vec![vec![0.0, 0.5, -1.0]]).unwrap();
+    assert!(frame_path(&root, 1, 0).with_extension("jpg").is_file());
+    assert!(!frame_path(&root, 1, 0).is_file());
+    let ds = Dataset::open(&root, &small_config()).unwrap();
+    let visroad_camera::Picture::Rgb(f) = ds.picture(1, 0).unwrap() else {
+        panic!("a colour JPEG frame reads as colour");
+    };
+    assert!(f.pixels()[0].abs_diff(250) < 6 && f.pixels()[2].abs_diff(200) < 6);
+    let [b0, _] = ds.background_pair().unwrap().expect("backgrounds written");
+    assert!(b0.bytes()[0].abs_diff(100) < 6, "{}", b0.bytes()[0]);
+}

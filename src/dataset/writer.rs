@@ -10,7 +10,7 @@ use visroad_camera::GrayImage;
 
 use super::joints_csv::{self, Labels};
 use super::{DatasetError, JOINTS_CSV, background_path, frame_path, mask_path};
-use crate::imageio::{self, PngImage};
+use crate::imageio::{self, FileFormat, ImageFile};
 
 /// The names a dataset folder holds; a folder with anything else is not
 /// replaced, so `--force` pointed at the wrong folder deletes nothing.
@@ -37,6 +37,8 @@ pub struct DatasetWriter {
     root: PathBuf,
     /// Where it is written until [`DatasetWriter::finish`].
     staging: PathBuf,
+    /// How frames and backgrounds are stored (masks are always PNG: lossless).
+    frames: FileFormat,
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> DatasetError + '_ {
@@ -105,7 +107,14 @@ impl DatasetWriter {
         Ok(Self {
             root: root.to_path_buf(),
             staging,
+            frames: FileFormat::Png,
         })
+    }
+
+    /// Stores frames and backgrounds as `format` (PNG unless told).
+    pub fn frames_as(mut self, format: FileFormat) -> Self {
+        self.frames = format;
+        self
     }
 
     /// Where the dataset ends up once finished.
@@ -123,11 +132,13 @@ impl DatasetWriter {
     pub fn write_pair(
         &self,
         index: u64,
-        frames: &[impl PngImage; 2],
+        frames: &[impl ImageFile; 2],
         masks: Option<&[GrayImage; 2]>,
     ) -> Result<(), DatasetError> {
+        let ext = self.frames.extension();
         for cam in 0..2 {
-            frames[cam].write_png(&frame_path(&self.staging, cam, index))?;
+            let path = frame_path(&self.staging, cam, index).with_extension(ext);
+            frames[cam].write_as(&path, self.frames)?;
             if let Some(m) = masks {
                 imageio::write_gray(&mask_path(&self.staging, cam, index), &m[cam])?;
             }
@@ -136,10 +147,11 @@ impl DatasetWriter {
     }
 
     /// Writes camera `cam`'s arm-free frame.
-    pub fn write_background(&self, cam: usize, img: &impl PngImage) -> Result<(), DatasetError> {
+    pub fn write_background(&self, cam: usize, img: &impl ImageFile) -> Result<(), DatasetError> {
         let dir = self.staging.join("background");
         std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-        Ok(img.write_png(&background_path(&self.staging, cam))?)
+        let path = background_path(&self.staging, cam).with_extension(self.frames.extension());
+        Ok(img.write_as(&path, self.frames)?)
     }
 
     /// Writes `joints.csv`, completing the dataset, and puts it in place of

@@ -31,6 +31,7 @@ fn fixture(cfg: Config, n: usize, first: u64) -> Fixture {
         mode: Mode::Sequence,
         seed: 11,
         configurations: None,
+        frames: crate::imageio::FileFormat::Png,
     };
     let renderer = Renderer::new(&cfg);
     let mut scratch = Scratch::default();
@@ -237,6 +238,7 @@ fn a_moved_camera_is_disturbed_and_recovers_when_it_is_back() {
             mode: Mode::Sequence,
             seed: 11,
             configurations: None,
+            frames: crate::imageio::FileFormat::Png,
         },
     )
     .0;

@@ -20,7 +20,7 @@ use crate::common::sim_daemon::{
 use visroad::daemon::client::{GoalStream, IpcClient, joint_goal};
 use visroad::daemon::halt_gate::HaltRecord;
 use visroad_crs::sim::{Fault, Received};
-use visroad_ipc::{AbortReason, GoalEvent, GoalResponse, RejectReason};
+use visroad_ipc::{AbortReason, GoalEvent, GoalResponse, RejectReason, WireCode};
 
 const HALT_WITHIN: Duration = Duration::from_millis(50);
 
@@ -69,11 +69,17 @@ fn last_event(rs: &[GoalResponse]) -> (GoalEvent, u32) {
 fn next_goal_is_reached(d: &SimDaemon, id: u64) {
     let goal = d.unseen(id);
     let rs = follow(&d.goal(id, &goal));
+    let (event, reason) = last_event(&rs);
     assert_eq!(
-        events(&rs).last(),
-        Some(&GoalEvent::Done),
-        "{:?}",
-        events(&rs)
+        event,
+        GoalEvent::Done,
+        "{:?}, ending with reason {}",
+        events(&rs),
+        if event == GoalEvent::Rejected {
+            RejectReason::describe(reason)
+        } else {
+            AbortReason::describe(reason)
+        }
     );
 }
 

@@ -249,7 +249,7 @@ fn a_dry_run_gives_a_byte_identical_log() {
             .join(",")
     };
     let pair = Renderer::new(&cfg).render(&cfg.arm.full_joints(ds.angles(300)), 3);
-    use visroad::imageio::PngImage;
+    use visroad::imageio::ImageFile;
     pair.frames[0]
         .write_png(&tmp.path().join("g0.png"))
         .unwrap();

@@ -47,6 +47,7 @@ pub fn run(ctx: &Context, args: VisionBenchArgs) -> anyhow::Result<()> {
         mode: Mode::Sequence,
         seed: cfg.seeds.dataset,
         configurations: None,
+        frames: visroad::imageio::FileFormat::Png,
     };
     let (angles, _) = plan_angles(&cfg, &spec);
     let renderer = Renderer::new(&cfg);

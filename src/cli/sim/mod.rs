@@ -9,7 +9,7 @@ mod controller;
 
 use crate::cli::exit::BadInput;
 use crate::cli::{Angles, Context, check_learned_count};
-use visroad::imageio::{self, PngImage};
+use visroad::imageio::{self, ImageFile};
 use visroad::kinematics::collision;
 use visroad::sim::Renderer;
 

@@ -33,6 +33,12 @@ pub fn fails(o: &Output) -> String {
 /// A dataset of `n` simulated pairs in `tmp/ds` and a model trained on it
 /// (`train` with `train_args` added) in `tmp/m.vrm`; returns the folder, the
 /// model's path and what `train` printed.
+///
+/// Frames are stored as JPEG at quality 95, a third of their PNG size: the
+/// shared model's 1500 pairs as PNG (1.6 GB) filled the disk of a CI
+/// machine. At quality 90 (a sixth) the model trained on the artefacts
+/// strayed far enough from the daemon's clean simulated frames at an unseen
+/// pose for supervision to halt a move as `Diverged`.
 pub fn trained_model(
     n: usize,
     train_args: &[&str],
@@ -42,7 +48,15 @@ pub fn trained_model(
     let m = tmp.path().join("m.vrm");
     let (ds_s, m_s, n_s) = (ds.to_str().unwrap(), m.to_str().unwrap(), n.to_string());
     ok(&visroad(&[
-        "-q", "dataset", "synth", "--out", ds_s, "--n", &n_s,
+        "-q",
+        "dataset",
+        "synth",
+        "--out",
+        ds_s,
+        "--n",
+        &n_s,
+        "--jpeg-quality",
+        "95",
     ]));
     let mut args = vec!["-q", "train", "--dataset", ds_s, "--out", m_s];
     args.extend_from_slice(train_args);
