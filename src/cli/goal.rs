@@ -1,6 +1,11 @@
 //! `visroad goal`: send a goal (an image pair or joint angles) to the
 //! running daemon and print its life: Accepted or Rejected, then (with
 //! `--wait`) every Progress and the final Done or Aborted.
+//!
+//! The client has no deadline of its own: it follows the goal for as long
+//! as the daemon lives and speaks, so its exit status is the goal's. A
+//! daemon that dies is noticed within a second (its process is checked
+//! every 0.1 s), one that is hung after `--timeout-s` of silence.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -30,8 +35,10 @@ pub struct GoalArgs {
     /// One JSON object per response instead of text.
     #[arg(long)]
     json: bool,
-    /// Give up when no response arrives for this many seconds.
-    #[arg(long, value_name = "S", default_value = "120", value_parser = |s: &str| seconds::GOAL_WAIT.parse(s))]
+    /// Give up when the daemon has sent neither a response nor its status (every 0.25 s) for this
+    /// many seconds: it is hung. A long goal never times out while the daemon runs, and a daemon
+    /// that dies is noticed within a second whatever this is.
+    #[arg(long, value_name = "S", default_value = "10", value_parser = |s: &str| seconds::GOAL_WAIT.parse(s))]
     timeout_s: Duration,
 }
 
@@ -59,15 +66,10 @@ pub fn run(ctx: &Context, args: GoalArgs) -> anyhow::Result<()> {
             "no visroad daemon is serving goals in IPC domain `{prefix}` (is `visroad daemon` running with the same daemon.ipc_prefix?)"
         );
     };
-    let timeout = args.timeout_s;
+    let mut watch = client.watch(stream, args.timeout_s)?;
     let n = cfg.n_learned();
     loop {
-        let Some(r) = stream.next(timeout)? else {
-            bail!(
-                "no response from the daemon within {:.1} s",
-                timeout.as_secs_f64()
-            );
-        };
+        let r = watch.next()?;
         print_response(&r, n, args.json);
         match GoalEvent::try_from(r.event) {
             Ok(GoalEvent::Rejected) => return Err(rejected(&r)),

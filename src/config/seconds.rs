@@ -65,9 +65,11 @@ pub const VIEW_HOLD: SecondsLimit = SecondsLimit {
     min_s: 0.001,
     max_s: 3_600.0,
 };
-/// How long `visroad goal` waits for each response (`--timeout-s`).
+/// How long `visroad goal` lets the daemon be silent (`--timeout-s`). The
+/// daemon's status comes every 0.25 s, so a limit under a second would call
+/// a live but busy daemon hung.
 pub const GOAL_WAIT: SecondsLimit = SecondsLimit {
-    min_s: 0.1,
+    min_s: 1.0,
     max_s: 86_400.0,
 };
 /// How long `visroad halt` waits for the daemon's answer (`--timeout-s`).

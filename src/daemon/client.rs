@@ -2,9 +2,17 @@
 //! `halt`, the benchmark, the demo and the end-to-end tests: a node in the
 //! deployment's iceoryx2 domain, goal requests built from angles or frame
 //! pairs, and their streamed responses.
+//!
+//! A goal can take minutes, so a client following one has no deadline of
+//! its own while the daemon lives ([`GoalWatch`]). It watches the daemon
+//! twice: iceoryx2's liveness of the server's node (a file lock the kernel
+//! drops with the process, so a `kill -9` is seen within
+//! [`LIVENESS_CHECK`]), and the status the daemon publishes every 0.25 s
+//! through its control plane and IPC thread (silence means it is hung).
 
 use std::time::{Duration, Instant};
 
+use iceoryx2::identifiers::UniqueNodeId;
 use iceoryx2::pending_response::PendingResponse;
 use iceoryx2::port::client::Client;
 use iceoryx2::port::subscriber::Subscriber;
@@ -17,17 +25,52 @@ use visroad_ipc::{
 
 /// How often a waiting client looks for a response.
 const POLL: Duration = Duration::from_millis(1);
+/// How often a client following a goal checks that the daemon's process lives.
+pub const LIVENESS_CHECK: Duration = Duration::from_millis(100);
 
 /// A client node and the daemon's services.
 pub struct IpcClient {
     node: Node<ipc::Service>,
     services: Services<ipc::Service>,
+    prefix: String,
 }
 
 /// A goal sent, and the stream of its responses.
 pub struct GoalStream {
     pending: PendingResponse<ipc::Service, [u8], GoalRequestHeader, GoalResponse, ()>,
     _client: Client<ipc::Service, [u8], GoalRequestHeader, GoalResponse, ()>,
+    /// The nodes serving goals when it was sent: the daemon's.
+    servers: Vec<UniqueNodeId>,
+}
+
+/// Why a client following a goal stopped before its last response.
+#[derive(Debug, thiserror::Error)]
+pub enum WaitError {
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error(
+        "the visroad daemon serving IPC domain `{prefix}` is gone: its process ended (killed or crashed) before the goal's last answer, so the goal's outcome is unknown; check where the arm is and restart the daemon"
+    )]
+    DaemonGone { prefix: String },
+    #[error(
+        "the visroad daemon serving IPC domain `{prefix}` has sent neither a goal response nor its status for {:.1} s: it is hung, so the goal's outcome is unknown (`visroad halt` stops the arm)",
+        silent.as_secs_f64()
+    )]
+    DaemonSilent { prefix: String, silent: Duration },
+    #[error(
+        "the visroad daemon serving IPC domain `{prefix}` ended the goal without a last answer (Done, Aborted or Rejected)"
+    )]
+    Dropped { prefix: String },
+}
+
+/// A goal followed for as long as the daemon lives and speaks.
+pub struct GoalWatch<'c> {
+    client: &'c IpcClient,
+    stream: GoalStream,
+    status: Subscriber<ipc::Service, StatusMsg, ()>,
+    silence_limit: Duration,
+    last_sign: Instant,
+    last_check: Instant,
 }
 
 /// A header for a joint goal (learned joints, degrees).
@@ -134,7 +177,11 @@ impl IpcClient {
             .create::<ipc::Service>()
             .map_err(|e| IpcError::new("creating a client node", e))?;
         let services = Services::open(&node)?;
-        Ok(Self { node, services })
+        Ok(Self {
+            node,
+            services,
+            prefix: prefix.to_string(),
+        })
     }
 
     /// Sends a goal; `Ok(None)` when no daemon serves goals in this domain.
@@ -161,10 +208,50 @@ impl IpcClient {
         if pending.number_of_server_connections() == 0 {
             return Ok(None);
         }
+        let mut servers = Vec::new();
+        self.services.goal.dynamic_config().list_servers(|s| {
+            servers.push(s.node_id);
+            CallbackProgression::Continue
+        });
         Ok(Some(GoalStream {
             pending,
             _client: client,
+            servers,
         }))
+    }
+
+    /// Follows `stream` until its last response, for as long as the daemon
+    /// lives and has not been silent (no response, no status) for
+    /// `silence_limit`.
+    pub fn watch(
+        &self,
+        stream: GoalStream,
+        silence_limit: Duration,
+    ) -> Result<GoalWatch<'_>, IpcError> {
+        let now = Instant::now();
+        Ok(GoalWatch {
+            client: self,
+            stream,
+            status: self.status()?,
+            silence_limit,
+            last_sign: now,
+            last_check: now,
+        })
+    }
+
+    /// Whether one of the nodes in `ids` still runs. A node this user may
+    /// not inspect counts as alive: only the silence limit can tell then.
+    fn any_alive(&self, ids: &[UniqueNodeId]) -> Result<bool, IpcError> {
+        let mut alive = false;
+        for &id in ids {
+            let state = Node::<ipc::Service>::state_of(self.node.config(), id)
+                .map_err(|e| IpcError::new("checking that the daemon's process lives", e))?;
+            alive |= matches!(
+                state,
+                Some(NodeState::Alive(_) | NodeState::Inaccessible(_) | NodeState::Undefined(_))
+            );
+        }
+        Ok(alive)
     }
 
     /// Asks the daemon to halt; `Ok(None)` when it did not answer within `timeout`.
@@ -224,12 +311,58 @@ impl IpcClient {
 impl GoalStream {
     /// The next response; `Ok(None)` when none came within `timeout`.
     pub fn next(&self, timeout: Duration) -> Result<Option<GoalResponse>, IpcError> {
-        poll_until(timeout, || {
-            self.pending
+        poll_until(timeout, || self.try_next())
+    }
+
+    fn try_next(&self) -> Result<Option<GoalResponse>, IpcError> {
+        self.pending
+            .receive()
+            .map(|r| r.map(|r| *r))
+            .map_err(|e| IpcError::new("receiving a goal response", e))
+    }
+}
+
+impl GoalWatch<'_> {
+    /// The next response, however long it takes while the daemon lives
+    /// and speaks.
+    pub fn next(&mut self) -> Result<GoalResponse, WaitError> {
+        let prefix = || self.client.prefix.clone();
+        loop {
+            if let Some(r) = self.stream.try_next()? {
+                self.last_sign = Instant::now();
+                return Ok(r);
+            }
+            while self
+                .status
                 .receive()
-                .map(|r| r.map(|r| *r))
-                .map_err(|e| IpcError::new("receiving a goal response", e))
-        })
+                .map_err(|e| IpcError::new("receiving the daemon's status", e))?
+                .is_some()
+            {
+                self.last_sign = Instant::now();
+            }
+            let now = Instant::now();
+            if now.duration_since(self.last_check) >= LIVENESS_CHECK {
+                self.last_check = now;
+                if !self.client.any_alive(&self.stream.servers)? {
+                    return Err(WaitError::DaemonGone { prefix: prefix() });
+                }
+                if !self.stream.pending.is_connected() {
+                    // The server sends its last response before it lets go of the request.
+                    return match self.stream.try_next()? {
+                        Some(r) => Ok(r),
+                        None => Err(WaitError::Dropped { prefix: prefix() }),
+                    };
+                }
+            }
+            let silent = now.duration_since(self.last_sign);
+            if silent >= self.silence_limit {
+                return Err(WaitError::DaemonSilent {
+                    prefix: prefix(),
+                    silent,
+                });
+            }
+            std::thread::sleep(POLL);
+        }
     }
 }
 

@@ -109,7 +109,7 @@ fn seconds_flags_are_refused_before_anything_is_sent() {
         "nan",
     ]));
     assert!(
-        err.contains("--timeout-s") && err.contains("0.1..=86400 seconds"),
+        err.contains("--timeout-s") && err.contains("1..=86400 seconds"),
         "{err}"
     );
     assert!(!err.contains("no visroad daemon"), "{err}");
