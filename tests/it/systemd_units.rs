@@ -215,3 +215,27 @@ fn sysusers_and_tmpfiles_create_what_the_unit_needs() {
         assert_eq!(meta.mode() & 0o7777, 0o750, "/{dir} mode");
     }
 }
+
+/// `systemd-analyze security`'s rating of the installed unit, the figure
+/// issue 23 bounds by 2.0 ("OK" below 5.0 is not enough for a daemon that
+/// moves an arm). Each exception the rating still counts is explained in
+/// systemd/README.md.
+#[test]
+fn installed_unit_is_rated_at_most_2_0_by_systemd_analyze_security() {
+    let root = installed_tree();
+    let out = run(Command::new(tool("systemd-analyze"))
+        .arg("security")
+        .arg("--offline=yes")
+        .arg(format!("--root={}", root.path().display()))
+        .arg("--no-pager")
+        .arg("visroad.service"));
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    let score: f64 = text
+        .lines()
+        .find_map(|l| l.split_once("Overall exposure level for visroad.service:"))
+        .and_then(|(_, rest)| rest.split_whitespace().next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no overall exposure level in:\n{text}"));
+    assert!(score <= 2.0, "exposure {score} > 2.0:\n{text}");
+}
