@@ -12,6 +12,7 @@ use super::exit::BadInput;
 use visroad::bundle::{build_roadmap, describe};
 use visroad::experiment::data::{Stages, angles, dataset_features, project};
 use visroad::learn::features::Source;
+use visroad::learn::gating::Neighbourhood;
 use visroad::learn::setup::{basis_sketch, split, split_sizes, stored_method};
 use visroad::learn::{AnyMethod, Basis, Gp, Method, Model, Reducer, ReducerKind};
 use visroad::plan::ROADMAP_TAG;
@@ -147,6 +148,15 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         "\n# visroad train overrides: {}\n",
         overrides.join(", ")
     ));
+    // What goal acceptance compares a goal's input with: the training
+    // inputs in the coordinates the method reads.
+    let neighbourhood = stages.run("neighbourhood", || {
+        Ok(Neighbourhood::new(
+            &y,
+            &target,
+            method.inputs_used().unwrap_or(y.dim()),
+        ))
+    })?;
     let model = Model {
         config_toml,
         backgrounds,
@@ -154,6 +164,7 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         pipeline: method,
         nodes: target,
         silhouettes: set.silhouettes.select(&train_idx),
+        neighbourhood,
         extra: [(ROADMAP_TAG, roadmap.to_bytes())].into(),
     };
     stages.run("write", || model.save(&args.out).map_err(Into::into))?;

@@ -20,11 +20,12 @@ pub use split::{Part, Split, Validation};
 use crate::config::{Config, ConfigSource};
 use crate::error::BadInput;
 use crate::learn::features::Source;
+use crate::learn::gating::{Neighbourhood, Rule};
 use crate::learn::metrics::MethodReport;
 use crate::learn::setup::{METHODS, basis_sketch, method};
 use crate::learn::{Basis, Method, Model, Points};
 use data::{Stages, angles, project};
-use gating::{Gating, Neighbourhood, Rule, gate};
+use gating::{Gating, gate};
 use score::score;
 use task_space::TipErrors;
 
@@ -83,13 +84,7 @@ pub fn evaluate(
     let mut stages = Stages::default();
     match &req.fit {
         Fit::Model(path) => {
-            // Refused before the model is loaded and the features computed.
-            if req.gating {
-                return Err(BadInput(
-                    "--gating judges methods fitted here (--compare): a model file keeps no training inputs".into(),
-                )
-                .into());
-            }
+            let run_cfg = cfg;
             let model = stages.run("load", || Model::load(path).map_err(Into::into))?;
             let cfg =
                 Config::from_stored_toml(&model.config_toml, ConfigSource::File(path.clone()))
@@ -123,12 +118,22 @@ pub fn evaluate(
             let name = model.pipeline.name();
             let (report, scored) = score(&name, &model.pipeline, &model.basis, &split.test)?;
             fitted(&report);
+            // The rule with this run's thresholds (as the daemon applies
+            // them) against the training inputs the model stores.
+            let gating = req.gating.then(|| {
+                gate(
+                    &cfg,
+                    &Rule::from_config(run_cfg),
+                    &model.neighbourhood,
+                    &scored,
+                )
+            });
             let result = MethodResult {
                 report,
                 tip: TipErrors::of(&cfg, &scored.truth, &scored.pred),
                 scored,
                 training_latent: model.pipeline.training_latent().cloned(),
-                gating: None,
+                gating,
             };
             Ok(Evaluation {
                 methods: vec![result],

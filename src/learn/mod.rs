@@ -12,6 +12,7 @@
 mod basis;
 mod error;
 pub mod features;
+pub mod gating;
 mod gp;
 pub mod gplvm;
 mod hyper;

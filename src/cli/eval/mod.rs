@@ -56,7 +56,7 @@ pub struct EvalArgs {
     /// nearest-training-pair agreement, novelty: daemon.max_goal_sigma_deg,
     /// goal_neighbours, max_goal_spread_deg, max_goal_novelty) and report
     /// per method how many wrong estimates it refuses and good ones it loses.
-    #[arg(long, conflicts_with = "model")]
+    #[arg(long)]
     gating: bool,
     /// Print one JSON object instead of the table.
     #[arg(long)]

@@ -11,13 +11,17 @@
 //! ```
 //! Sections: `CONF` the configuration's TOML text (front-end parameters and
 //! seeds included), `BKG0`/`BKG1` a background frame per camera (optional,
-//! together), `BASE` the PCA basis, `METH` the method (version 2: a kind
-//! byte, 0 reducer + GP pipeline or 1 shared GPLVM, then its parts; version 1
-//! files, still read, hold a pipeline without the kind byte), `NODE`
+//! together), `BASE` the PCA basis, `METH` the method (a kind byte, 0
+//! reducer + GP pipeline or 1 shared GPLVM, then its parts), `NODE`
 //! the training joint configurations (degrees), `SILH` their bit-packed
-//! downscaled silhouettes. Other tags (the roadmap's graph) are kept as raw
+//! downscaled silhouettes, `HOOD` (version 3) the training inputs in the
+//! method's input space and their median nearest-neighbour distance, which
+//! the acceptance rule ([`crate::learn::gating`]) compares a goal's input
+//! with. Other tags (the roadmap's graph) are kept as raw
 //! [`Model::extra`] sections for the stage that owns them. Loading checks
-//! magic, version, length and checksum before decoding anything.
+//! magic, version, length and checksum before decoding anything; files of
+//! versions 1 and 2 lack `HOOD`, so the daemon could not tell an ambiguous
+//! goal from a sure one with them, and they are refused.
 
 mod codec;
 mod parts;
@@ -31,6 +35,7 @@ pub use codec::{ReadResult, Reader, Writer};
 
 use super::basis::Basis;
 use super::error::LearnError;
+use super::gating::{Judged, Neighbourhood, Rule};
 use super::gp::Prediction;
 use super::method::{AnyMethod, Method};
 use super::points::Points;
@@ -38,9 +43,9 @@ use super::silhouette::Silhouettes;
 use crate::kinematics::{ArmConfig, FILE_ANGLE_MARGIN_DEG};
 
 pub const MAGIC: &[u8; 8] = b"VISROADM";
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// The oldest format version this build reads.
-pub const MIN_FORMAT_VERSION: u32 = 1;
+pub const MIN_FORMAT_VERSION: u32 = 3;
 const HEADER: usize = 24;
 
 /// A section tag.
@@ -62,7 +67,7 @@ pub enum ModelError {
     #[error("{path} is not a visroad model file (expected magic \"VISROADM\" at its start)")]
     NotAModel { path: PathBuf },
     #[error(
-        "{path} is a model of format version {found}; this visroad reads versions {min} to {supported}: retrain it with `visroad train`",
+        "{path} is a model of format version {found}; this visroad reads versions {min} to {supported} (version 3 added the training inputs that goal acceptance compares with): retrain it with `visroad train`",
         min = MIN_FORMAT_VERSION
     )]
     Version {
@@ -107,6 +112,8 @@ pub struct Model {
     pub nodes: Points,
     /// Downscaled silhouettes of the training pairs, in node order.
     pub silhouettes: Silhouettes,
+    /// The training inputs and angles (the nodes) as the acceptance rule sees them.
+    pub neighbourhood: Neighbourhood,
     /// Sections written by later stages, by tag.
     pub extra: BTreeMap<Tag, Vec<u8>>,
 }
@@ -126,6 +133,21 @@ impl Model {
     pub fn predict(&self, y: &[f32]) -> Result<Prediction, LearnError> {
         let z = self.basis.project_first(y, self.pipeline.inputs_used())?;
         self.pipeline.predict(&z)
+    }
+
+    /// Angles ± σ from front-end features and the acceptance rule's
+    /// verdict on them, measured against the training inputs.
+    pub fn judge(&self, y: &[f32], rule: &Rule) -> Result<Judged, LearnError> {
+        let z = self.basis.project_first(y, self.pipeline.inputs_used())?;
+        let prediction = self.pipeline.predict(&z)?;
+        let checks =
+            self.neighbourhood
+                .checks(rule.neighbours, &z, &prediction.mean, &prediction.sigma);
+        Ok(Judged {
+            refusal: rule.decide(&checks),
+            prediction,
+            checks,
+        })
     }
 
     /// Checks the training configurations against the arm of the
@@ -178,6 +200,8 @@ impl Model {
         sections.push((*b"NODE", std::mem::take(&mut w.buf)));
         parts::put_silhouettes(&mut w, &self.silhouettes);
         sections.push((*b"SILH", std::mem::take(&mut w.buf)));
+        parts::put_neighbourhood(&mut w, &self.neighbourhood);
+        sections.push((*b"HOOD", std::mem::take(&mut w.buf)));
         for (tag, bytes) in &self.extra {
             sections.push((*tag, bytes.clone()));
         }
@@ -306,12 +330,7 @@ impl Model {
             &bad,
         )?;
         let basis = decode(b"BASE", take(b"BASE")?, parts::get_basis, &bad)?;
-        let pipeline = decode(
-            b"METH",
-            take(b"METH")?,
-            |r| parts::get_method(r, version),
-            &bad,
-        )?;
+        let pipeline = decode(b"METH", take(b"METH")?, parts::get_method, &bad)?;
         let nodes = decode(
             b"NODE",
             take(b"NODE")?,
@@ -319,6 +338,12 @@ impl Model {
             &bad,
         )?;
         let silhouettes = decode(b"SILH", take(b"SILH")?, parts::get_silhouettes, &bad)?;
+        let neighbourhood = decode(
+            b"HOOD",
+            take(b"HOOD")?,
+            |r| parts::get_neighbourhood(r, &nodes, basis.dim()),
+            &bad,
+        )?;
         let backgrounds = match (take(b"BKG0").ok(), take(b"BKG1").ok()) {
             (Some(a), Some(b)) => Some([
                 decode(b"BKG0", a, |r| parts::get_image(r, "background"), &bad)?,
@@ -350,6 +375,7 @@ impl Model {
             pipeline,
             nodes,
             silhouettes,
+            neighbourhood,
             extra,
         })
     }

@@ -5,6 +5,7 @@
 use visroad_camera::{GrayImage, Picture, RgbImage};
 
 use super::codec::{ReadResult, Reader, Writer};
+use crate::learn::gating::Neighbourhood;
 use crate::learn::gplvm::backconstraint::BackConstraint;
 use crate::learn::gplvm::kernel::ArdBias;
 use crate::learn::gplvm::posterior::ViewPosterior;
@@ -530,11 +531,8 @@ pub fn put_method(w: &mut Writer, m: &AnyMethod) {
     }
 }
 
-/// The METH section of a file of format `version` (1: a pipeline, no kind byte).
-pub fn get_method(r: &mut Reader<'_>, version: u32) -> ReadResult<AnyMethod> {
-    if version == 1 {
-        return Ok(AnyMethod::Pipeline(get_pipeline(r)?));
-    }
+/// The METH section.
+pub fn get_method(r: &mut Reader<'_>) -> ReadResult<AnyMethod> {
     match r.u8("method kind")? {
         0 => Ok(AnyMethod::Pipeline(get_pipeline(r)?)),
         1 => Ok(AnyMethod::Shared(get_sgplvm(r)?)),
@@ -644,4 +642,37 @@ pub fn get_image(r: &mut Reader<'_>, what: &str) -> ReadResult<Picture> {
     Ok(Picture::Gray(
         GrayImage::from_vec(width, height, pixels).map_err(err)?,
     ))
+}
+
+/// The HOOD section: the training inputs and their spacing (the angles are
+/// the NODE section's, not stored twice).
+pub fn put_neighbourhood(w: &mut Writer, h: &Neighbourhood) {
+    put_points(w, h.inputs());
+    w.f64(h.typical_nn());
+}
+
+/// The HOOD section of a model whose training configurations are `nodes`
+/// and whose basis has `basis_dims` coordinates.
+pub fn get_neighbourhood(
+    r: &mut Reader<'_>,
+    nodes: &Points,
+    basis_dims: usize,
+) -> ReadResult<Neighbourhood> {
+    let what = "gating neighbourhood";
+    let inputs = get_points(r, "gating training inputs")?;
+    // NaN (no spacing measured) only ever refuses; an infinite or negative
+    // spacing would accept anything, and is refused here.
+    let typical = r.f64_or_nan(what)?;
+    check(
+        inputs.dim() >= 1
+            && inputs.dim() <= basis_dims
+            && (typical.is_nan() || (typical.is_finite() && typical >= 0.0)),
+        what,
+    )?;
+    Neighbourhood::from_parts(inputs, nodes.clone(), typical).ok_or_else(|| {
+        format!(
+            "{what}: training inputs for {} training configurations",
+            nodes.len()
+        )
+    })
 }

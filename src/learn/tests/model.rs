@@ -6,6 +6,7 @@ use std::path::Path;
 use visroad_camera::GrayImage;
 
 use super::random_points;
+use crate::learn::gating::{Neighbourhood, Reason, Rule};
 use crate::learn::{
     AnyMethod, AnyReducer, Basis, GpSettings, HyperSettings, Isomap, LbfgsSettings, LengthScales,
     Lle, Method, Model, ModelError, PcaReducer, Pipeline, Points, Randomized, Silhouettes,
@@ -65,6 +66,8 @@ pub fn small_model_with(mut method: AnyMethod) -> Model {
     }
     let mut extra = BTreeMap::new();
     extra.insert(*b"TEST", vec![1, 2, 3]);
+    let dims = method.inputs_used().unwrap_or(y.dim());
+    let neighbourhood = Neighbourhood::new(&y, &angles, dims);
     Model {
         config_toml: "# config text\n".into(),
         backgrounds: Some([
@@ -77,6 +80,7 @@ pub fn small_model_with(mut method: AnyMethod) -> Model {
         pipeline: method,
         nodes: angles,
         silhouettes,
+        neighbourhood,
         extra,
     }
 }
@@ -145,7 +149,7 @@ fn damage_of_every_kind_is_a_clear_error() {
             e,
             ModelError::Version {
                 found: 7,
-                supported: 2,
+                supported: 3,
                 ..
             }
         ),
@@ -176,27 +180,70 @@ fn a_damaged_section_with_a_valid_checksum_is_refused() {
 }
 
 #[test]
-fn a_version_1_file_still_loads() {
-    // Version 1 had no method-kind byte in METH: strip it, fix up the
-    // section and payload lengths and the checksum.
-    let model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
-    let mut bytes = model.to_bytes();
-    bytes.truncate(bytes.len() - 4);
-    let pos = bytes.windows(4).position(|w| w == b"METH").unwrap();
-    let len_at = pos + 4;
-    let len = u64::from_le_bytes(bytes[len_at..len_at + 8].try_into().unwrap());
-    assert_eq!(bytes[len_at + 8], 0, "the kind byte of a pipeline");
-    bytes.remove(len_at + 8);
-    bytes[len_at..len_at + 8].copy_from_slice(&(len - 1).to_le_bytes());
-    let payload = u64::from_le_bytes(bytes[16..24].try_into().unwrap());
-    bytes[16..24].copy_from_slice(&(payload - 1).to_le_bytes());
-    bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
-    let crc = crc32fast::hash(&bytes);
-    bytes.extend_from_slice(&crc.to_le_bytes());
-    assert_eq!(
-        Model::from_bytes(&bytes, Path::new("v1.vrm")).unwrap(),
-        model
+fn a_file_of_before_the_gating_section_is_refused_with_what_to_do() {
+    // Versions 1 and 2 had no HOOD section: the daemon could not judge a
+    // goal's input with them.
+    let mut bytes = small_model(AnyReducer::Pca(PcaReducer::new(2))).to_bytes();
+    bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
+    let e = Model::from_bytes(&with_crc(bytes), Path::new("old.vrm")).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        matches!(e, ModelError::Version { found: 2, .. })
+            && text.contains("old.vrm")
+            && text.contains("retrain it with `visroad train`"),
+        "{text}"
     );
+}
+
+#[test]
+fn gating_inputs_that_do_not_pair_with_the_nodes_are_refused() {
+    // One training input fewer than training configurations.
+    let mut model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    let inputs = model.neighbourhood.inputs();
+    let rows: Vec<Vec<f64>> = inputs.rows().skip(1).map(<[f64]>::to_vec).collect();
+    let fewer = Points::from_rows(&rows);
+    model.neighbourhood = Neighbourhood::new(&fewer, &model.nodes.clone(), fewer.dim());
+    let e = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("section HOOD") && e.contains("60 training configurations"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_stored_neighbourhood_judges_as_the_fitted_one() {
+    let model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    let back = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm")).unwrap();
+    let rule = Rule {
+        max_sigma_deg: 1e9,
+        neighbours: 3,
+        max_spread_deg: 1e9,
+        max_novelty: 2.0,
+    };
+    // Features whose basis coordinates are training pair 0's input (the
+    // components are orthonormal), and features far from every pair's.
+    let b = &model.basis;
+    let z = model.neighbourhood.inputs().row(0).to_vec();
+    let d = b.mean.len();
+    let mut own = b.mean.clone();
+    for (c, &zk) in b.components.chunks_exact(d).zip(&z) {
+        for (v, &ci) in own.iter_mut().zip(c) {
+            *v += zk as f32 * ci;
+        }
+    }
+    let far: Vec<f32> = b.mean.iter().map(|m| m + 1e4).collect();
+    for (y, unseen) in [(&own, false), (&far, true)] {
+        let y: &[f32] = y;
+        let a = model.judge(y, &rule).unwrap();
+        assert_eq!(a, back.judge(y, &rule).unwrap());
+        assert_eq!(
+            a.refusal.map(|r| r.reason) == Some(Reason::Unseen),
+            unseen,
+            "{a:?}"
+        );
+    }
 }
 
 /// `bytes` with its checksum recomputed, as a crafted file would have.
