@@ -1,6 +1,9 @@
 //! `visroad estimate`: joint angles ± one standard deviation from one image
 //! pair, through a trained model (front end initialised from the model's
-//! stored background frames, then basis, reducer and GP).
+//! stored background frames, then basis, reducer and GP), and whether the
+//! daemon would act on them: the acceptance rule of [`visroad::learn::gating`]
+//! with this run's `daemon` thresholds, as the daemon applies it to an image
+//! goal.
 
 use std::path::{Path, PathBuf};
 
@@ -11,6 +14,7 @@ use super::Context;
 use super::exit::BadInput;
 use visroad::config::{Config, ConfigSource};
 use visroad::imageio;
+use visroad::learn::gating::Rule;
 use visroad::learn::{Method, Model, Prediction};
 use visroad::vision::Frontend;
 
@@ -65,34 +69,54 @@ pub(super) fn estimate_pair(
     Ok(model.predict(&y)?)
 }
 
-pub fn run(_ctx: &Context, args: EstimateArgs) -> anyhow::Result<()> {
+pub fn run(ctx: &Context, args: EstimateArgs) -> anyhow::Result<()> {
     let model = Model::load(&args.model)?;
     let cfg = Config::from_stored_toml(&model.config_toml, ConfigSource::File(args.model.clone()))
         .with_context(|| format!("the configuration stored in model {}", args.model.display()))?;
     model.check_nodes(&cfg.arm, &args.model)?;
-    let p = estimate_pair(
+    let (y, _) = front_end_pair(
         &model,
         &cfg,
         &args.model,
         [&args.images[0], &args.images[1]],
     )?;
+    let judged = model.judge(&y, &Rule::from_config(&ctx.config))?;
+    let p = &judged.prediction;
     let names: Vec<String> = cfg
         .arm
         .learned
         .iter()
         .map(|&i| cfg.arm.joints[i].name.clone())
         .collect();
+    let c = &judged.checks;
     if args.json {
         let v = serde_json::json!({
             "joints": names,
             "angles_deg": p.mean,
             "sigma_deg": p.sigma,
             "method": model.pipeline.name(),
+            "accepted": judged.refusal.is_none(),
+            "reason": judged.refusal.map(|r| r.reason),
+            "why": judged.refusal.map(|r| r.to_string()),
+            "checks": {
+                "sigma_max_deg": c.sigma_max_deg,
+                "novelty": c.novelty(),
+                "spread_deg": c.spread_deg,
+            },
         });
         println!("{v}");
     } else {
         for ((n, m), s) in names.iter().zip(&p.mean).zip(&p.sigma) {
             println!("{n:>10}  {m:8.3} ± {s:.3} deg");
+        }
+        match judged.refusal {
+            None => println!(
+                "accepted: σ up to {:.2}°, novelty {:.2}, nearest pairs within {:.1}°",
+                c.sigma_max_deg,
+                c.novelty(),
+                c.spread_deg
+            ),
+            Some(r) => println!("refused ({:?}): {r}", r.reason),
         }
     }
     Ok(())

@@ -37,6 +37,7 @@ use crate::config::Config;
 use crate::error::BadInput;
 use crate::imageio;
 use crate::learn::Method as _;
+use crate::learn::gating::Rule;
 use crate::record::Playback;
 use crate::rig::crs::execution_model;
 
@@ -306,7 +307,7 @@ fn goal_input(cfg: &Config, planning: &Planning, k: usize, g: &TimedGoal) -> any
         &planning.model,
         &planning.model_cfg,
         cfg,
-        cfg.daemon.max_goal_sigma_deg,
+        &Rule::from_config(cfg),
     );
     Ok(match goal {
         Ok(angles) => Input::Goal(Goal {

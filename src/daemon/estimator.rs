@@ -20,8 +20,8 @@ use super::health::Heartbeat;
 use super::ipc_server::ToIpc;
 use super::recorder::{RecordItem, Recorder};
 use crate::config::Config;
-use crate::learn::{Model, Prediction};
-use crate::vision::{DisturbanceReason, FrameInput, Frontend, ViewHealth};
+use crate::learn::Model;
+use crate::vision::{DisturbanceReason, Frontend, ViewHealth};
 
 /// One estimate of the learned joints.
 #[derive(Debug, Clone, PartialEq)]
@@ -126,15 +126,6 @@ impl Estimator {
 pub fn front_end(model: &Model, model_cfg: &Config) -> anyhow::Result<Frontend> {
     let bg = model.backgrounds.as_ref().map(|b| [&b[0], &b[1]]);
     Ok(Frontend::new(model_cfg, bg)?)
-}
-
-/// One pair (gray or colour images, or frames) through `frontend` and `model`.
-pub fn predict<I: FrameInput + ?Sized>(
-    model: &Model,
-    frontend: &mut Frontend,
-    pair: [&I; 2],
-) -> anyhow::Result<Prediction> {
-    Ok(model.predict(&frontend.features(pair)?)?)
 }
 
 /// Each camera's last reported view verdict, so that the control plane

@@ -7,10 +7,11 @@
 use visroad_camera::{Frame, PixelFormat};
 use visroad_ipc::{PixelCode, RejectReason, ValidGoal};
 
-use super::estimator::{front_end, predict};
+use super::estimator::front_end;
 use crate::bundle::Planning;
 use crate::config::Config;
 use crate::learn::Model;
+use crate::learn::gating::{Reason, Rule};
 use crate::plan::{ExecutionModel, Obstacles, Plan, PlanError, Planner};
 
 /// The goal the daemon will plan to.
@@ -47,15 +48,24 @@ fn pixel_format(code: PixelCode) -> PixelFormat {
     }
 }
 
-/// The goal angles of `goal`, refused when the estimate's σ exceeds
-/// `max_sigma_deg` on any joint or the angles lie outside the limits of
-/// `cfg` (the daemon's configuration; `model_cfg` is the model's).
+/// The wire code of a refusal by the acceptance rule.
+pub fn reject_reason(r: Reason) -> RejectReason {
+    match r {
+        Reason::Uncertain => RejectReason::Uncertain,
+        Reason::Unseen => RejectReason::Unseen,
+        Reason::Ambiguous => RejectReason::Ambiguous,
+    }
+}
+
+/// The goal angles of `goal`, refused when `rule` refuses the estimate
+/// (an image goal) or the angles lie outside the limits of `cfg` (the
+/// daemon's configuration; `model_cfg` is the model's).
 pub fn goal_angles(
     goal: &ValidGoal<'_>,
     model: &Model,
     model_cfg: &Config,
     cfg: &Config,
-    max_sigma_deg: f64,
+    rule: &Rule,
 ) -> Result<GoalAngles, Refusal> {
     let g = match goal {
         ValidGoal::Joints(q) => GoalAngles {
@@ -75,22 +85,15 @@ pub fn goal_angles(
             let bad = |what: String| Refusal::new(RejectReason::BadRequest, what);
             let frames = [frame(0, cam0), frame(1, cam1)];
             let mut fe = front_end(model, model_cfg).map_err(|e| bad(format!("{e:#}")))?;
-            let p = predict(model, &mut fe, [&frames[0], &frames[1]])
+            let judged = fe
+                .features([&frames[0], &frames[1]])
+                .map_err(anyhow::Error::from)
+                .and_then(|y| Ok(model.judge(&y, rule)?))
                 .map_err(|e| bad(format!("goal images: {e:#}")))?;
-            // A NaN σ counts as uncertain (f64::max would skip it).
-            let worst = p
-                .sigma
-                .iter()
-                .map(|&s| if s.is_nan() { f64::INFINITY } else { s })
-                .fold(0.0, f64::max);
-            if worst > max_sigma_deg {
-                return Err(Refusal::new(
-                    RejectReason::Uncertain,
-                    format!(
-                        "the goal estimate's σ reaches {worst:.2}° (daemon.max_goal_sigma_deg = {max_sigma_deg}°)"
-                    ),
-                ));
+            if let Some(r) = judged.refusal {
+                return Err(Refusal::new(reject_reason(r.reason), r.to_string()));
             }
+            let p = judged.prediction;
             GoalAngles {
                 mean: p.mean,
                 sigma: p.sigma,

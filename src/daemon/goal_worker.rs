@@ -18,6 +18,7 @@ use super::health::Heartbeat;
 use super::ipc_server::IncomingGoal;
 use crate::config::Config;
 use crate::learn::Model;
+use crate::learn::gating::Rule;
 
 /// How often the worker looks at its stop flag while idle.
 const IDLE: Duration = Duration::from_millis(50);
@@ -29,7 +30,8 @@ pub struct GoalWorker {
     pub model_cfg: Config,
     pub cfg: Config,
     pub limits: GoalLimits,
-    pub max_sigma_deg: f64,
+    /// Which image goals' estimates may be acted on.
+    pub rule: Rule,
 }
 
 impl GoalWorker {
@@ -44,13 +46,7 @@ impl GoalWorker {
             Ok(v) => v,
             Err((reason, why)) => return refused(Refusal::new(reason, why)),
         };
-        match goal_angles(
-            &valid,
-            &self.model,
-            &self.model_cfg,
-            &self.cfg,
-            self.max_sigma_deg,
-        ) {
+        match goal_angles(&valid, &self.model, &self.model_cfg, &self.cfg, &self.rule) {
             Ok(angles) => Input::Goal(Goal {
                 ticket: g.ticket,
                 request_id: g.header.request_id,

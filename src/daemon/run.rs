@@ -28,6 +28,7 @@ use super::recorder::Recording;
 use super::serial::{self, SerialSettings};
 use crate::bundle::{Planning, load};
 use crate::config::Config;
+use crate::learn::gating::Rule;
 use crate::rig::Rig;
 use crate::rig::crs::execution_model;
 
@@ -155,7 +156,7 @@ impl Daemon {
             model_cfg: model_cfg.clone(),
             cfg: cfg.clone(),
             limits,
-            max_sigma_deg: d.max_goal_sigma_deg,
+            rule: Rule::from_config(cfg),
         };
         let (goals_tx, goals_rx) = sync_channel(QUEUE);
         let (resolved_tx, resolved) = mpsc::channel(QUEUE);
