@@ -18,5 +18,6 @@ mod daemon_ipc;
 mod daemon_sim;
 mod daemon_view;
 mod frame_sources;
+mod motion_timing;
 mod sim_coverage;
 mod systemd_units;
