@@ -62,17 +62,22 @@ impl Rule {
             })
         };
         // Written so that NaN refuses: no σ, or no spacing to compare with.
-        if !(c.sigma_max_deg <= self.max_sigma_deg) {
+        if !within(c.sigma_max_deg, self.max_sigma_deg) {
             return refuse(Reason::Uncertain, c.sigma_max_deg, self.max_sigma_deg);
         }
-        if !(c.nearest <= self.max_novelty * c.typical_nn) {
+        if !within(c.nearest, self.max_novelty * c.typical_nn) {
             return refuse(Reason::Unseen, c.novelty(), self.max_novelty);
         }
-        if !(c.spread_deg <= self.max_spread_deg) {
+        if !within(c.spread_deg, self.max_spread_deg) {
             return refuse(Reason::Ambiguous, c.spread_deg, self.max_spread_deg);
         }
         None
     }
+}
+
+/// `value` at most `limit`; false when either is NaN, so NaN refuses.
+fn within(value: f64, limit: f64) -> bool {
+    value <= limit
 }
 
 /// What the rule's tests measured on one estimate.

@@ -203,9 +203,7 @@ fn gating_inputs_that_do_not_pair_with_the_nodes_are_refused() {
     let rows: Vec<Vec<f64>> = inputs.rows().skip(1).map(<[f64]>::to_vec).collect();
     let fewer = Points::from_rows(&rows);
     model.neighbourhood = Neighbourhood::new(&fewer, &model.nodes.clone(), fewer.dim());
-    let e = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm"))
-        .unwrap_err()
-        .to_string();
+    let e = load_error(&model.to_bytes());
     assert!(
         e.contains("section HOOD") && e.contains("60 training configurations"),
         "{e}"
@@ -246,6 +244,13 @@ fn the_stored_neighbourhood_judges_as_the_fitted_one() {
     }
 }
 
+/// Why the bytes of a model file `m.vrm` are refused.
+fn load_error(bytes: &[u8]) -> String {
+    Model::from_bytes(bytes, Path::new("m.vrm"))
+        .unwrap_err()
+        .to_string()
+}
+
 /// `bytes` with its checksum recomputed, as a crafted file would have.
 fn with_crc(mut bytes: Vec<u8>) -> Vec<u8> {
     let body = bytes.len() - 4;
@@ -262,9 +267,7 @@ fn a_nan_in_the_basis_is_refused_even_with_a_valid_checksum() {
     // Tag, section length, then the mean's length and its first f32.
     let first = pos + 4 + 8 + 8;
     bytes[first..first + 4].copy_from_slice(&f32::NAN.to_le_bytes());
-    let e = Model::from_bytes(&with_crc(bytes), Path::new("m.vrm"))
-        .unwrap_err()
-        .to_string();
+    let e = load_error(&with_crc(bytes));
     assert!(
         e.contains("section BASE") && e.contains("PCA basis mean: value 0 is NaN"),
         "{e}"
@@ -283,9 +286,7 @@ fn a_section_given_twice_is_refused() {
     let payload = u64::from_le_bytes(bytes[16..24].try_into().unwrap());
     bytes[16..24].copy_from_slice(&(payload + 13).to_le_bytes());
     bytes.extend_from_slice(&[0; 4]);
-    let e = Model::from_bytes(&with_crc(bytes), Path::new("m.vrm"))
-        .unwrap_err()
-        .to_string();
+    let e = load_error(&with_crc(bytes));
     assert!(e.contains("section TEST: appears twice"), "{e}");
 }
 
