@@ -6,7 +6,10 @@
 # goal image pairs rendered at known configurations over iceoryx2, and print
 # per goal the estimated vs true goal angles, the path and the final error.
 # Exits non-zero, saying why, when any goal is not reached or the daemon
-# does not stop cleanly.
+# does not stop cleanly. A goal the daemon's goal gate refuses (Uncertain,
+# Unseen, Ambiguous) is no failure when the estimate it refused was more
+# than 2° off the true goal: refusing it is the job. One refused with a
+# good estimate is a failure, and so is every goal refused.
 # Usage: scripts/demo.sh VISROAD_BINARY OUT_DIR N_PAIRS
 set -euo pipefail
 bin=${1:?visroad binary}
@@ -54,12 +57,31 @@ for r in "${goal_rows[@]}"; do
 done
 field() { sed -n "s/.*\"$1\":\[\([^]]*\)\].*/\1/p" | tail -n 1; }
 failed=()
+refused=()
+# A refusal by the goal gate counts as right when the refused estimate was
+# off by more than this on a joint (the daemon's goal tolerance is 2°).
+refuse_below_deg=2.0
 printf '\n%-24s %-24s %-18s %4s %-24s %8s\n' "true goal (deg)" "estimated (deg)" "± σ (deg)" "wps" "arm at Done (deg)" "max err"
 for g in "${goals[@]}"; do
     dir="$out/goal_${g//,/_}"
     "$bin" -q --config "$cfg" sim render --joints "$g" --out "$dir" > /dev/null
     if ! "$bin" -q --config "$cfg" goal --images "$dir/cam0.png" "$dir/cam1.png" --wait --json > "$dir/responses.jsonl" 2> "$dir/goal.err"; then
-        why="$(tail -n 1 "$dir/responses.jsonl") $(tail -n 1 "$dir/goal.err")"
+        reason=$(tail -n 1 "$dir/responses.jsonl" | sed -n 's/.*"event":"Rejected".*"reason":"\([A-Za-z]*\)".*/\1/p')
+        case "$reason" in Uncertain | Unseen | Ambiguous)
+            # The goal gate refused what the cameras cannot tell apart: right
+            # only if the estimate it refused was off (we know the truth).
+            "$bin" -q --config "$cfg" estimate --model "$out/model.vrm" --images "$dir/cam0.png" "$dir/cam1.png" --json > "$dir/estimate.json"
+            off=$(awk -v a="$(field angles_deg < "$dir/estimate.json")" -v b="$g" 'BEGIN { n = split(a, x, ","); split(b, y, ","); m = 0;
+                for (i = 1; i <= n; i++) { d = x[i] - y[i]; if (d < 0) d = -d; if (d > m) m = d } printf "%.2f", m }')
+            if awk -v e="$off" -v lim="$refuse_below_deg" 'BEGIN { exit !(e > lim) }'; then
+                printf '%-24s REFUSED (%s), rightly: the estimate was %s° off\n' "$g" "$reason" "$off"
+                refused+=("$g")
+                continue
+            fi
+            why="refused as $reason though the estimate was only $off° off"
+            ;;
+        *) why="$(tail -n 1 "$dir/responses.jsonl") $(tail -n 1 "$dir/goal.err")" ;;
+        esac
         printf '%-24s NOT REACHED: %s\n' "$g" "$why"
         failed+=("goal $g: $why")
         continue
@@ -91,4 +113,11 @@ if [ "${#failed[@]}" -gt 0 ]; then
     printf '  %s\n' "${failed[@]}" >&2
     exit 1
 fi
-echo "demo done in ${elapsed} s ($n pairs, reducer $reducer): all ${#goals[@]} goals reached; dataset $out/dataset, model $out/model.vrm, daemon log $out/daemon.log"
+reached=$(( ${#goals[@]} - ${#refused[@]} ))
+if [ "$reached" -eq 0 ]; then
+    echo "demo FAILED after ${elapsed} s: every goal was refused" >&2
+    exit 1
+fi
+summary="all ${#goals[@]} goals reached"
+[ "${#refused[@]}" -gt 0 ] && summary="$reached of ${#goals[@]} goals reached, ${#refused[@]} rightly refused (the estimate off by more than ${refuse_below_deg}°)"
+echo "demo done in ${elapsed} s ($n pairs, reducer $reducer): $summary; dataset $out/dataset, model $out/model.vrm, daemon log $out/daemon.log"
