@@ -86,3 +86,24 @@ bench: deps
 clean:
 	$(CARGO) clean
 	rm -rf $(DEMO_OUT)
+
+# Fuzzing (issue 23): every cargo-fuzz target in fuzz/ for FUZZ_SECONDS
+# each, from corpora fuzz/seed.sh makes with the debug binary. cargo-fuzz
+# passes nightly flags (-Z sanitizer); RUSTC_BOOTSTRAP=1 lets the stable
+# toolchain take them. One job at nice 19, so the machine stays usable.
+# A crash stops the run; its input is in fuzz/artifacts/TARGET/.
+FUZZ_SECONDS ?= 600
+FUZZ_TARGETS ?= model recording config joints_csv ipc_goal mjpeg png
+FUZZ_SANITIZER ?= address
+.PHONY: fuzz
+fuzz: deps
+	@command -v cargo-fuzz >/dev/null || $(CARGO) install cargo-fuzz --locked
+	$(CARGO) build --bin visroad
+	./fuzz/seed.sh target/debug/visroad
+	@scratch=$$(mktemp -d); trap 'rm -rf "$$scratch"' EXIT; \
+	for t in $(FUZZ_TARGETS); do \
+	  echo "== fuzz $$t for $(FUZZ_SECONDS) s"; \
+	  ( cd fuzz && TMPDIR=$$scratch RUSTC_BOOTSTRAP=1 CARGO_BUILD_JOBS=1 nice -n 19 \
+	    $(CARGO) fuzz run --sanitizer $(FUZZ_SANITIZER) $$t corpus/$$t -- \
+	    -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 ) || exit 1; \
+	done
