@@ -139,6 +139,8 @@ fn open(settings: &IpcSettings) -> Result<(Node<ipc::Service>, Services<ipc::Ser
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| IpcError::new("creating the daemon's node", e))?;
+    // iceoryx2 leaves the domain's node registry writable by every user.
+    visroad_ipc::keep_registry_private(&settings.prefix)?;
     let services = Services::open(&node)?;
     Ok((node, services))
 }

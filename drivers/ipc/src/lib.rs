@@ -9,6 +9,7 @@
 mod codes;
 mod goal;
 mod messages;
+mod private;
 mod services;
 
 pub use codes::{
@@ -20,6 +21,7 @@ pub use messages::{
     EstimateMsg, GoalRequestHeader, GoalResponse, HaltRequest, HaltResponse, ImageDesc,
     REASON_TEXT_BYTES, ReasonText, StatusMsg,
 };
+pub use private::keep_registry_private;
 pub use services::{IpcError, Services, node_config};
 
 /// Protocol version carried in every request header.
