@@ -60,31 +60,15 @@ fn train_stores_the_roadmap_over_the_training_configurations() {
 #[test]
 fn plan_prints_the_issue_keys_and_bounded_waypoints_on_both_graphs() {
     let cfg = Config::embedded().unwrap();
-    // The report graph's hops between the clusters of 300 nodes are longer
-    // than the seen radius covers; here the region is off (tested below).
-    let tmp = tempfile::tempdir().unwrap();
-    let open = tmp.path().join("open.toml");
-    let text = visroad::config::DEFAULT_TOML
-        .replace("seen_radius_deg = 15.0", "seen_radius_deg = 10000.0");
-    assert_ne!(text, visroad::config::DEFAULT_TOML);
-    std::fs::write(&open, text).unwrap();
     for graph in ["knn", "report"] {
-        let out = ok(&visroad(&[
-            "-q",
-            "--config",
-            open.to_str().unwrap(),
-            "plan",
-            "--model",
-            model_path(),
-            "--json",
+        let v = plan_json(&[
             "--from-joints",
             "-30,10,-20",
             "--to-joints",
             "35,-10,25",
             "--graph",
             graph,
-        ]));
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        ]);
         let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
         keys.sort();
         assert_eq!(
