@@ -7,7 +7,6 @@
 use super::fixtures::model;
 use crate::config::{Config, GraphKind};
 use crate::dataset::synth::{Mode, SynthSpec, plan_angles};
-use crate::imageio::FileFormat;
 use crate::plan::{Obstacles, Plan, PlanError, Planner, Roadmap, Sampling};
 
 /// Frames of the training sequence.
@@ -21,7 +20,6 @@ fn sequence() -> (Config, Vec<Vec<f64>>, usize) {
         mode: Mode::Sequence,
         seed: cfg.seeds.dataset,
         configurations: None,
-        frames: FileFormat::Png,
     };
     let (angles, segments) = plan_angles(&cfg, &spec);
     (cfg, angles, segments)
