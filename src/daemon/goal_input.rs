@@ -119,9 +119,7 @@ pub fn goal_angles(
 }
 
 /// The plan from `start` to `goal` (learned joints) through the model's
-/// roadmap, around the configured keep-out boxes and inside the seen
-/// region (an unseen goal is refused `Unseen`: a goal request has no flag
-/// to ask for one).
+/// roadmap, around the configured keep-out boxes.
 pub fn plan_goal(
     cfg: &Config,
     planning: &Planning,
@@ -147,7 +145,6 @@ pub fn plan_goal(
             PlanError::OutsideLimits { .. } => {
                 Refusal::new(RejectReason::OutOfLimits, e.to_string())
             }
-            PlanError::Unseen { .. } => Refusal::new(RejectReason::Unseen, e.to_string()),
             _ => Refusal::new(RejectReason::NoPath, e.to_string()),
         })
 }

@@ -1,11 +1,7 @@
 //! `visroad train` storing the roadmap, `visroad plan` and `visroad bench
 //! plan` through the binary, on a small simulated dataset: JSON keys,
 //! waypoint limits and steps, obstacles from masks and from frames, plots,
-//! the seen region, and refusals with exit code 2.
-//!
-//! The model's 300 pairs leave most of joint space farther than
-//! `plan.seen_radius_deg` from a node, so queries not about the seen region
-//! ask for their goal with `--allow-unseen`.
+//! and refusals with exit code 2.
 
 use crate::common::{fails, ok, trained_model, visroad};
 
@@ -36,14 +32,7 @@ fn model_path() -> &'static str {
 }
 
 fn plan_json(extra: &[&str]) -> serde_json::Value {
-    let mut args = vec![
-        "-q",
-        "plan",
-        "--model",
-        model_path(),
-        "--json",
-        "--allow-unseen",
-    ];
+    let mut args = vec!["-q", "plan", "--model", model_path(), "--json"];
     args.extend_from_slice(extra);
     serde_json::from_str(&ok(&visroad(&args))).unwrap()
 }
@@ -73,21 +62,8 @@ fn plan_prints_the_issue_keys_and_bounded_waypoints_on_both_graphs() {
         keys.sort();
         assert_eq!(
             keys,
-            [
-                "duration_s",
-                "graph",
-                "length_deg",
-                "max_node_distance_deg",
-                "max_sigma_deg",
-                "nodes",
-                "straight_deg",
-                "waypoints"
-            ]
+            ["duration_s", "graph", "length_deg", "nodes", "waypoints"]
         );
-        assert!(v["max_sigma_deg"].is_null());
-        let straight = 65.0f64.hypot(20.0).hypot(45.0);
-        assert!((v["straight_deg"].as_f64().unwrap() - straight).abs() < 1e-9);
-        assert!(v["max_node_distance_deg"].as_f64().unwrap() > 0.0);
         assert_eq!(v["graph"], graph);
         assert!(!v["nodes"].as_array().unwrap().is_empty());
         let mut prev = vec![-30.0, 10.0, -20.0];
@@ -148,7 +124,6 @@ fn refusals_exit_with_2_and_say_why() {
             from,
             "--to-joints",
             to,
-            "--allow-unseen",
         ])
     };
     let o = run("-30,0,0", "30,0,0");
@@ -306,72 +281,4 @@ fn bench_plan_prints_the_issue_keys() {
     );
     assert!(v["build_ms"].as_f64().unwrap() > 0.0);
     assert!(v["query_ms_p50"].as_f64().unwrap() <= v["query_ms_p95"].as_f64().unwrap());
-}
-
-/// A free configuration of the coarse grid farthest from the model's nodes.
-fn farthest_from_the_nodes() -> (f64, String) {
-    let cfg = Config::embedded().unwrap();
-    let m = Model::load(&model().1).unwrap();
-    let rm = Roadmap::from_bytes(&m.extra[&ROADMAP_TAG], &cfg.arm.file_angle_bounds()).unwrap();
-    let mut best = (0.0, String::new());
-    for w in (-60..=60).step_by(20) {
-        for s in (-40..=40).step_by(20) {
-            for e in (-80..=20).step_by(20) {
-                let q = [w as f64, s as f64, e as f64];
-                let free =
-                    visroad::kinematics::collision::check(&cfg.arm, &cfg.arm.full_joints(&q))
-                        .is_none();
-                let d = rm.node_distance(&q);
-                if free && d > best.0 {
-                    best = (d, format!("{w},{s},{e}"));
-                }
-            }
-        }
-    }
-    best
-}
-
-#[test]
-fn an_unseen_goal_is_refused_unless_asked_for_and_sigma_is_reported() {
-    let (d, goal) = farthest_from_the_nodes();
-    let radius = Config::embedded().unwrap().plan.seen_radius_deg;
-    assert!(d > radius, "{d}");
-    let m = Model::load(&model().1).unwrap();
-    let start: Vec<String> = m.nodes.row(40).iter().map(|a| a.to_string()).collect();
-    let start = start.join(",");
-    let o = visroad(&[
-        "plan",
-        "--model",
-        model_path(),
-        "--from-joints",
-        &start,
-        "--to-joints",
-        &goal,
-    ]);
-    let err = fails(&o);
-    assert!(
-        err.contains("outside plan.seen_radius_deg") && err.contains("--allow-unseen"),
-        "{err}"
-    );
-    let v = plan_json(&["--from-joints", &start, "--to-joints", &goal]);
-    assert!(v["max_node_distance_deg"].as_f64().unwrap() >= d - 1e-6);
-    // Between two neighbouring training configurations: seen, and the
-    // model's σ along the rendered waypoints is reported.
-    let next: Vec<String> = m.nodes.row(44).iter().map(|a| a.to_string()).collect();
-    let mut args = vec![
-        "-q",
-        "plan",
-        "--model",
-        model_path(),
-        "--json",
-        "--sigma",
-        "--from-joints",
-        &start,
-    ];
-    let next = next.join(",");
-    args.extend(["--to-joints", &next]);
-    let v: serde_json::Value = serde_json::from_str(&ok(&visroad(&args))).unwrap();
-    assert!(v["max_node_distance_deg"].as_f64().unwrap() <= radius);
-    let sigma = v["max_sigma_deg"].as_f64().unwrap();
-    assert!(sigma > 0.0 && sigma.is_finite(), "{sigma}");
 }

@@ -20,6 +20,5 @@ mod daemon_sim;
 mod daemon_view;
 mod frame_sources;
 mod hardening;
-mod motion_timing;
 mod sim_coverage;
 mod systemd_units;

@@ -3,6 +3,5 @@
 
 mod fixtures;
 mod queries;
-mod seen_region;
 mod serial;
 mod sim_obstacle;
