@@ -69,7 +69,7 @@ pub fn run(ctx: &Context, args: GoalArgs) -> anyhow::Result<()> {
     let mut watch = client.watch(stream, args.timeout_s)?;
     let n = cfg.n_learned();
     loop {
-        let r = watch.next()?;
+        let r = watch.next_response()?;
         print_response(&r, n, args.json);
         match GoalEvent::try_from(r.event) {
             Ok(GoalEvent::Rejected) => return Err(rejected(&r)),

@@ -325,7 +325,7 @@ impl GoalStream {
 impl GoalWatch<'_> {
     /// The next response, however long it takes while the daemon lives
     /// and speaks.
-    pub fn next(&mut self) -> Result<GoalResponse, WaitError> {
+    pub fn next_response(&mut self) -> Result<GoalResponse, WaitError> {
         let prefix = || self.client.prefix.clone();
         loop {
             if let Some(r) = self.stream.try_next()? {
