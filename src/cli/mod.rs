@@ -6,6 +6,7 @@ mod arm;
 mod bench;
 mod cameras;
 mod collect;
+mod config;
 mod daemon;
 mod dataset;
 mod devices;
@@ -37,7 +38,10 @@ use visroad::config::Config;
 #[derive(Debug, Parser)]
 #[command(name = "visroad", version, about, long_about = None)]
 pub struct Cli {
-    /// Configuration file (TOML); replaces the embedded calibration/sim-a465.toml.
+    /// Configuration file (TOML): any subset of keys over the embedded
+    /// calibration/sim-a465.toml. Without it, /etc/visroad/visroad.toml and
+    /// then $XDG_CONFIG_HOME/visroad/visroad.toml are applied where they exist
+    /// (`visroad config show` prints the result).
     #[arg(long, global = true, value_name = "FILE")]
     config: Option<PathBuf>,
     /// More log output (-v debug, -vv trace).
@@ -84,6 +88,9 @@ enum Command {
     Collect(collect::CollectArgs),
     /// The online daemon: estimates from the cameras, goals over IPC, supervised motion.
     Daemon(daemon::DaemonArgs),
+    /// The effective configuration and the files it was read from.
+    #[command(subcommand)]
+    Config(config::ConfigCommand),
     /// Send a goal (image pair or joint angles) to the running daemon.
     Goal(goal::GoalArgs),
     /// Print the running daemon's joint-angle estimates.
@@ -98,8 +105,10 @@ enum Command {
 /// What every subcommand gets: the loaded configuration and output settings.
 pub struct Context {
     pub config: Config,
-    /// The configuration's TOML text, as loaded (stored in model files).
+    /// The effective configuration as TOML (stored in model files).
     pub config_text: String,
+    /// The files laid over the embedded default, lowest first.
+    pub config_files: Vec<PathBuf>,
     pub quiet: bool,
 }
 
@@ -129,14 +138,15 @@ pub fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    let config = Config::load(cli.config.as_deref())?;
-    let config_text = match &cli.config {
-        Some(p) => visroad::input_file::read_to_string(p)?,
-        None => visroad::config::DEFAULT_TOML.to_string(),
+    let files = match &cli.config {
+        Some(p) => vec![p.clone()],
+        None => visroad::config::search_path(),
     };
+    let layered = visroad::config::load_files(&files)?;
     let ctx = Context {
-        config,
-        config_text,
+        config: layered.config,
+        config_text: layered.text,
+        config_files: layered.files,
         quiet: cli.quiet,
     };
     match cli.command {
@@ -153,6 +163,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Record(args) => record::run(&ctx, args),
         Command::Collect(args) => collect::run(&ctx, args),
         Command::Daemon(args) => daemon::run(&ctx, args),
+        Command::Config(cmd) => config::run(&ctx, cmd),
         Command::Goal(args) => goal::run(&ctx, args),
         Command::Watch(args) => watch::run(&ctx, args),
         Command::Halt(args) => halt::run(&ctx, args),
@@ -178,9 +189,16 @@ fn init_logging(verbose: u8, quiet: bool) {
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .with_ansi(colour_wanted())
         .with_target(false)
         .init();
+}
+
+/// Colour on stderr only for a terminal, and never when `NO_COLOR` is set
+/// to anything but the empty string (no-color.org).
+fn colour_wanted() -> bool {
+    let no_color = std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty());
+    !no_color && std::io::IsTerminal::is_terminal(&std::io::stderr())
 }
 
 /// Checks that `angles` holds one value per learned joint; the error names

@@ -1,13 +1,14 @@
-//! The program's configuration: one TOML file, read with unknown keys
-//! refused, then validated as a whole. The embedded default describes the
-//! simulated CRS A465 (`calibration/sim-a465.toml`), so every command works
-//! without a file; `--config FILE` replaces it entirely.
+//! The program's configuration: TOML, read with unknown keys refused, then
+//! validated as a whole. The embedded default describes the simulated CRS
+//! A465 (`calibration/sim-a465.toml`), so every command works without a
+//! file; a file sets any subset of keys over it ([`layers`]).
 
 mod camera;
 mod capture;
 mod crs;
 mod daemon;
 mod dataset;
+pub mod layers;
 mod learn;
 mod locate;
 mod methods;
@@ -33,6 +34,7 @@ pub use crs::{
 };
 pub use daemon::DaemonConfig;
 pub use dataset::{DatasetConfig, Tour};
+pub use layers::{Layer, Layered, load_files, search_path};
 pub use learn::LearnConfig;
 pub use methods::{GplvmSettings, LengthScales, Optimizer, ReducerKind, SgplvmSettings};
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};
@@ -119,19 +121,11 @@ impl Config {
         Self::from_toml(DEFAULT_TOML, ConfigSource::Embedded)
     }
 
-    /// Reads `path`, or the embedded default when `None`.
+    /// `path` over the embedded default, or the embedded default alone
+    /// when `None`.
     pub fn load(path: Option<&Path>) -> Result<Self, ConfigError> {
-        match path {
-            None => Self::embedded(),
-            Some(p) => {
-                let text =
-                    crate::input_file::read_to_string(p).map_err(|source| ConfigError::Read {
-                        path: p.to_path_buf(),
-                        source,
-                    })?;
-                Self::from_toml(&text, ConfigSource::File(p.to_path_buf()))
-            }
-        }
+        let files: Vec<PathBuf> = path.map(Path::to_path_buf).into_iter().collect();
+        Ok(load_files(&files)?.config)
     }
 
     /// Parses and validates TOML text.
@@ -156,37 +150,16 @@ impl Config {
     /// configuration, so older models still load; everything the stored
     /// text gives is kept and checked as usual.
     pub fn from_stored_toml(text: &str, source_name: ConfigSource) -> Result<Self, ConfigError> {
-        let parse = |t: &str, source_name: &ConfigSource| {
-            t.parse::<toml::Table>().map_err(|e| ConfigError::Parse {
-                source_name: source_name.clone(),
-                message: e.to_string().trim_end().to_string(),
-            })
+        let stored = Layer {
+            source: source_name,
+            text: text.to_string(),
         };
-        let mut stored = parse(text, &source_name)?;
-        fill_missing(&mut stored, &parse(DEFAULT_TOML, &ConfigSource::Embedded)?);
-        let merged = toml::to_string(&stored).map_err(|e| ConfigError::Parse {
-            source_name: source_name.clone(),
-            message: e.to_string(),
-        })?;
-        Self::from_toml(&merged, source_name)
+        Ok(layers::merge(&[stored])?.config)
     }
 
     /// Number of learned joints (the length of every angle vector).
     pub fn n_learned(&self) -> usize {
         self.arm.learned.len()
-    }
-}
-
-/// Copies into `into` every key of `from` it lacks, table by table.
-fn fill_missing(into: &mut toml::Table, from: &toml::Table) {
-    for (k, v) in from {
-        match (into.get_mut(k), v) {
-            (None, _) => {
-                into.insert(k.clone(), v.clone());
-            }
-            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => fill_missing(a, b),
-            _ => {}
-        }
     }
 }
 

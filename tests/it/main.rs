@@ -5,6 +5,7 @@
 
 mod arm_cli;
 mod bad_input;
+mod cli_config;
 mod cli_dataset;
 mod cli_docs;
 mod cli_learn;

@@ -4,9 +4,12 @@ pub mod sim_daemon;
 
 use std::process::{Command, Output};
 
-/// Runs the binary under test with `args`.
+/// Runs the binary under test with `args`, on the embedded configuration
+/// whatever this machine has in /etc/visroad or ~/.config/visroad.
 pub fn visroad(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_visroad"))
+        .env(visroad::config::layers::SYSTEM_CONFIG_ENV, "")
+        .env("XDG_CONFIG_HOME", "/nonexistent")
         .args(args)
         .output()
         .expect("run visroad")

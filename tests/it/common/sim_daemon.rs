@@ -43,7 +43,7 @@ pub fn model() -> &'static (tempfile::TempDir, PathBuf) {
 /// rightly halts the first move as `Diverged`. A real dataset is collected
 /// from the arm's home position, so the tests start the arm where the
 /// model has seen it.
-fn start_line() -> &'static str {
+pub fn start_line() -> &'static str {
     static LINE: OnceLock<String> = OnceLock::new();
     LINE.get_or_init(|| {
         let cfg = Config::embedded().unwrap();
