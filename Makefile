@@ -14,7 +14,7 @@ SYSCONFDIR ?= /etc
 DESTDIR ?=
 BIN ?=
 
-.PHONY: all build demo test deps fmt clippy bench clean install docs
+.PHONY: all build demo test deps fmt clippy bench clean install docs deb
 
 all: build
 
@@ -40,10 +40,14 @@ demo: build
 	./scripts/demo.sh ./target/release/visroad $(DEMO_OUT) $(DEMO_N)
 
 # The binary, the hardened systemd unit, its sysusers.d/tmpfiles.d files and
-# the configuration. An existing /etc/visroad/visroad.toml holds this
-# machine's calibration: it is kept, and the new default lands beside it.
-install: $(if $(BIN),,build)
-	install -Dm0755 $(or $(BIN),target/release/visroad) $(DESTDIR)$(PREFIX)/bin/visroad
+# the configuration template. Install never builds, so `make && sudo make
+# install` works with root's PATH (no cargo there). An existing
+# /etc/visroad/visroad.toml holds this machine's calibration: it is kept, and
+# the new template lands beside it.
+INSTALL_BIN = $(or $(BIN),target/release/visroad)
+install:
+	@[ -x $(INSTALL_BIN) ] || { echo "make install: $(INSTALL_BIN) is missing: run \`make\` first (as yourself), or give BIN=path" >&2; exit 1; }
+	install -Dm0755 $(INSTALL_BIN) $(DESTDIR)$(PREFIX)/bin/visroad
 	install -d $(DESTDIR)$(PREFIX)/lib/systemd/system
 	sed 's|/usr/bin/visroad|$(PREFIX)/bin/visroad|; s|file:///usr/share/|file://$(PREFIX)/share/|; s|/etc/visroad/|$(SYSCONFDIR)/visroad/|' \
 	  systemd/visroad.service > $(DESTDIR)$(PREFIX)/lib/systemd/system/visroad.service
@@ -51,21 +55,31 @@ install: $(if $(BIN),,build)
 	install -Dm0644 systemd/visroad.conf $(DESTDIR)$(PREFIX)/lib/tmpfiles.d/visroad.conf
 	install -Dm0644 systemd/visroad.sysusers $(DESTDIR)$(PREFIX)/lib/sysusers.d/visroad.conf
 	install -Dm0644 README.md $(DESTDIR)$(PREFIX)/share/doc/visroad/README.md
+	install -m0644 LICENSE-MIT LICENSE-APACHE $(DESTDIR)$(PREFIX)/share/doc/visroad/
 	cp -r docs $(DESTDIR)$(PREFIX)/share/doc/visroad/
-	$(or $(BIN),target/release/visroad) generate man --out $(DESTDIR)$(PREFIX)/share/man/man1
-	@tmp=$$(mktemp -d) && $(or $(BIN),target/release/visroad) generate completions --out $$tmp && \
+	$(INSTALL_BIN) generate man --out $(DESTDIR)$(PREFIX)/share/man/man1
+	@tmp=$$(mktemp -d) && $(INSTALL_BIN) generate completions --out $$tmp && \
 	  install -Dm0644 $$tmp/visroad.bash $(DESTDIR)$(PREFIX)/share/bash-completion/completions/visroad && \
 	  install -Dm0644 $$tmp/_visroad $(DESTDIR)$(PREFIX)/share/zsh/vendor-completions/_visroad && \
 	  install -Dm0644 $$tmp/visroad.fish $(DESTDIR)$(PREFIX)/share/fish/vendor_completions.d/visroad.fish && \
 	  rm -r $$tmp
 	@conf=$(DESTDIR)$(SYSCONFDIR)/visroad/visroad.toml; \
 	if [ -e $$conf ]; then \
-	  install -Dm0644 calibration/sim-a465.toml $$conf.new; \
-	  echo "kept $$conf; the new default is $$conf.new"; \
+	  install -Dm0644 calibration/lab-template.toml $$conf.new; \
+	  echo "kept $$conf; the new template is $$conf.new"; \
 	else \
-	  install -Dm0644 calibration/sim-a465.toml $$conf; \
+	  install -Dm0644 calibration/lab-template.toml $$conf; \
 	fi
 	@[ -n "$(DESTDIR)" ] || echo "next: systemd-sysusers; systemd-tmpfiles --create visroad.conf; systemctl daemon-reload (README: Install (systemd))"
+
+# A Debian package of what `make install` lays out, in target/debian/
+# (cargo-deb, installed on first use; the package's metadata is in Cargo.toml).
+deb: build
+	@command -v cargo-deb >/dev/null || $(CARGO) install cargo-deb --locked
+	rm -rf target/assets
+	target/release/visroad generate man --out target/assets/man
+	target/release/visroad generate completions --out target/assets/completions
+	$(CARGO) deb --no-build -p visroad
 
 fmt:
 	$(CARGO) fmt --all --check

@@ -99,7 +99,8 @@ fn make_install_lays_out_the_tree() {
     }
     let config_path = root.path().join("etc/visroad/visroad.toml");
     let config = std::fs::read_to_string(&config_path).unwrap();
-    assert_eq!(config, visroad::config::DEFAULT_TOML);
+    let template = include_str!("../../calibration/lab-template.toml");
+    assert_eq!(config, template);
     visroad::config::Config::load(Some(&config_path)).expect("the installed config loads");
 }
 
