@@ -306,3 +306,39 @@ fn train_refuses_bad_arguments_clearly() {
     let o = visroad(&["-q", "eval", "--dataset", "x", "--compare", "knn,magic"]);
     assert!(fails(&o).contains("magic"));
 }
+
+/// The shared model's data set stores its frames as JPEG: an estimate from
+/// one of its pairs reads them as they are and lands near the pair's label.
+#[test]
+fn estimate_reads_a_jpeg_pair() {
+    let (tmp, model) = crate::common::sim_daemon::model();
+    let ds = tmp.path().join("ds");
+    let cfg = visroad::config::Config::embedded().unwrap();
+    let data = visroad::dataset::Dataset::open(&ds, &cfg).unwrap();
+    let k = 700;
+    let frame = |cam: usize| ds.join(format!("cam{cam}/{k:06}.jpg"));
+    assert!(frame(0).is_file(), "{} is not a JPEG frame", frame(0).display());
+    let est = json(&ok(&visroad(&[
+        "-q",
+        "estimate",
+        "--model",
+        model.to_str().unwrap(),
+        "--images",
+        frame(0).to_str().unwrap(),
+        frame(1).to_str().unwrap(),
+        "--json",
+    ])));
+    let got: Vec<f64> = est["angles_deg"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let want = data.angles(k);
+    let worst = got
+        .iter()
+        .zip(want)
+        .map(|(g, w)| (g - w).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 2.0, "estimate {got:?} vs label {want:?}");
+}
