@@ -278,4 +278,25 @@ mod tests {
         );
         assert_eq!(std::mem::size_of::<EstimateMsg>(), 8 + 8 + 48 + 48 + 24);
     }
+
+    /// The offsets docs/ipc.md gives clients in other languages.
+    #[test]
+    fn offsets_are_the_documented_ones() {
+        use std::mem::{offset_of, size_of};
+        assert_eq!(offset_of!(EstimateMsg, angles_deg), 16);
+        assert_eq!(offset_of!(EstimateMsg, latency_ns), 128);
+        assert_eq!(size_of::<StatusMsg>(), 600);
+        assert_eq!(offset_of!(StatusMsg, last_error), 24);
+        assert_eq!(offset_of!(StatusMsg, views), 216);
+        assert_eq!(offset_of!(GoalRequestHeader, goal_deg), 24);
+        assert_eq!(offset_of!(GoalRequestHeader, images), 72);
+        assert_eq!(offset_of!(GoalResponse, goal_deg), 40);
+        assert_eq!(offset_of!(GoalResponse, position_deg), 136);
+        assert_eq!(offset_of!(GoalResponse, detail), 184);
+        assert_eq!(size_of::<GoalResponse>(), 376);
+        assert_eq!(
+            (size_of::<HaltRequest>(), size_of::<HaltResponse>()),
+            (16, 16)
+        );
+    }
 }
