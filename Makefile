@@ -79,7 +79,7 @@ deb: build
 	rm -rf target/assets
 	target/release/visroad generate man --out target/assets/man
 	target/release/visroad generate completions --out target/assets/completions
-	$(CARGO) deb --no-build -p visroad
+	$(CARGO) deb --no-build --dbgsym -p visroad
 
 fmt:
 	$(CARGO) fmt --all --check
