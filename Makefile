@@ -6,7 +6,7 @@ CARGO ?= cargo
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO_OUT ?= demo-out
 DEMO_N ?= 600
-APT_PACKAGES := libclang-dev pkg-config
+APT_PACKAGES := libclang-dev pkg-config python3-venv
 # make install: PREFIX/DESTDIR as usual; BIN=path installs that binary
 # instead of building the release one (the systemd unit test does this).
 PREFIX ?= /usr
@@ -14,12 +14,13 @@ SYSCONFDIR ?= /etc
 DESTDIR ?=
 BIN ?=
 
-.PHONY: all build demo test deps fmt clippy bench clean install docs deb
+.PHONY: all build demo test deps fmt clippy bench clean install docs deb pyclient
 
 all: build
 
 # System packages the V4L2 and iceoryx2 bindings need (bindgen → libclang),
-# and systemd-analyze for the unit-file test.
+# python3-venv for the Python client's bindings, and systemd-analyze for the
+# unit-file test.
 deps:
 	@missing=""; for p in $(APT_PACKAGES); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
@@ -81,6 +82,15 @@ deb: build
 	target/release/visroad generate completions --out target/assets/completions
 	$(CARGO) deb --no-build --dbgsym -p visroad
 
+# iceoryx2's Python bindings (the version the daemon links) in target/py-venv,
+# for examples/python and its test; without them that test says it skipped.
+PY_VENV := target/py-venv
+pyclient: deps
+	@if ! $(PY_VENV)/bin/python -c "import iceoryx2" 2>/dev/null; then \
+	  (python3 -m venv $(PY_VENV) && $(PY_VENV)/bin/pip install -q iceoryx2==0.10.0) || \
+	  echo "warning: could not install iceoryx2's Python bindings: the Python client test will be skipped"; \
+	fi
+
 fmt:
 	$(CARGO) fmt --all --check
 
@@ -91,7 +101,7 @@ docs: build
 clippy: deps
 	$(CARGO) clippy --workspace --all-targets -- -D warnings
 
-test: deps fmt clippy
+test: deps fmt clippy pyclient
 	$(CARGO) test --workspace
 
 bench: deps

@@ -7,13 +7,12 @@ use std::path::Path;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use visroad::config::{ConfigSource, Layer, layers};
+use visroad::config::{ConfigSource, layers};
 use visroad::daemon::client::{IpcClient, joint_goal};
 use visroad_ipc::{GoalEvent, GoalResponse};
 
-use crate::common::sim_daemon::{
-    is_last, model, one_at_a_time, start_line, unique_prefix, wait_streaming,
-};
+use crate::common::bin_daemon::BinDaemon;
+use crate::common::sim_daemon::is_last;
 use crate::common::{fails, ok};
 
 /// The binary with `system` as the system file and `xdg` as
@@ -100,44 +99,10 @@ fn an_unknown_key_in_a_partial_file_names_its_file_and_line() {
 
 #[test]
 fn a_daemon_runs_on_a_three_key_file_and_reaches_a_goal() {
-    let _one = one_at_a_time();
-    let prefix = unique_prefix("vrsim", "partial");
-    // Three keys: its own IPC domain, slack for a busy build machine, and
-    // a start where the shared model has seen the arm (as every sim test).
-    let text = format!(
-        "[daemon]\nipc_prefix = \"{prefix}\"\nestimate_stale_s = 2.0\n\n[crs.sim]\n{}\n",
-        start_line()
-    );
-    let layer = Layer {
-        source: ConfigSource::Embedded,
-        text: text.clone(),
-    };
-    let cfg = layers::merge(&[layer]).unwrap().config;
-    let tmp = tempfile::tempdir().unwrap();
-    let file = tmp.path().join("partial.toml");
-    std::fs::write(&file, &text).unwrap();
-    let none = tmp.path().join("absent");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_visroad"))
-        .env(layers::SYSTEM_CONFIG_ENV, &none)
-        .env("XDG_CONFIG_HOME", &none)
-        .args(["-q", "--config", file.to_str().unwrap(), "daemon", "--sim"])
-        .args(["--model", model().1.to_str().unwrap()])
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    wait_streaming(&cfg);
-    let client = IpcClient::connect(&prefix).unwrap();
-    let start: Vec<f64> = cfg
-        .arm
-        .learned
-        .iter()
-        .map(|&i| cfg.crs.sim.start_deg[i])
-        .collect();
-    let goal: Vec<f64> = start
-        .iter()
-        .enumerate()
-        .map(|(j, v)| if j == 0 { v + 4.0 } else { *v })
-        .collect();
+    let d = BinDaemon::start("partial");
+    let client = IpcClient::connect(&d.cfg.daemon.ipc_prefix).unwrap();
+    let mut goal = d.start_deg();
+    goal[0] += 4.0;
     let stream = client
         .send_goal(joint_goal(1, &goal), &[])
         .unwrap()
@@ -151,9 +116,7 @@ fn a_daemon_runs_on_a_three_key_file_and_reaches_a_goal() {
             break r;
         }
     };
-    // SAFETY: signalling the child this test started.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
-    let status = child.wait().unwrap();
+    let status = d.stop();
     assert_eq!(
         GoalEvent::try_from(last.event),
         Ok(GoalEvent::Done),

@@ -317,7 +317,11 @@ fn estimate_reads_a_jpeg_pair() {
     let data = visroad::dataset::Dataset::open(&ds, &cfg).unwrap();
     let k = 700;
     let frame = |cam: usize| ds.join(format!("cam{cam}/{k:06}.jpg"));
-    assert!(frame(0).is_file(), "{} is not a JPEG frame", frame(0).display());
+    assert!(
+        frame(0).is_file(),
+        "{} is not a JPEG frame",
+        frame(0).display()
+    );
     let est = json(&ok(&visroad(&[
         "-q",
         "estimate",

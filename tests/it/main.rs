@@ -21,5 +21,6 @@ mod daemon_sim;
 mod daemon_view;
 mod frame_sources;
 mod hardening;
+mod python_client;
 mod sim_coverage;
 mod systemd_units;

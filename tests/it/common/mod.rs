@@ -1,5 +1,6 @@
 //! What the integration tests that run the `visroad` binary share.
 
+pub mod bin_daemon;
 pub mod sim_daemon;
 
 use std::process::{Command, Output};
