@@ -10,9 +10,13 @@
 //! | `/cam0/frame_meta`, `/cam1/frame_meta` | `visroad.FrameMeta` (JSON) | `{seq, t_mono_ns}` of each frame, written just before it |
 //! | `/joints` | `foxglove.JointStates` | joint angles in radians (Foxglove's convention), when known |
 //!
-//! Every message's log and publish time is its capture time on
-//! `CLOCK_MONOTONIC` in nanoseconds (so Foxglove shows 1970 plus the
-//! machine's uptime). A metadata record `visroad` holds the program
+//! Every message's log and publish time is its capture time on the wall
+//! clock (so Foxglove's timeline shows when it happened): the capture time
+//! on `CLOCK_MONOTONIC` plus the offset between the clocks when the
+//! recording began, which the metadata record keeps
+//! (`log_time_offset_ns`, wall minus monotonic) so that playback gives
+//! back the monotonic stamps (files without it were written on the
+//! monotonic clock). A metadata record `visroad` holds the program
 //! version, the whole configuration (TOML), the source and the cameras'
 //! formats. MJPEG frames are stored with their Huffman tables repaired.
 
@@ -39,6 +43,8 @@ pub const META_TOPICS: [&str; 2] = ["/cam0/frame_meta", "/cam1/frame_meta"];
 pub const JOINTS_TOPIC: &str = "/joints";
 /// Name of the metadata record with version and configuration.
 pub const METADATA_NAME: &str = "visroad";
+/// The metadata key of the wall-minus-monotonic offset of log times.
+pub const LOG_OFFSET_KEY: &str = "log_time_offset_ns";
 /// Schema name of the frame metadata channels.
 pub const FRAME_META_SCHEMA: &str = "visroad.FrameMeta";
 

@@ -17,8 +17,8 @@ use zune_jpeg::zune_core::bytestream::ZCursor;
 
 use super::foxglove::{self, CompressedImage, JointStates, RawImage};
 use super::{
-    FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC, JointSample, META_TOPICS, METADATA_NAME, RecordError,
-    RecordingInfo,
+    FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC, JointSample, LOG_OFFSET_KEY, META_TOPICS, METADATA_NAME,
+    RecordError, RecordingInfo,
 };
 
 /// Non-chunk records larger than this are taken as corruption.
@@ -48,6 +48,8 @@ struct State {
     pending_meta: [Option<FrameMeta>; 2],
     info: Option<RecordingInfo>,
     messages: u64,
+    /// Wall minus monotonic of the log times (0: monotonic log times).
+    log_offset_ns: i64,
 }
 
 /// A recording opened for reading.
@@ -240,6 +242,11 @@ impl State {
             }
             Record::Metadata(m) if m.name == METADATA_NAME => {
                 self.info = Some(RecordingInfo::from_map(&m.metadata)?);
+                if let Some(v) = m.metadata.get(LOG_OFFSET_KEY) {
+                    self.log_offset_ns = v.parse().map_err(|_| {
+                        format!("metadata `{METADATA_NAME}`: `{LOG_OFFSET_KEY}` is not an integer")
+                    })?;
+                }
             }
             _ => {}
         }
@@ -252,7 +259,8 @@ impl State {
         header: &mcap::records::MessageHeader,
         data: &[u8],
     ) -> Result<Option<Entry>, String> {
-        let t_ns = header.log_time;
+        // Back on the monotonic clock the frames were captured on.
+        let t_ns = header.log_time.saturating_add_signed(-self.log_offset_ns);
         let mut frame = |cam: usize, format, width, height, data| {
             let seq = match self.pending_meta[cam].take() {
                 Some(m) if m.t_mono_ns == t_ns => m.seq,

@@ -261,6 +261,37 @@ fn the_mcap_crate_sees_the_channels_and_schemas() {
 }
 
 #[test]
+fn log_times_are_on_the_wall_clock_and_playback_gives_back_the_monotonic_stamps() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("rec.mcap");
+    let before = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as i64;
+    let (cam0, _, _) = write_sample(&path);
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("summary");
+    let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+    let offset: i64 = meta.metadata[LOG_OFFSET_KEY].parse().unwrap();
+    // The sample's stamps are small monotonic values: log time is the stamp
+    // plus the offset, which is the wall clock minus the uptime, give or
+    // take the time the test took.
+    let stats = summary.stats.unwrap();
+    let first = cam0[0].t_ns as i64;
+    assert_eq!(stats.message_start_time as i64, first + offset);
+    let uptime = visroad_camera::clock::monotonic_ns() as i64;
+    assert!(
+        (offset + uptime - before).abs() < 60_000_000_000,
+        "offset {offset}"
+    );
+    // 2025-01-01T00:00:00Z: Foxglove's timeline shows this century.
+    assert!(offset + uptime > 1_735_689_600_000_000_000);
+    let (frames, _, _, end) = read_all(&path);
+    end.unwrap();
+    assert_eq!(frames, cam0);
+}
+
+#[test]
 fn a_truncated_file_names_the_offset_and_keeps_what_was_read() {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("rec.mcap");

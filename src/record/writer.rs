@@ -12,8 +12,8 @@ use visroad_camera::{Frame, PixelFormat};
 
 use super::foxglove::{self, CompressedImage, JointState, JointStates, RawImage, Timestamp};
 use super::{
-    FRAME_META_JSON_SCHEMA, FRAME_META_SCHEMA, FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC, META_TOPICS,
-    METADATA_NAME, RecordError,
+    FRAME_META_JSON_SCHEMA, FRAME_META_SCHEMA, FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC,
+    LOG_OFFSET_KEY, META_TOPICS, METADATA_NAME, RecordError,
 };
 use crate::config::{RecordCompression, RecordConfig};
 
@@ -102,6 +102,16 @@ pub struct RecordingWriter {
     /// Schemaless JSON channels by topic, created by their first message.
     json: BTreeMap<String, (u16, u64)>,
     counts: RecordCounts,
+    /// Wall clock minus `CLOCK_MONOTONIC` when the recording began.
+    log_offset_ns: i64,
+}
+
+/// Wall clock minus `CLOCK_MONOTONIC`, in nanoseconds, now.
+fn wall_minus_monotonic_ns() -> i64 {
+    let wall = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i64);
+    wall - visroad_camera::clock::monotonic_ns() as i64
 }
 
 impl RecordingWriter {
@@ -142,9 +152,12 @@ impl RecordingWriter {
         let mut mcap = options
             .create(BufWriter::with_capacity(1 << 20, file))
             .map_err(mcap_err)?;
+        let log_offset_ns = wall_minus_monotonic_ns();
+        let mut metadata = info.to_map();
+        metadata.insert(LOG_OFFSET_KEY.into(), log_offset_ns.to_string());
         mcap.write_metadata(&mcap::records::Metadata {
             name: METADATA_NAME.into(),
-            metadata: info.to_map(),
+            metadata,
         })
         .map_err(mcap_err)?;
         let meta_schema = mcap
@@ -168,6 +181,7 @@ impl RecordingWriter {
             joints: None,
             json: BTreeMap::new(),
             counts: RecordCounts::default(),
+            log_offset_ns,
         })
     }
 
@@ -187,12 +201,13 @@ impl RecordingWriter {
     }
 
     fn write(&mut self, channel: u16, seq: u64, t_ns: u64, data: &[u8]) -> Result<(), RecordError> {
+        let wall_ns = t_ns.saturating_add_signed(self.log_offset_ns);
         let header = mcap::records::MessageHeader {
             channel_id: channel,
             // MCAP's field is 32 bits; the full number is in frame_meta.
             sequence: seq as u32,
-            log_time: t_ns,
-            publish_time: t_ns,
+            log_time: wall_ns,
+            publish_time: wall_ns,
         };
         self.mcap
             .write_to_known_channel(&header, data)
