@@ -3,7 +3,9 @@
 //! Both cameras' frames (`/cam0/image`, `/cam1/image`, as `visroad record`
 //! writes them), every estimate (`/estimate`, JSON) and the serial traffic
 //! byte for byte in both directions (`/serial`, JSON: the [`Recorder`] is
-//! the sink of a [`visroad_crs::Tap`] on the driver's transport). A full
+//! the sink of a [`visroad_crs::Tap`] on the driver's transport) and the
+//! controller's position readings (`/joints`, `foxglove.JointStates`). The
+//! JSON topics carry JSON Schemas ([`crate::record::json_topics`]). A full
 //! queue drops what it cannot hold and counts it; the file is finished when
 //! every sender has gone.
 
@@ -19,7 +21,9 @@ use visroad_camera::clock::monotonic_ns;
 use visroad_crs::Direction;
 
 use super::estimator::Estimate;
+use super::serial::Reading;
 use crate::config::Config;
+use crate::record::json_topics::{ESTIMATE, SERIAL};
 use crate::record::{RecordCounts, RecordError, RecordingInfo, RecordingWriter};
 
 /// Items the recorder holds for the writer (about two seconds of frames).
@@ -38,10 +42,12 @@ pub enum RecordItem {
         sent: bool,
         bytes: Vec<u8>,
     },
+    /// A position reading of every axis.
+    Joints(Reading),
 }
 
 /// The sending side, cheap to clone into every thread that records.
-#[derive(Clone)]
+#[derive(Debug, Clone)]
 pub struct Recorder {
     tx: SyncSender<RecordItem>,
     dropped: Arc<AtomicU64>,
@@ -64,6 +70,8 @@ pub struct Recording {
     writer: RecordingWriter,
     rx: Receiver<RecordItem>,
     recorder: Recorder,
+    /// Names of every axis, for `/joints`.
+    joint_names: Vec<String>,
 }
 
 impl Recording {
@@ -91,6 +99,7 @@ impl Recording {
                 tx,
                 dropped: Arc::default(),
             },
+            joint_names: cfg.arm.joints.iter().map(|j| j.name.clone()).collect(),
         })
     }
 
@@ -106,15 +115,17 @@ impl Recording {
             writer,
             rx,
             recorder,
+            joint_names,
         } = self;
         drop(recorder);
-        write_all(writer, rx)
+        write_all(writer, rx, &joint_names)
     }
 }
 
 fn write_all(
     mut writer: RecordingWriter,
     rx: Receiver<RecordItem>,
+    joint_names: &[String],
 ) -> Result<RecordCounts, RecordError> {
     loop {
         let item = match rx.recv_timeout(Duration::from_millis(200)) {
@@ -125,7 +136,7 @@ fn write_all(
         match item {
             RecordItem::Frame { cam, frame } => writer.write_frame(cam, &frame)?,
             RecordItem::Estimate(e) => writer.write_json(
-                "/estimate",
+                &ESTIMATE,
                 e.t_ns(),
                 &json!({
                     "seq": e.seq,
@@ -136,13 +147,19 @@ fn write_all(
                 }),
             )?,
             RecordItem::Serial { t_ns, sent, bytes } => writer.write_json(
-                "/serial",
+                &SERIAL,
                 t_ns,
                 &json!({
                     "dir": if sent { "tx" } else { "rx" },
                     "text": String::from_utf8_lossy(&bytes),
                 }),
             )?,
+            // A reading of another arity (a misconfigured controller) is
+            // the driver's to refuse; the recording keeps going without it.
+            RecordItem::Joints(r) if r.joints_deg.len() == joint_names.len() => {
+                writer.write_joints(r.t_ns, joint_names, &r.joints_deg)?
+            }
+            RecordItem::Joints(_) => {}
         }
     }
     writer.finish()

@@ -145,6 +145,7 @@ impl Daemon {
                 crate::config::seconds::from_validated(d.reconnect_backoff_s),
                 crate::config::seconds::from_validated(d.reconnect_backoff_max_s),
             ),
+            recorder: recording.as_ref().map(Recording::recorder),
         };
         let g = gate.clone();
         threads.push(spawn("serial", move || {

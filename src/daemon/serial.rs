@@ -24,6 +24,7 @@ use visroad_crs::{Arm, ArmError, Beat, Progress, State, Waypoint};
 
 use super::halt_gate::HaltGate;
 use super::health::Heartbeat;
+use super::recorder::{RecordItem, Recorder};
 
 /// Longest wait for a command, so a halt raised between commands is
 /// served within it even if its wake-up command was lost.
@@ -85,13 +86,16 @@ pub enum ArmEvent {
     LinkUp(Reading),
 }
 
-/// Pacing of the serial thread.
+/// Pacing of the serial thread, and where its readings are recorded.
 #[derive(Debug, Clone)]
 pub struct SerialSettings {
     /// How often the idle arm's position is read.
     pub idle_poll: Duration,
     /// First and longest wait between reconnect attempts (doubling).
     pub backoff: (Duration, Duration),
+    /// `daemon --record`: every position reading also goes to `/joints`
+    /// (a non-blocking send that drops when the writer is behind).
+    pub recorder: Option<Recorder>,
 }
 
 /// The link while it is down.
@@ -161,17 +165,26 @@ pub fn run(
     }
 }
 
+/// Sends `e` to the control plane (and a position reading to the
+/// recording). A full queue loses an idle reading, never anything else:
+/// those block.
+fn send_event(events: &mpsc::Sender<ArmEvent>, recorder: Option<&Recorder>, e: ArmEvent) {
+    match &e {
+        ArmEvent::Position(r) => {
+            if let Some(rec) = recorder {
+                rec.record(RecordItem::Joints(r.clone()));
+            }
+            let _ = events.try_send(e);
+        }
+        _ => {
+            let _ = events.blocking_send(e);
+        }
+    }
+}
+
 impl Serial {
     fn report(&self, e: ArmEvent) {
-        // A full queue loses an idle reading, never anything else: those block.
-        match &e {
-            ArmEvent::Position(_) => {
-                let _ = self.events.try_send(e);
-            }
-            _ => {
-                let _ = self.events.blocking_send(e);
-            }
-        }
+        send_event(&self.events, self.settings.recorder.as_ref(), e);
     }
 
     /// `HALT` for a request the driver did not serve (raised between commands).
@@ -320,15 +333,8 @@ impl Serial {
                 halted: false,
             });
         }
-        let events = self.events.clone();
-        let report = |e: ArmEvent| match &e {
-            ArmEvent::Position(_) => {
-                let _ = events.try_send(e);
-            }
-            _ => {
-                let _ = events.blocking_send(e);
-            }
-        };
+        let (events, recorder) = (self.events.clone(), self.settings.recorder.clone());
+        let report = |e: ArmEvent| send_event(&events, recorder.as_ref(), e);
         let result = self.arm.stream(waypoints, &mut |p: Progress| match p {
             Progress::Polled { joints_deg, .. } => report(ArmEvent::Position(Reading {
                 joints_deg,
@@ -393,6 +399,7 @@ mod tests {
         let settings = SerialSettings {
             idle_poll: Duration::from_millis(20),
             backoff: (Duration::from_millis(10), Duration::from_millis(40)),
+            recorder: None,
         };
         let t = std::thread::spawn(move || run(Box::new(arm), settings, rx, etx, gate, s, hb));
         for c in cmds {

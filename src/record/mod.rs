@@ -26,6 +26,7 @@ pub mod export;
 pub mod foxglove;
 pub mod import;
 mod joints;
+pub mod json_topics;
 mod playback;
 mod reader;
 mod writer;

@@ -11,6 +11,7 @@ use prost::Message as _;
 use visroad_camera::{Frame, PixelFormat};
 
 use super::foxglove::{self, CompressedImage, JointState, JointStates, RawImage, Timestamp};
+use super::json_topics::JsonTopic;
 use super::{
     FRAME_META_JSON_SCHEMA, FRAME_META_SCHEMA, FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC,
     LOG_OFFSET_KEY, META_TOPICS, METADATA_NAME, RecordError,
@@ -99,7 +100,7 @@ pub struct RecordingWriter {
     images: [Option<ImageChannel>; 2],
     metas: [u16; 2],
     joints: Option<(u16, Vec<String>)>,
-    /// Schemaless JSON channels by topic, created by their first message.
+    /// JSON channels by topic, created by their first message.
     json: BTreeMap<String, (u16, u64)>,
     counts: RecordCounts,
     /// Wall clock minus `CLOCK_MONOTONIC` when the recording began.
@@ -348,26 +349,31 @@ impl RecordingWriter {
         Ok(())
     }
 
-    /// Writes `value` on the schemaless JSON topic `topic` (Foxglove shows
-    /// it as a raw message), stamped `t_ns`.
+    /// Writes `value` on JSON topic `topic`, whose channel carries its JSON
+    /// Schema, stamped `t_ns`.
     pub fn write_json(
         &mut self,
-        topic: &str,
+        topic: &JsonTopic,
         t_ns: u64,
         value: &serde_json::Value,
     ) -> Result<(), RecordError> {
-        let (channel, seq) = match self.json.get(topic) {
+        let (channel, seq) = match self.json.get(topic.topic) {
             Some(&c) => c,
             None => {
+                let schema = self
+                    .mcap
+                    .add_schema(topic.schema_name, "jsonschema", topic.schema.as_bytes())
+                    .map_err(|e| self.mcap_err(e))?;
                 let id = self
                     .mcap
-                    .add_channel(0, topic, "json", &BTreeMap::new())
+                    .add_channel(schema, topic.topic, "json", &BTreeMap::new())
                     .map_err(|e| self.mcap_err(e))?;
                 (id, 0)
             }
         };
         self.write(channel, seq, t_ns, value.to_string().as_bytes())?;
-        self.json.insert(topic.to_string(), (channel, seq + 1));
+        self.json
+            .insert(topic.topic.to_string(), (channel, seq + 1));
         self.counts.json += 1;
         Ok(())
     }

@@ -332,7 +332,8 @@ fn a_dry_run_gives_a_byte_identical_log() {
 }
 
 #[test]
-fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
+fn a_recorded_session_holds_frames_estimates_serial_traffic_and_joints_with_schemas_on_the_wall_clock()
+ {
     let _one = serial();
     let (cfg, text) = config("record", &[]);
     let tmp = tempfile::tempdir().unwrap();
@@ -372,9 +373,29 @@ fn a_recorded_session_holds_frames_estimates_and_serial_traffic() {
     let n = |t: &str| topics.get(t).copied().unwrap_or(0);
     assert!(n("/cam0/image") > 10 && n("/cam1/image") > 10, "{topics:?}");
     assert!(n("/estimate") > 10, "{topics:?}");
+    assert!(n("/joints") > 5, "controller readings: {topics:?}");
     assert!(
         serial.contains("POINT") && serial.contains("W2"),
         "{serial}"
+    );
+    // Typed: every channel names its schema; on the wall clock: the
+    // timeline starts this century (2025-01-01), not at the machine's boot.
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    for c in summary.channels.values() {
+        let schema = c
+            .schema
+            .as_ref()
+            .unwrap_or_else(|| panic!("{} has no schema", c.topic));
+        assert!(
+            !schema.name.is_empty() && !schema.data.is_empty(),
+            "{}",
+            c.topic
+        );
+    }
+    let start = summary.stats.unwrap().message_start_time;
+    assert!(
+        start > 1_735_689_600_000_000_000,
+        "log times start at {start} ns"
     );
 }
 
