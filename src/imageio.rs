@@ -235,35 +235,45 @@ impl ImageFile for Picture {
 
 fn write_jpeg(
     path: &Path,
-    (width, height): (u32, u32),
+    size: (u32, u32),
     rgb: bool,
     data: &[u8],
     quality: u8,
 ) -> Result<(), ImageError> {
-    let encode_err = |message: String| ImageError::Encode {
+    // Encoded in memory: the encoder takes its writer by value, so a
+    // buffered file's last flush (where a full disk shows) would go unseen.
+    let bytes = encode_jpeg(size, rgb, data, quality).map_err(|message| ImageError::Encode {
         path: path.to_path_buf(),
         message,
-    };
+    })?;
+    std::fs::write(path, &bytes).map_err(|source| ImageError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// `data` (gray, or RGB when `rgb`) as a baseline JPEG at `quality` (1..=100).
+pub fn encode_jpeg(
+    (width, height): (u32, u32),
+    rgb: bool,
+    data: &[u8],
+    quality: u8,
+) -> Result<Vec<u8>, String> {
     let (Ok(w), Ok(h)) = (u16::try_from(width), u16::try_from(height)) else {
-        return Err(encode_err(format!(
+        return Err(format!(
             "{width}x{height} is larger than JPEG's 65535x65535"
-        )));
+        ));
     };
     let color = if rgb {
         jpeg_encoder::ColorType::Rgb
     } else {
         jpeg_encoder::ColorType::Luma
     };
-    // Encoded in memory: the encoder takes its writer by value, so a
-    // buffered file's last flush (where a full disk shows) would go unseen.
     let mut bytes = Vec::with_capacity(data.len() / 8);
     jpeg_encoder::Encoder::new(&mut bytes, quality)
         .encode(data, w, h, color)
-        .map_err(|e| encode_err(e.to_string()))?;
-    std::fs::write(path, &bytes).map_err(|source| ImageError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+        .map_err(|e| e.to_string())?;
+    Ok(bytes)
 }
 
 fn write_png(

@@ -44,7 +44,7 @@ pub mod plan_limits {
         CHECK_STEP_DEG, JOINT_WEIGHT, MAX_CLUSTERS, MAX_NEIGHBOURS, MAX_STEP_DEG,
     };
 }
-pub use record::{RecordCompression, RecordConfig};
+pub use record::{RecordCompression, RecordConfig, RecordImages};
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, Disturbance, DisturbanceKind, MAX_SHIFT_PX, ScenePreset, SimConfig};

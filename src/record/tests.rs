@@ -534,3 +534,54 @@ fn import_of_a_dataset_with_a_missing_frame_names_it() {
     assert!(e.to_string().contains("cam1"), "{e}");
     assert!(!rec.exists(), "nothing is written for a bad dataset");
 }
+
+#[test]
+fn jpeg_images_come_back_as_mjpeg_frames_close_to_what_was_captured() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("rec.mcap");
+    let mut cfg = config().record;
+    cfg.images = crate::config::RecordImages::Jpeg;
+    cfg.jpeg_quality = 95;
+    let (w, h) = (64u32, 32u32);
+    let gray = Frame {
+        seq: 3,
+        t_ns: 7_000_000_000,
+        format: PixelFormat::Gray8,
+        width: w,
+        height: h,
+        data: (0..w * h)
+            .map(|i| ((i % w) * 3 + (i / w) * 2) as u8)
+            .collect(),
+    };
+    let rgb = Frame {
+        seq: 4,
+        format: PixelFormat::Rgb8,
+        data: (0..w * h)
+            .flat_map(|i| [((i % w) * 4) as u8, ((i / w) * 8) as u8, 128])
+            .collect(),
+        ..gray.clone()
+    };
+    let mut writer = RecordingWriter::create(&path, &cfg, &info(), false).unwrap();
+    writer.write_frame(0, &gray).unwrap();
+    writer.write_frame(1, &rgb).unwrap();
+    writer.finish().unwrap();
+    let (f0, f1, _, end) = read_all(&path);
+    end.unwrap();
+    for (sent, got) in [(&gray, &f0[0]), (&rgb, &f1[0])] {
+        assert_eq!(got.format, PixelFormat::Mjpeg);
+        assert_eq!(
+            (got.seq, got.t_ns, got.width, got.height),
+            (sent.seq, sent.t_ns, sent.width, sent.height)
+        );
+        let back = crate::vision::to_gray(got).unwrap();
+        let want = crate::vision::to_gray(sent).unwrap();
+        let err: f64 = back
+            .pixels()
+            .iter()
+            .zip(want.pixels())
+            .map(|(&x, &y)| (f64::from(x) - f64::from(y)).abs())
+            .sum::<f64>()
+            / f64::from(w * h);
+        assert!(err < 3.0, "mean luma error {err}");
+    }
+}

@@ -16,7 +16,7 @@ use super::{
     FRAME_META_JSON_SCHEMA, FRAME_META_SCHEMA, FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC,
     LOG_OFFSET_KEY, META_TOPICS, METADATA_NAME, RecordError,
 };
-use crate::config::{RecordCompression, RecordConfig};
+use crate::config::{RecordCompression, RecordConfig, RecordImages};
 
 /// What the metadata record says about a recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,6 +105,8 @@ pub struct RecordingWriter {
     counts: RecordCounts,
     /// Wall clock minus `CLOCK_MONOTONIC` when the recording began.
     log_offset_ns: i64,
+    /// JPEG quality for uncompressed frames (`record.images = "jpeg"`).
+    jpeg_quality: Option<u8>,
 }
 
 /// Wall clock minus `CLOCK_MONOTONIC`, in nanoseconds, now.
@@ -183,6 +185,7 @@ impl RecordingWriter {
             json: BTreeMap::new(),
             counts: RecordCounts::default(),
             log_offset_ns,
+            jpeg_quality: (cfg.images == RecordImages::Jpeg).then_some(cfg.jpeg_quality),
         })
     }
 
@@ -230,8 +233,8 @@ impl RecordingWriter {
             }
             return Ok(ch.id);
         }
-        let schema = match frame.format {
-            PixelFormat::Mjpeg => foxglove::COMPRESSED_IMAGE,
+        let schema = match (frame.format, self.jpeg_quality) {
+            (PixelFormat::Mjpeg, _) | (_, Some(_)) => foxglove::COMPRESSED_IMAGE,
             _ => foxglove::RAW_IMAGE,
         };
         let schema_id = self
@@ -266,20 +269,39 @@ impl RecordingWriter {
         self.write(self.metas[cam], frame.seq, frame.t_ns, &meta)?;
         let timestamp = Some(Timestamp::from_ns(frame.t_ns));
         let frame_id = format!("cam{cam}");
-        let bytes = match frame.format {
-            PixelFormat::Mjpeg => CompressedImage {
+        let usage = |message: String| RecordError::Usage {
+            path: self.path.clone(),
+            message: format!("camera {cam} frame {}: {message}", frame.seq),
+        };
+        let bytes = match (frame.format, self.jpeg_quality) {
+            (PixelFormat::Mjpeg, _) => CompressedImage {
                 timestamp,
                 frame_id,
                 data: crate::vision::with_huffman_tables(&frame.data)
-                    .map_err(|e| RecordError::Usage {
-                        path: self.path.clone(),
-                        message: format!("camera {cam} frame {}: {e}", frame.seq),
-                    })?
+                    .map_err(|e| usage(e.to_string()))?
                     .into_owned(),
                 format: "jpeg".into(),
             }
             .encode_to_vec(),
-            format => RawImage {
+            (_, Some(quality)) => {
+                let pic = crate::vision::to_picture(frame).map_err(|e| usage(e.to_string()))?;
+                let rgb = matches!(pic, visroad_camera::Picture::Rgb(_));
+                let data = crate::imageio::encode_jpeg(
+                    (pic.width(), pic.height()),
+                    rgb,
+                    pic.bytes(),
+                    quality,
+                )
+                .map_err(usage)?;
+                CompressedImage {
+                    timestamp,
+                    frame_id,
+                    data,
+                    format: "jpeg".into(),
+                }
+                .encode_to_vec()
+            }
+            (format, None) => RawImage {
                 timestamp,
                 frame_id,
                 width: frame.width,
