@@ -167,6 +167,12 @@ fn record(
     };
     let info = RecordingInfo::new(&ctx.config_text, source, fps, [describe(0), describe(1)]);
     let mut writer = RecordingWriter::create(&args.out, &cfg.record, &info, args.force)?;
+    // Stamped no later than the first frame, so the cameras are placed from the start.
+    let t0 = first.iter().flatten().map(|f| f.t_ns).min();
+    writer.write_cameras(
+        t0.unwrap_or_else(visroad_camera::clock::monotonic_ns),
+        &cfg.cameras,
+    )?;
     let mut seq = [SeqTracker::default(), SeqTracker::default()];
     let started = Instant::now();
     let until = args.duration;

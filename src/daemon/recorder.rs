@@ -4,7 +4,8 @@
 //! writes them), every estimate (`/estimate`, JSON) and the serial traffic
 //! byte for byte in both directions (`/serial`, JSON: the [`Recorder`] is
 //! the sink of a [`visroad_crs::Tap`] on the driver's transport) and the
-//! controller's position readings (`/joints`, `foxglove.JointStates`). The
+//! controller's position readings (`/joints`, `foxglove.JointStates`), after
+//! the cameras' calibration and poses (`/camN/calibration`, `/tf`). The
 //! JSON topics carry JSON Schemas ([`crate::record::json_topics`]). A full
 //! queue drops what it cannot hold and counts it; the file is finished when
 //! every sender has gone.
@@ -90,7 +91,8 @@ impl Recording {
             fps,
             [cfg.cameras[0].device.clone(), cfg.cameras[1].device.clone()],
         );
-        let writer = RecordingWriter::create(path, &cfg.record, &info, overwrite)?;
+        let mut writer = RecordingWriter::create(path, &cfg.record, &info, overwrite)?;
+        writer.write_cameras(monotonic_ns(), &cfg.cameras)?;
         let (tx, rx) = sync_channel(QUEUE);
         Ok(Self {
             writer,

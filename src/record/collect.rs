@@ -307,6 +307,7 @@ pub fn collect<A: Arm + Send>(
         [cam0.name().to_string(), cam1.name().to_string()],
     );
     let mut writer = RecordingWriter::create(&recording, &cfg.record, &info, opts.overwrite)?;
+    writer.write_cameras(monotonic_ns(), &cfg.cameras)?;
     let names: Vec<String> = cfg.arm.joints.iter().map(|j| j.name.clone()).collect();
     let halt = arm.halt_signal();
     let stop = AtomicBool::new(false);

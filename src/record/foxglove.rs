@@ -1,6 +1,7 @@
 //! The Foxglove message schemas recordings use, protobuf-encoded so that
 //! Foxglove opens the files as they are: `foxglove.RawImage`,
-//! `foxglove.CompressedImage` and `foxglove.JointStates`.
+//! `foxglove.CompressedImage`, `foxglove.JointStates`,
+//! `foxglove.CameraCalibration` and `foxglove.FrameTransforms`.
 //!
 //! The schema data of each channel is the published `FileDescriptorSet`,
 //! copied unchanged from the `foxglove` crate 0.30.3 (MIT licence,
@@ -95,6 +96,78 @@ pub struct JointStates {
     pub joints: Vec<JointState>,
 }
 
+/// `foxglove.CameraCalibration`: a pinhole camera's intrinsics.
+#[derive(Clone, PartialEq, prost::Message)]
+pub struct CameraCalibration {
+    #[prost(message, optional, tag = "1")]
+    pub timestamp: Option<Timestamp>,
+    #[prost(string, tag = "9")]
+    pub frame_id: String,
+    #[prost(fixed32, tag = "2")]
+    pub width: u32,
+    #[prost(fixed32, tag = "3")]
+    pub height: u32,
+    #[prost(string, tag = "4")]
+    pub distortion_model: String,
+    #[prost(double, repeated, tag = "5")]
+    pub d: Vec<f64>,
+    /// 3x3 row-major intrinsic matrix.
+    #[prost(double, repeated, tag = "6")]
+    pub k: Vec<f64>,
+    /// 3x3 row-major rectification matrix.
+    #[prost(double, repeated, tag = "7")]
+    pub r: Vec<f64>,
+    /// 3x4 row-major projection matrix.
+    #[prost(double, repeated, tag = "8")]
+    pub p: Vec<f64>,
+}
+
+/// `foxglove.Vector3`
+#[derive(Clone, Copy, PartialEq, prost::Message)]
+pub struct Vector3 {
+    #[prost(double, tag = "1")]
+    pub x: f64,
+    #[prost(double, tag = "2")]
+    pub y: f64,
+    #[prost(double, tag = "3")]
+    pub z: f64,
+}
+
+/// `foxglove.Quaternion`
+#[derive(Clone, Copy, PartialEq, prost::Message)]
+pub struct Quaternion {
+    #[prost(double, tag = "1")]
+    pub x: f64,
+    #[prost(double, tag = "2")]
+    pub y: f64,
+    #[prost(double, tag = "3")]
+    pub z: f64,
+    #[prost(double, tag = "4")]
+    pub w: f64,
+}
+
+/// `foxglove.FrameTransform`: the pose of `child_frame_id` in `parent_frame_id`.
+#[derive(Clone, PartialEq, prost::Message)]
+pub struct FrameTransform {
+    #[prost(message, optional, tag = "1")]
+    pub timestamp: Option<Timestamp>,
+    #[prost(string, tag = "2")]
+    pub parent_frame_id: String,
+    #[prost(string, tag = "3")]
+    pub child_frame_id: String,
+    #[prost(message, optional, tag = "4")]
+    pub translation: Option<Vector3>,
+    #[prost(message, optional, tag = "5")]
+    pub rotation: Option<Quaternion>,
+}
+
+/// `foxglove.FrameTransforms`
+#[derive(Clone, PartialEq, prost::Message)]
+pub struct FrameTransforms {
+    #[prost(message, repeated, tag = "1")]
+    pub transforms: Vec<FrameTransform>,
+}
+
 /// A schema as an MCAP schema record holds it.
 pub struct Schema {
     pub name: &'static str,
@@ -118,6 +191,18 @@ pub const JOINT_STATES: Schema = Schema {
     name: "foxglove.JointStates",
     encoding: "protobuf",
     data: include_bytes!("foxglove/JointStates.bin"),
+};
+
+pub const CAMERA_CALIBRATION: Schema = Schema {
+    name: "foxglove.CameraCalibration",
+    encoding: "protobuf",
+    data: include_bytes!("foxglove/CameraCalibration.bin"),
+};
+
+pub const FRAME_TRANSFORMS: Schema = Schema {
+    name: "foxglove.FrameTransforms",
+    encoding: "protobuf",
+    data: include_bytes!("foxglove/FrameTransforms.bin"),
 };
 
 #[cfg(test)]
@@ -212,6 +297,45 @@ mod tests {
                 ("effort", 5, Type::Double, false),
             ])
         );
+        let calib = FileDescriptorSet::decode(CAMERA_CALIBRATION.data).unwrap();
+        assert_eq!(
+            fields(&calib, "foxglove.CameraCalibration"),
+            owned(&[
+                ("timestamp", 1, Type::Message, false),
+                ("width", 2, Type::Fixed32, false),
+                ("height", 3, Type::Fixed32, false),
+                ("distortion_model", 4, Type::String, false),
+                ("D", 5, Type::Double, true),
+                ("K", 6, Type::Double, true),
+                ("R", 7, Type::Double, true),
+                ("P", 8, Type::Double, true),
+                ("frame_id", 9, Type::String, false),
+            ])
+        );
+        let tf = FileDescriptorSet::decode(FRAME_TRANSFORMS.data).unwrap();
+        assert_eq!(
+            fields(&tf, "foxglove.FrameTransforms"),
+            owned(&[("transforms", 1, Type::Message, true)])
+        );
+        assert_eq!(
+            fields(&tf, "foxglove.FrameTransform"),
+            owned(&[
+                ("timestamp", 1, Type::Message, false),
+                ("parent_frame_id", 2, Type::String, false),
+                ("child_frame_id", 3, Type::String, false),
+                ("translation", 4, Type::Message, false),
+                ("rotation", 5, Type::Message, false),
+            ])
+        );
+        let xyz = [
+            ("x", 1, Type::Double, false),
+            ("y", 2, Type::Double, false),
+            ("z", 3, Type::Double, false),
+        ];
+        assert_eq!(fields(&tf, "foxglove.Vector3"), owned(&xyz));
+        let mut xyzw = xyz.to_vec();
+        xyzw.push(("w", 4, Type::Double, false));
+        assert_eq!(fields(&tf, "foxglove.Quaternion"), owned(&xyzw));
     }
 
     #[test]

@@ -9,6 +9,8 @@
 //! | `/cam0/image`, `/cam1/image` | `foxglove.RawImage` (`mono8`, `rgb8`, `yuyv`) or `foxglove.CompressedImage` (`jpeg`) | the frames, protobuf |
 //! | `/cam0/frame_meta`, `/cam1/frame_meta` | `visroad.FrameMeta` (JSON) | `{seq, t_mono_ns}` of each frame, written just before it |
 //! | `/joints` | `foxglove.JointStates` | joint angles in radians (Foxglove's convention), when known |
+//! | `/cam0/calibration`, `/cam1/calibration`, `/tf` | `foxglove.CameraCalibration`, `foxglove.FrameTransforms` | the cameras' intrinsics and poses from the configuration, once (live recordings) |
+//! | `/estimate`, `/serial` | JSON Schemas (`json_topics`) | `daemon --record` only |
 //!
 //! Every message's log and publish time is its capture time on the wall
 //! clock (so Foxglove's timeline shows when it happened): the capture time

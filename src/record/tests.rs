@@ -585,3 +585,55 @@ fn jpeg_images_come_back_as_mjpeg_frames_close_to_what_was_captured() {
         assert!(err < 3.0, "mean luma error {err}");
     }
 }
+
+#[test]
+fn cameras_are_written_as_calibrations_and_poses_foxglove_can_place() {
+    use prost::Message as _;
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("rec.mcap");
+    let cfg = config();
+    let mut w = RecordingWriter::create(&path, &cfg.record, &info(), false).unwrap();
+    w.write_cameras(1_000, &cfg.cameras).unwrap();
+    w.finish().unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut seen = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        seen.push(m.channel.topic.clone());
+        let schema = m.channel.schema.as_ref().unwrap().name.clone();
+        if m.channel.topic == "/cam1/calibration" {
+            assert_eq!(schema, "foxglove.CameraCalibration");
+            let c = foxglove::CameraCalibration::decode(&m.data[..]).unwrap();
+            let cam = &cfg.cameras[1];
+            assert_eq!(
+                (c.width, c.height, c.frame_id.as_str()),
+                (cam.width, cam.height, "cam1")
+            );
+            assert_eq!(c.k[0], cam.focal_px);
+            assert_eq!(c.k[2], f64::from(cam.width) / 2.0);
+        }
+        if m.channel.topic == "/tf" {
+            assert_eq!(schema, "foxglove.FrameTransforms");
+            let tf = foxglove::FrameTransforms::decode(&m.data[..]).unwrap();
+            assert_eq!(tf.transforms.len(), cfg.cameras.len());
+            for (t, cam) in tf.transforms.iter().zip(&cfg.cameras) {
+                let p = t.translation.unwrap();
+                assert_eq!([p.x, p.y, p.z], cam.position_m);
+                let r = t.rotation.unwrap();
+                let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+                    r.w, r.x, r.y, r.z,
+                ));
+                // The optical axis (z) points at the look-at point; image
+                // down (y) has no upward component.
+                let forward = q * nalgebra::Vector3::z();
+                let want = (nalgebra::Vector3::from(cam.look_at_m)
+                    - nalgebra::Vector3::from(cam.position_m))
+                .normalize();
+                assert!((forward - want).norm() < 1e-9, "{forward:?} vs {want:?}");
+                assert!((q * nalgebra::Vector3::y()).z <= 0.0);
+            }
+        }
+    }
+    seen.sort();
+    assert_eq!(seen, ["/cam0/calibration", "/cam1/calibration", "/tf"]);
+}

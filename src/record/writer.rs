@@ -10,13 +10,19 @@ use std::path::{Path, PathBuf};
 use prost::Message as _;
 use visroad_camera::{Frame, PixelFormat};
 
-use super::foxglove::{self, CompressedImage, JointState, JointStates, RawImage, Timestamp};
+use super::foxglove::{
+    self, CameraCalibration, CompressedImage, FrameTransform, FrameTransforms, JointState,
+    JointStates, Quaternion, RawImage, Timestamp, Vector3,
+};
 use super::json_topics::JsonTopic;
+
+/// The topic of the cameras' poses.
+pub const TF_TOPIC: &str = "/tf";
 use super::{
     FRAME_META_JSON_SCHEMA, FRAME_META_SCHEMA, FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC,
     LOG_OFFSET_KEY, META_TOPICS, METADATA_NAME, RecordError,
 };
-use crate::config::{RecordCompression, RecordConfig, RecordImages};
+use crate::config::{CameraConfig, RecordCompression, RecordConfig, RecordImages};
 
 /// What the metadata record says about a recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -237,14 +243,7 @@ impl RecordingWriter {
             (PixelFormat::Mjpeg, _) | (_, Some(_)) => foxglove::COMPRESSED_IMAGE,
             _ => foxglove::RAW_IMAGE,
         };
-        let schema_id = self
-            .mcap
-            .add_schema(schema.name, schema.encoding, schema.data)
-            .map_err(|e| self.mcap_err(e))?;
-        let id = self
-            .mcap
-            .add_channel(schema_id, IMAGE_TOPICS[cam], "protobuf", &BTreeMap::new())
-            .map_err(|e| self.mcap_err(e))?;
+        let id = self.proto_channel(IMAGE_TOPICS[cam], &schema)?;
         self.images[cam] = Some(ImageChannel {
             id,
             format: frame.format,
@@ -317,6 +316,79 @@ impl RecordingWriter {
         Ok(())
     }
 
+    /// Writes each camera's intrinsics (`/camN/calibration`, frame `camN`)
+    /// and pose in the world (`/tf`, `world` to `camN` in the optical
+    /// convention: x right, y down, z forward) from the configuration, so
+    /// Foxglove's 3D panel places the cameras and their images.
+    pub fn write_cameras(
+        &mut self,
+        t_ns: u64,
+        cameras: &[CameraConfig],
+    ) -> Result<(), RecordError> {
+        let timestamp = Some(Timestamp::from_ns(t_ns));
+        let mut transforms = Vec::new();
+        for (cam, c) in cameras.iter().enumerate() {
+            let p = crate::sim::pinhole::Pinhole::new(c);
+            let (f, cx, cy) = (p.focal, p.cx, p.cy);
+            let calibration = CameraCalibration {
+                timestamp,
+                frame_id: format!("cam{cam}"),
+                width: p.width,
+                height: p.height,
+                distortion_model: "plumb_bob".into(),
+                d: vec![0.0; 5],
+                k: vec![f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0],
+                r: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                p: vec![f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+            };
+            let topic = format!("/cam{cam}/calibration");
+            let channel = self.proto_channel(&topic, &foxglove::CAMERA_CALIBRATION)?;
+            self.write(channel, 0, t_ns, &calibration.encode_to_vec())?;
+            let axes = nalgebra::Matrix3::from_columns(&[p.right, p.down, p.forward]);
+            let q = nalgebra::UnitQuaternion::from_rotation_matrix(
+                &nalgebra::Rotation3::from_matrix_unchecked(axes),
+            );
+            transforms.push(FrameTransform {
+                timestamp,
+                parent_frame_id: "world".into(),
+                child_frame_id: format!("cam{cam}"),
+                translation: Some(Vector3 {
+                    x: p.origin.x,
+                    y: p.origin.y,
+                    z: p.origin.z,
+                }),
+                rotation: Some(Quaternion {
+                    x: q.i,
+                    y: q.j,
+                    z: q.k,
+                    w: q.w,
+                }),
+            });
+        }
+        let channel = self.proto_channel(TF_TOPIC, &foxglove::FRAME_TRANSFORMS)?;
+        self.write(
+            channel,
+            0,
+            t_ns,
+            &FrameTransforms { transforms }.encode_to_vec(),
+        )
+    }
+
+    /// A new protobuf channel on `topic` with `schema`.
+    fn proto_channel(
+        &mut self,
+        topic: &str,
+        schema: &foxglove::Schema,
+    ) -> Result<u16, RecordError> {
+        let id = self
+            .mcap
+            .add_schema(schema.name, schema.encoding, schema.data)
+            .map_err(|e| self.mcap_err(e))?;
+        self.mcap
+            .add_channel(id, topic, "protobuf", &BTreeMap::new())
+            .map_err(|e| self.mcap_err(e))
+    }
+
     /// Writes joint angles (degrees) read at `t_ns`; names must stay the same
     /// throughout a recording.
     pub fn write_joints(
@@ -340,15 +412,7 @@ impl RecordingWriter {
                 });
             }
             None => {
-                let s = foxglove::JOINT_STATES;
-                let schema = self
-                    .mcap
-                    .add_schema(s.name, s.encoding, s.data)
-                    .map_err(|e| self.mcap_err(e))?;
-                let id = self
-                    .mcap
-                    .add_channel(schema, JOINTS_TOPIC, "protobuf", &BTreeMap::new())
-                    .map_err(|e| self.mcap_err(e))?;
+                let id = self.proto_channel(JOINTS_TOPIC, &foxglove::JOINT_STATES)?;
                 self.joints = Some((id, names.to_vec()));
                 id
             }
