@@ -44,6 +44,8 @@ pub const IMAGE_TOPICS: [&str; 2] = ["/cam0/image", "/cam1/image"];
 /// Frame metadata topic of camera `cam`.
 pub const META_TOPICS: [&str; 2] = ["/cam0/frame_meta", "/cam1/frame_meta"];
 pub const JOINTS_TOPIC: &str = "/joints";
+/// The topic of the cameras' poses (`foxglove.FrameTransforms`).
+pub const TF_TOPIC: &str = "/tf";
 /// Name of the metadata record with version and configuration.
 pub const METADATA_NAME: &str = "visroad";
 /// The metadata key of the wall-minus-monotonic offset of log times.

@@ -15,14 +15,12 @@ use super::foxglove::{
     JointStates, Quaternion, RawImage, Timestamp, Vector3,
 };
 use super::json_topics::JsonTopic;
-
-/// The topic of the cameras' poses.
-pub const TF_TOPIC: &str = "/tf";
 use super::{
     FRAME_META_JSON_SCHEMA, FRAME_META_SCHEMA, FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC,
-    LOG_OFFSET_KEY, META_TOPICS, METADATA_NAME, RecordError,
+    LOG_OFFSET_KEY, META_TOPICS, METADATA_NAME, RecordError, TF_TOPIC,
 };
 use crate::config::{CameraConfig, RecordCompression, RecordConfig, RecordImages};
+use crate::imageio::ImageFile as _;
 
 /// What the metadata record says about a recording.
 #[derive(Debug, Clone, PartialEq)]
@@ -284,14 +282,9 @@ impl RecordingWriter {
             .encode_to_vec(),
             (_, Some(quality)) => {
                 let pic = crate::vision::to_picture(frame).map_err(|e| usage(e.to_string()))?;
-                let rgb = matches!(pic, visroad_camera::Picture::Rgb(_));
-                let data = crate::imageio::encode_jpeg(
-                    (pic.width(), pic.height()),
-                    rgb,
-                    pic.bytes(),
-                    quality,
-                )
-                .map_err(usage)?;
+                let (size, rgb, pixels) = pic.layout();
+                let data =
+                    crate::imageio::encode_jpeg(size, rgb, pixels, quality).map_err(usage)?;
                 CompressedImage {
                     timestamp,
                     frame_id,
