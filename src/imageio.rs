@@ -291,13 +291,35 @@ fn write_png(
         message: e.to_string(),
     };
     let file = File::create(path).map_err(io_err)?;
-    let mut encoder = png::Encoder::new(BufWriter::new(file), width, height);
+    png_to(BufWriter::new(file), (width, height), color, data).map_err(enc_err)
+}
+
+/// `data` (gray, or RGB when `rgb`) as a PNG in memory.
+pub fn encode_png((width, height): (u32, u32), rgb: bool, data: &[u8]) -> Result<Vec<u8>, String> {
+    let color = if rgb {
+        png::ColorType::Rgb
+    } else {
+        png::ColorType::Grayscale
+    };
+    let mut bytes = Vec::new();
+    png_to(&mut bytes, (width, height), color, data).map_err(|e| e.to_string())?;
+    Ok(bytes)
+}
+
+/// Fast compression: frames and masks are written in bulk.
+fn png_to<W: std::io::Write>(
+    out: W,
+    (width, height): (u32, u32),
+    color: png::ColorType,
+    data: &[u8],
+) -> Result<(), png::EncodingError> {
+    let mut encoder = png::Encoder::new(out, width, height);
     encoder.set_color(color);
     encoder.set_depth(png::BitDepth::Eight);
     encoder.set_compression(png::Compression::Fast);
-    let mut writer = encoder.write_header().map_err(enc_err)?;
-    writer.write_image_data(data).map_err(enc_err)?;
-    writer.finish().map_err(enc_err)
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(data)?;
+    writer.finish()
 }
 
 #[cfg(test)]

@@ -26,13 +26,35 @@ pub const SERIAL: JsonTopic = JsonTopic {
     schema: r#"{"type":"object","title":"visroad.SerialTraffic","properties":{"dir":{"type":"string","enum":["tx","rx"],"description":"tx: sent to the controller; rx: received from it"},"text":{"type":"string","description":"the bytes (invalid UTF-8 replaced)"}},"required":["dir","text"]}"#,
 };
 
+/// `/goal`: every response the daemon gives a goal (accepted, progress,
+/// done, rejected, aborted).
+pub const GOAL: JsonTopic = JsonTopic {
+    topic: "/goal",
+    schema_name: "visroad.GoalResponse",
+    schema: r#"{"type":"object","title":"visroad.GoalResponse","properties":{"request_id":{"type":"integer"},"event":{"type":"string","enum":["Accepted","Rejected","Progress","Done","Aborted"]},"reason":{"type":["string","null"],"description":"why a goal was rejected or aborted"},"detail":{"type":["string","null"],"description":"the reason in words"},"plan_id":{"type":"integer"},"waypoints_total":{"type":"integer"},"waypoints_reached":{"type":"integer"},"goal_deg":{"type":"array","items":{"type":"number"},"description":"the goal as understood (estimated for image goals), learned joints"},"goal_sigma_deg":{"type":"array","items":{"type":"number"}},"position_deg":{"type":"array","items":{"type":"number"},"description":"the controller's reading when the response was sent, learned joints"}},"required":["request_id","event","plan_id","waypoints_total","waypoints_reached","goal_deg","goal_sigma_deg","position_deg"]}"#,
+};
+
+/// `/plan`: the waypoints of each plan as it goes to the controller.
+pub const PLAN: JsonTopic = JsonTopic {
+    topic: "/plan",
+    schema_name: "visroad.Plan",
+    schema: r#"{"type":"object","title":"visroad.Plan","properties":{"plan_id":{"type":"integer"},"waypoints_deg":{"type":"array","items":{"type":"array","items":{"type":"number"}},"description":"every axis of each waypoint, degrees, in order"}},"required":["plan_id","waypoints_deg"]}"#,
+};
+
+/// `/status`: the daemon's state whenever it changes.
+pub const STATUS: JsonTopic = JsonTopic {
+    topic: "/status",
+    schema_name: "visroad.Status",
+    schema: r#"{"type":"object","title":"visroad.Status","properties":{"mode":{"type":"string","enum":["Live","Sim","DryRun"]},"arm":{"type":"string","enum":["Disconnected","Idle","Moving","Halted","Fault"]},"cameras":{"type":"string","enum":["Starting","Streaming","Lost"]},"last_error":{"type":["string","null"]},"views":{"type":"array","items":{"type":["string","null"]},"description":"per camera: null while its view is healthy, else why it is disturbed"}},"required":["mode","arm","cameras","views"]}"#,
+};
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn schemas_are_json_schemas_titled_by_their_names() {
-        for t in [ESTIMATE, SERIAL] {
+        for t in [ESTIMATE, SERIAL, GOAL, PLAN, STATUS] {
             let v: serde_json::Value = serde_json::from_str(t.schema).unwrap();
             assert_eq!(v["title"], t.schema_name, "{}", t.topic);
             assert_eq!(v["type"], "object");

@@ -10,7 +10,7 @@
 //! | `/cam0/frame_meta`, `/cam1/frame_meta` | `visroad.FrameMeta` (JSON) | `{seq, t_mono_ns}` of each frame, written just before it |
 //! | `/joints` | `foxglove.JointStates` | joint angles in radians (Foxglove's convention), when known |
 //! | `/cam0/calibration`, `/cam1/calibration`, `/tf` | `foxglove.CameraCalibration`, `foxglove.FrameTransforms` | the cameras' intrinsics and poses from the configuration, once (live recordings) |
-//! | `/estimate`, `/serial` | JSON Schemas (`json_topics`) | `daemon --record` only |
+//! | `/estimate`, `/serial`, `/goal`, `/plan`, `/status` | JSON Schemas (`json_topics`) | `daemon --record` only |
 //!
 //! Every message's log and publish time is its capture time on the wall
 //! clock (so Foxglove's timeline shows when it happened): the capture time
@@ -22,6 +22,7 @@
 //! version, the whole configuration (TOML), the source and the cameras'
 //! formats. MJPEG frames are stored with their Huffman tables repaired.
 
+pub mod cameras;
 pub mod collect;
 mod error;
 pub mod export;

@@ -10,10 +10,8 @@ use std::path::{Path, PathBuf};
 use prost::Message as _;
 use visroad_camera::{Frame, PixelFormat};
 
-use super::foxglove::{
-    self, CameraCalibration, CompressedImage, FrameTransform, FrameTransforms, JointState,
-    JointStates, Quaternion, RawImage, Timestamp, Vector3,
-};
+use super::cameras::camera_messages;
+use super::foxglove::{self, CompressedImage, JointStates, RawImage, Timestamp};
 use super::json_topics::JsonTopic;
 use super::{
     FRAME_META_JSON_SCHEMA, FRAME_META_SCHEMA, FrameMeta, IMAGE_TOPICS, JOINTS_TOPIC,
@@ -318,53 +316,14 @@ impl RecordingWriter {
         t_ns: u64,
         cameras: &[CameraConfig],
     ) -> Result<(), RecordError> {
-        let timestamp = Some(Timestamp::from_ns(t_ns));
-        let mut transforms = Vec::new();
-        for (cam, c) in cameras.iter().enumerate() {
-            let p = crate::sim::pinhole::Pinhole::new(c);
-            let (f, cx, cy) = (p.focal, p.cx, p.cy);
-            let calibration = CameraCalibration {
-                timestamp,
-                frame_id: format!("cam{cam}"),
-                width: p.width,
-                height: p.height,
-                distortion_model: "plumb_bob".into(),
-                d: vec![0.0; 5],
-                k: vec![f, 0.0, cx, 0.0, f, cy, 0.0, 0.0, 1.0],
-                r: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-                p: vec![f, 0.0, cx, 0.0, 0.0, f, cy, 0.0, 0.0, 0.0, 1.0, 0.0],
-            };
+        let (calibrations, poses) = camera_messages(t_ns, cameras);
+        for (cam, calibration) in calibrations.iter().enumerate() {
             let topic = format!("/cam{cam}/calibration");
             let channel = self.proto_channel(&topic, &foxglove::CAMERA_CALIBRATION)?;
             self.write(channel, 0, t_ns, &calibration.encode_to_vec())?;
-            let axes = nalgebra::Matrix3::from_columns(&[p.right, p.down, p.forward]);
-            let q = nalgebra::UnitQuaternion::from_rotation_matrix(
-                &nalgebra::Rotation3::from_matrix_unchecked(axes),
-            );
-            transforms.push(FrameTransform {
-                timestamp,
-                parent_frame_id: "world".into(),
-                child_frame_id: format!("cam{cam}"),
-                translation: Some(Vector3 {
-                    x: p.origin.x,
-                    y: p.origin.y,
-                    z: p.origin.z,
-                }),
-                rotation: Some(Quaternion {
-                    x: q.i,
-                    y: q.j,
-                    z: q.k,
-                    w: q.w,
-                }),
-            });
         }
         let channel = self.proto_channel(TF_TOPIC, &foxglove::FRAME_TRANSFORMS)?;
-        self.write(
-            channel,
-            0,
-            t_ns,
-            &FrameTransforms { transforms }.encode_to_vec(),
-        )
+        self.write(channel, 0, t_ns, &poses.encode_to_vec())
     }
 
     /// A new protobuf channel on `topic` with `schema`.
@@ -410,18 +369,7 @@ impl RecordingWriter {
                 id
             }
         };
-        let msg = JointStates {
-            timestamp: Some(Timestamp::from_ns(t_ns)),
-            joints: names
-                .iter()
-                .zip(deg)
-                .map(|(name, d)| JointState {
-                    name: name.clone(),
-                    position: Some(d.to_radians()),
-                    ..Default::default()
-                })
-                .collect(),
-        };
+        let msg = JointStates::from_degrees(t_ns, names, deg);
         let seq = self.counts.joints;
         self.write(channel, seq, t_ns, &msg.encode_to_vec())?;
         self.counts.joints += 1;

@@ -1,13 +1,22 @@
 //! The Foxglove message schemas recordings use, protobuf-encoded so that
 //! Foxglove opens the files as they are: `foxglove.RawImage`,
 //! `foxglove.CompressedImage`, `foxglove.JointStates`,
-//! `foxglove.CameraCalibration` and `foxglove.FrameTransforms`.
+//! `foxglove.CameraCalibration` and `foxglove.FrameTransforms`; and for
+//! the live view's 3D panel `foxglove.PointCloud` and `foxglove.SceneUpdate`
+//! ([`scene`]).
 //!
 //! The schema data of each channel is the published `FileDescriptorSet`,
 //! copied unchanged from the `foxglove` crate 0.30.3 (MIT licence,
-//! `src/messages/data/`) into `foxglove/`. The message structs are written
+//! `src/messages/data/`) into this folder. The message structs are written
 //! here against the same field numbers and types; a test checks them
 //! against the descriptors, so the two cannot drift apart.
+
+mod scene;
+
+pub use scene::{
+    Color, LinePrimitive, NUMERIC_FLOAT32, PackedElementField, Point3, PointCloud, Pose,
+    SceneEntity, SceneUpdate, SpherePrimitive,
+};
 
 /// `google.protobuf.Timestamp`
 #[derive(Clone, Copy, PartialEq, Eq, prost::Message)]
@@ -96,6 +105,24 @@ pub struct JointStates {
     pub joints: Vec<JointState>,
 }
 
+impl JointStates {
+    /// Angles `deg` of joints `names`, in radians as Foxglove expects.
+    pub fn from_degrees(t_ns: u64, names: &[String], deg: &[f64]) -> Self {
+        Self {
+            timestamp: Some(Timestamp::from_ns(t_ns)),
+            joints: names
+                .iter()
+                .zip(deg)
+                .map(|(name, d)| JointState {
+                    name: name.clone(),
+                    position: Some(d.to_radians()),
+                    ..Default::default()
+                })
+                .collect(),
+        }
+    }
+}
+
 /// `foxglove.CameraCalibration`: a pinhole camera's intrinsics.
 #[derive(Clone, PartialEq, prost::Message)]
 pub struct CameraCalibration {
@@ -175,35 +202,26 @@ pub struct Schema {
     pub data: &'static [u8],
 }
 
-pub const RAW_IMAGE: Schema = Schema {
-    name: "foxglove.RawImage",
-    encoding: "protobuf",
-    data: include_bytes!("foxglove/RawImage.bin"),
-};
+/// `NAME`: the schema `foxglove.MESSAGE`, its descriptor in `MESSAGE.bin`.
+macro_rules! schemas {
+    ($($name:ident = $message:literal;)+) => {
+        $(pub const $name: Schema = Schema {
+            name: concat!("foxglove.", $message),
+            encoding: "protobuf",
+            data: include_bytes!(concat!($message, ".bin")),
+        };)+
+    };
+}
 
-pub const COMPRESSED_IMAGE: Schema = Schema {
-    name: "foxglove.CompressedImage",
-    encoding: "protobuf",
-    data: include_bytes!("foxglove/CompressedImage.bin"),
-};
-
-pub const JOINT_STATES: Schema = Schema {
-    name: "foxglove.JointStates",
-    encoding: "protobuf",
-    data: include_bytes!("foxglove/JointStates.bin"),
-};
-
-pub const CAMERA_CALIBRATION: Schema = Schema {
-    name: "foxglove.CameraCalibration",
-    encoding: "protobuf",
-    data: include_bytes!("foxglove/CameraCalibration.bin"),
-};
-
-pub const FRAME_TRANSFORMS: Schema = Schema {
-    name: "foxglove.FrameTransforms",
-    encoding: "protobuf",
-    data: include_bytes!("foxglove/FrameTransforms.bin"),
-};
+schemas! {
+    RAW_IMAGE = "RawImage";
+    COMPRESSED_IMAGE = "CompressedImage";
+    JOINT_STATES = "JointStates";
+    CAMERA_CALIBRATION = "CameraCalibration";
+    FRAME_TRANSFORMS = "FrameTransforms";
+    POINT_CLOUD = "PointCloud";
+    SCENE_UPDATE = "SceneUpdate";
+}
 
 #[cfg(test)]
 mod tests {
@@ -336,6 +354,129 @@ mod tests {
         let mut xyzw = xyz.to_vec();
         xyzw.push(("w", 4, Type::Double, false));
         assert_eq!(fields(&tf, "foxglove.Quaternion"), owned(&xyzw));
+    }
+
+    /// Every field in `ours` is in `full_name` with its number and type
+    /// (an enum is an int32 on the wire); fields we leave out are allowed.
+    fn has_fields(set: &FileDescriptorSet, full_name: &str, ours: &[(&str, i32, Type, bool)]) {
+        let published = fields(set, full_name);
+        for &(name, number, ty, repeated) in ours {
+            let found = published
+                .iter()
+                .find(|f| f.0 == name)
+                .unwrap_or_else(|| panic!("{full_name}.{name} is not published"));
+            let ty_found = if found.2 == Type::Enum {
+                Type::Int32
+            } else {
+                found.2
+            };
+            assert_eq!(
+                (found.1, ty_found, found.3),
+                (number, ty, repeated),
+                "{full_name}.{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn scene_structs_match_the_published_descriptors() {
+        let pc = FileDescriptorSet::decode(POINT_CLOUD.data).unwrap();
+        has_fields(
+            &pc,
+            "foxglove.PointCloud",
+            &[
+                ("timestamp", 1, Type::Message, false),
+                ("frame_id", 2, Type::String, false),
+                ("pose", 3, Type::Message, false),
+                ("point_stride", 4, Type::Fixed32, false),
+                ("fields", 5, Type::Message, true),
+                ("data", 6, Type::Bytes, false),
+            ],
+        );
+        has_fields(
+            &pc,
+            "foxglove.PackedElementField",
+            &[
+                ("name", 1, Type::String, false),
+                ("offset", 2, Type::Fixed32, false),
+                ("type", 3, Type::Int32, false),
+            ],
+        );
+        has_fields(
+            &pc,
+            "foxglove.Pose",
+            &[
+                ("position", 1, Type::Message, false),
+                ("orientation", 2, Type::Message, false),
+            ],
+        );
+        let float32 = message(&pc, "foxglove.PackedElementField")
+            .enum_type
+            .iter()
+            .flat_map(|e| &e.value)
+            .find(|v| v.name() == "FLOAT32")
+            .unwrap();
+        assert_eq!(float32.number(), NUMERIC_FLOAT32);
+        let scene = FileDescriptorSet::decode(SCENE_UPDATE.data).unwrap();
+        has_fields(
+            &scene,
+            "foxglove.SceneUpdate",
+            &[("entities", 2, Type::Message, true)],
+        );
+        has_fields(
+            &scene,
+            "foxglove.SceneEntity",
+            &[
+                ("timestamp", 1, Type::Message, false),
+                ("frame_id", 2, Type::String, false),
+                ("id", 3, Type::String, false),
+                ("spheres", 9, Type::Message, true),
+                ("lines", 11, Type::Message, true),
+            ],
+        );
+        has_fields(
+            &scene,
+            "foxglove.LinePrimitive",
+            &[
+                ("type", 1, Type::Int32, false),
+                ("pose", 2, Type::Message, false),
+                ("thickness", 3, Type::Double, false),
+                ("scale_invariant", 4, Type::Bool, false),
+                ("points", 5, Type::Message, true),
+                ("color", 6, Type::Message, false),
+            ],
+        );
+        has_fields(
+            &scene,
+            "foxglove.SpherePrimitive",
+            &[
+                ("pose", 1, Type::Message, false),
+                ("size", 2, Type::Message, false),
+                ("color", 3, Type::Message, false),
+            ],
+        );
+        let xyz = [
+            ("x", 1, Type::Double, false),
+            ("y", 2, Type::Double, false),
+            ("z", 3, Type::Double, false),
+        ];
+        has_fields(&scene, "foxglove.Point3", &xyz);
+        has_fields(
+            &scene,
+            "foxglove.Color",
+            &[
+                ("r", 1, Type::Double, false),
+                ("g", 2, Type::Double, false),
+                ("b", 3, Type::Double, false),
+                ("a", 4, Type::Double, false),
+            ],
+        );
+        let cloud = PointCloud::xyz(1, "world", [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
+        assert_eq!(cloud.data.len(), 2 * cloud.point_stride as usize);
+        assert_eq!(
+            f32::from_le_bytes(cloud.data[16..20].try_into().unwrap()),
+            5.0
+        );
     }
 
     #[test]
