@@ -50,12 +50,19 @@ pub struct DaemonArgs {
     /// Replace an existing --record file.
     #[arg(long, requires = "record")]
     force: bool,
+    /// Serve the live view (Foxglove WebSocket) on HOST:PORT [default:
+    /// live.address from the config; empty there means none].
+    #[arg(long, value_name = "HOST:PORT", conflicts_with = "dry_run")]
+    live: Option<String>,
     #[command(flatten)]
     devices: DeviceArgs,
 }
 
 pub fn run(ctx: &Context, args: DaemonArgs) -> anyhow::Result<()> {
-    let cfg = args.devices.apply(&ctx.config);
+    let mut cfg = args.devices.apply(&ctx.config);
+    if let Some(addr) = &args.live {
+        cfg.live.address = addr.clone();
+    }
     let model_path = args
         .model
         .clone()
@@ -105,6 +112,9 @@ pub fn run(ctx: &Context, args: DaemonArgs) -> anyhow::Result<()> {
         model_path.display(),
         cfg.daemon.ipc_prefix
     );
+    if let Some(addr) = daemon.live_addr() {
+        eprintln!("live view: ws://{addr} (Foxglove: Open connection, Foxglove WebSocket)");
+    }
     // Giving up on a fault that did not clear exits non-zero: systemd restarts us.
     daemon.wait().context("the daemon gave up")?;
     eprintln!("visroad daemon stopped");

@@ -10,6 +10,7 @@ mod daemon;
 mod dataset;
 pub mod layers;
 mod learn;
+mod live;
 mod locate;
 mod methods;
 mod plan;
@@ -36,6 +37,7 @@ pub use daemon::DaemonConfig;
 pub use dataset::{DatasetConfig, Tour};
 pub use layers::{Layer, Layered, load_files, search_path};
 pub use learn::LearnConfig;
+pub use live::LiveConfig;
 pub use methods::{GplvmSettings, LengthScales, Optimizer, ReducerKind, SgplvmSettings};
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};
 /// The limits of `[plan]`'s quantities, also applied to a stored roadmap.
@@ -75,6 +77,7 @@ pub struct Config {
     pub daemon: DaemonConfig,
     pub capture: CaptureConfig,
     pub record: RecordConfig,
+    pub live: LiveConfig,
 }
 
 /// Where a configuration came from, for messages.

@@ -112,6 +112,7 @@ impl Config {
         self.plan.validate(self.n_learned())?;
         self.capture.validate()?;
         self.record.validate()?;
+        self.live.validate()?;
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
         }

@@ -25,6 +25,7 @@ use super::health::Health;
 use super::ipc_server::{FromIpc, IncomingGoal, ToIpc};
 use super::notify::Notifier;
 use super::serial::{ArmCmd, ArmEvent};
+use super::taps::Taps;
 
 /// Period of the supervision tick.
 pub const TICK: Duration = Duration::from_millis(20);
@@ -40,6 +41,8 @@ pub struct Links {
     pub to_ipc: SyncSender<ToIpc>,
     pub arm: SyncSender<ArmCmd>,
     pub gate: HaltGate,
+    /// Goal responses and status for the recording and the live view.
+    pub taps: Taps,
 }
 
 /// Whether the loop goes on after an effect.
@@ -159,11 +162,14 @@ impl Control {
                 ticket,
                 response,
                 last,
-            } => self.send_ipc(ToIpc::Goal {
-                ticket,
-                response,
-                last,
-            }),
+            } => {
+                self.links.taps.goal(&response);
+                self.send_ipc(ToIpc::Goal {
+                    ticket,
+                    response,
+                    last,
+                })
+            }
             Effect::HaltAnswer { ticket, response } => {
                 self.send_ipc(ToIpc::Halt { ticket, response })
             }
@@ -192,6 +198,7 @@ impl Control {
                 })
             }
             Effect::Status(s) => {
+                self.links.taps.status(&s);
                 if self.notifier.enabled() {
                     let arm = visroad_ipc::ArmState::describe(s.arm_state);
                     let cams = visroad_ipc::CameraState::describe(s.camera_state);

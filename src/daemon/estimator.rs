@@ -11,14 +11,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::SyncSender;
 
 use tokio::sync::mpsc;
-use visroad_camera::FrameSource;
 use visroad_camera::clock::monotonic_ns;
 use visroad_camera::pairing::{Pair, PairedSources};
+use visroad_camera::{FrameSource, GrayImage};
 use visroad_ipc::{EstimateMsg, MAX_JOINTS};
 
 use super::health::Heartbeat;
 use super::ipc_server::ToIpc;
-use super::recorder::{RecordItem, Recorder};
+use super::taps::Taps;
 use crate::config::Config;
 use crate::learn::Model;
 use crate::vision::{DisturbanceReason, Frontend, ViewHealth};
@@ -90,6 +90,11 @@ impl Estimator {
     /// Each camera's view health after the last estimated pair.
     pub fn view_health(&self) -> [ViewHealth; 2] {
         self.frontend.view_health()
+    }
+
+    /// The silhouettes of the last estimated pair.
+    pub fn last_masks(&self) -> [&GrayImage; 2] {
+        self.frontend.last_masks()
     }
 
     /// Angles of one frame pair (the front end's background models learn
@@ -173,8 +178,8 @@ pub enum EstimatorEvent {
 pub struct Outputs {
     pub to_control: mpsc::Sender<EstimatorEvent>,
     pub to_ipc: SyncSender<ToIpc>,
-    /// Frames and estimates, with `--record`.
-    pub recorder: Option<Recorder>,
+    /// Frames, silhouettes and estimates, for the recording and the live view.
+    pub taps: Taps,
 }
 
 /// Runs until `stop` is set or the cameras stop.
@@ -189,7 +194,7 @@ pub fn run(
     let Outputs {
         to_control,
         to_ipc,
-        recorder,
+        taps,
     } = out;
     let [c0, c1] = &mut cams;
     let mut pairs = PairedSources::new(c0.as_mut(), c1.as_mut(), tolerance_ns);
@@ -206,13 +211,9 @@ pub fn run(
             Err(e) => return lost(e.to_string()),
         };
         let estimated = estimator.estimate(&pair);
-        if let Some(r) = &recorder {
-            let [f0, f1] = pair.frames;
-            r.record(RecordItem::Frame { cam: 0, frame: f0 });
-            r.record(RecordItem::Frame { cam: 1, frame: f1 });
-            if let Ok(e) = &estimated {
-                r.record(RecordItem::Estimate(e.clone()));
-            }
+        taps.pair(pair, estimator.last_masks());
+        if let Ok(e) = &estimated {
+            taps.estimate(e);
         }
         // A verdict goes before the estimate it may discredit, and is never
         // dropped (the estimates may be: the newest counts).

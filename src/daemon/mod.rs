@@ -9,7 +9,8 @@
 //! [`halt_gate`]. [`health`] gates the systemd
 //! watchdog ([`notify`]) on every thread's heartbeat; [`run`] starts and
 //! stops it all; [`client`] is the other end, for `visroad goal`, `watch`
-//! and `halt`.
+//! and `halt`. [`taps`] hands what the threads see and do to the recording
+//! ([`recorder`]) and the live view ([`live`]), in [`session`]'s words.
 
 pub mod client;
 pub mod control;
@@ -24,10 +25,13 @@ pub mod goal_worker;
 pub mod halt_gate;
 pub mod health;
 pub mod ipc_server;
+pub mod live;
 pub mod notify;
 pub mod recorder;
 pub mod run;
 pub mod serial;
+pub mod session;
+pub mod taps;
 
 // Estimates and goals cross the wire in fixed arrays: the wire crate's
 // length must hold every arm the program can describe.

@@ -4,9 +4,11 @@
 //! writes them), every estimate (`/estimate`, JSON) and the serial traffic
 //! byte for byte in both directions (`/serial`, JSON: the [`Recorder`] is
 //! the sink of a [`visroad_crs::Tap`] on the driver's transport) and the
-//! controller's position readings (`/joints`, `foxglove.JointStates`), after
-//! the cameras' calibration and poses (`/camN/calibration`, `/tf`). The
-//! JSON topics carry JSON Schemas ([`crate::record::json_topics`]). A full
+//! controller's position readings (`/joints`, `foxglove.JointStates`), each
+//! plan sent (`/plan`), every goal response (`/goal`) and the daemon's
+//! status (`/status`), after the cameras' calibration and poses
+//! (`/camN/calibration`, `/tf`). The JSON topics carry JSON Schemas
+//! ([`crate::record::json_topics`]); their documents are [`super::session`]'s. A full
 //! queue drops what it cannot hold and counts it; the file is finished when
 //! every sender has gone.
 
@@ -21,10 +23,9 @@ use visroad_camera::Frame;
 use visroad_camera::clock::monotonic_ns;
 use visroad_crs::Direction;
 
-use super::estimator::Estimate;
-use super::serial::Reading;
+use super::session::Event;
 use crate::config::Config;
-use crate::record::json_topics::{ESTIMATE, SERIAL};
+use crate::record::json_topics::SERIAL;
 use crate::record::{RecordCounts, RecordError, RecordingInfo, RecordingWriter};
 
 /// Items the recorder holds for the writer (about two seconds of frames).
@@ -37,14 +38,13 @@ pub enum RecordItem {
         cam: usize,
         frame: Frame,
     },
-    Estimate(Estimate),
     Serial {
         t_ns: u64,
         sent: bool,
         bytes: Vec<u8>,
     },
-    /// A position reading of every axis.
-    Joints(Reading),
+    /// Estimates, readings, plans, goal responses, status.
+    Event(Event),
 }
 
 /// The sending side, cheap to clone into every thread that records.
@@ -137,17 +137,6 @@ fn write_all(
         };
         match item {
             RecordItem::Frame { cam, frame } => writer.write_frame(cam, &frame)?,
-            RecordItem::Estimate(e) => writer.write_json(
-                &ESTIMATE,
-                e.t_ns(),
-                &json!({
-                    "seq": e.seq,
-                    "angles_deg": e.mean,
-                    "sigma_deg": e.sigma,
-                    "t_cam_ns": e.t_cam_ns,
-                    "latency_ns": e.latency_ns,
-                }),
-            )?,
             RecordItem::Serial { t_ns, sent, bytes } => writer.write_json(
                 &SERIAL,
                 t_ns,
@@ -158,10 +147,16 @@ fn write_all(
             )?,
             // A reading of another arity (a misconfigured controller) is
             // the driver's to refuse; the recording keeps going without it.
-            RecordItem::Joints(r) if r.joints_deg.len() == joint_names.len() => {
-                writer.write_joints(r.t_ns, joint_names, &r.joints_deg)?
+            RecordItem::Event(Event::Joints(r)) => {
+                if r.joints_deg.len() == joint_names.len() {
+                    writer.write_joints(r.t_ns, joint_names, &r.joints_deg)?
+                }
             }
-            RecordItem::Joints(_) => {}
+            RecordItem::Event(e) => {
+                if let Some((topic, t_ns, doc)) = e.document() {
+                    writer.write_json(topic, t_ns, &doc)?
+                }
+            }
         }
     }
     writer.finish()

@@ -23,9 +23,11 @@ use super::goal_worker::GoalWorker;
 use super::halt_gate::{HaltGate, HaltRecord};
 use super::health::Health;
 use super::ipc_server::{self, IpcSettings};
+use super::live::LiveView;
 use super::notify::Notifier;
 use super::recorder::Recording;
 use super::serial::{self, SerialSettings};
+use super::taps::Taps;
 use crate::bundle::{Planning, load};
 use crate::config::Config;
 use crate::learn::gating::Rule;
@@ -59,6 +61,8 @@ pub struct Daemon {
     /// Kept alive as long as the daemon: the simulated controller's thread.
     _rig_sim: Option<visroad_crs::sim::SimController>,
     recorder: Option<JoinHandle<()>>,
+    /// Dropped after every thread that feeds it.
+    live: Option<LiveView>,
 }
 
 /// A model file loaded for the daemon: model, stored configuration, roadmap.
@@ -95,6 +99,16 @@ impl Daemon {
             height: cam.height,
             max_compressed_len: MAX_COMPRESSED_GOAL,
         };
+        // Before anything else: a port in use fails the start at once.
+        let (live, live_feed) = if cfg.live.enabled() {
+            let (view, feed) = LiveView::start(cfg, &planning.roadmap).context(
+                "starting the live view on `live.address` (under the systemd unit it needs \
+                 the drop-in live-view.conf: docs/live-view.md)",
+            )?;
+            (Some(view), Some(feed))
+        } else {
+            (None, None)
+        };
         let stop = Arc::new(AtomicBool::new(false));
         let mut health = Health::new();
         let mut threads = Vec::new();
@@ -125,6 +139,10 @@ impl Daemon {
             }
         };
         let from_ipc = bridge(from_ipc_std, stop.clone(), &mut threads)?;
+        let taps = Taps {
+            recorder: recording.as_ref().map(Recording::recorder),
+            live: live_feed,
+        };
 
         let Rig {
             mode,
@@ -145,7 +163,7 @@ impl Daemon {
                 crate::config::seconds::from_validated(d.reconnect_backoff_s),
                 crate::config::seconds::from_validated(d.reconnect_backoff_max_s),
             ),
-            recorder: recording.as_ref().map(Recording::recorder),
+            taps: taps.clone(),
         };
         let g = gate.clone();
         threads.push(spawn("serial", move || {
@@ -175,7 +193,7 @@ impl Daemon {
         let outputs = estimator::Outputs {
             to_control: est_tx,
             to_ipc: to_ipc.clone(),
-            recorder: recording.as_ref().map(Recording::recorder),
+            taps: taps.clone(),
         };
         threads.push(spawn("estimator", move || {
             estimator::run(est, cameras, tolerance, outputs, s, hb)
@@ -203,6 +221,7 @@ impl Daemon {
             to_ipc,
             arm: arm_tx,
             gate: gate.clone(),
+            taps,
         };
         let planner = RoadmapPlanner {
             cfg: cfg.clone(),
@@ -252,12 +271,18 @@ impl Daemon {
             sim: sim_handle,
             _rig_sim: sim,
             recorder: recorder_thread,
+            live,
         })
     }
 
     /// The simulated controller (sim mode), e.g. to read the true joint state.
     pub fn sim(&self) -> Option<&SimHandle> {
         self.sim.as_ref()
+    }
+
+    /// Where the live view listens, when `live.address` is set.
+    pub fn live_addr(&self) -> Option<std::net::SocketAddr> {
+        self.live.as_ref().map(LiveView::local_addr)
     }
 
     /// Every halt decided so far and when its `HALT` went out (bounded).
@@ -306,6 +331,7 @@ impl Drop for Daemon {
         if let Some(r) = self.recorder.take() {
             let _ = r.join();
         }
+        drop(self.live.take());
     }
 }
 

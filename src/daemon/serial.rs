@@ -24,7 +24,7 @@ use visroad_crs::{Arm, ArmError, Beat, Progress, State, Waypoint};
 
 use super::halt_gate::HaltGate;
 use super::health::Heartbeat;
-use super::recorder::{RecordItem, Recorder};
+use super::taps::Taps;
 
 /// Longest wait for a command, so a halt raised between commands is
 /// served within it even if its wake-up command was lost.
@@ -93,9 +93,9 @@ pub struct SerialSettings {
     pub idle_poll: Duration,
     /// First and longest wait between reconnect attempts (doubling).
     pub backoff: (Duration, Duration),
-    /// `daemon --record`: every position reading also goes to `/joints`
-    /// (a non-blocking send that drops when the writer is behind).
-    pub recorder: Option<Recorder>,
+    /// Every position reading and plan also goes to the recording and the
+    /// live view (non-blocking sends that drop when they are behind).
+    pub taps: Taps,
 }
 
 /// The link while it is down.
@@ -168,12 +168,10 @@ pub fn run(
 /// Sends `e` to the control plane (and a position reading to the
 /// recording). A full queue loses an idle reading, never anything else:
 /// those block.
-fn send_event(events: &mpsc::Sender<ArmEvent>, recorder: Option<&Recorder>, e: ArmEvent) {
+fn send_event(events: &mpsc::Sender<ArmEvent>, taps: &Taps, e: ArmEvent) {
     match &e {
         ArmEvent::Position(r) => {
-            if let Some(rec) = recorder {
-                rec.record(RecordItem::Joints(r.clone()));
-            }
+            taps.joints(r);
             let _ = events.try_send(e);
         }
         _ => {
@@ -184,7 +182,7 @@ fn send_event(events: &mpsc::Sender<ArmEvent>, recorder: Option<&Recorder>, e: A
 
 impl Serial {
     fn report(&self, e: ArmEvent) {
-        send_event(&self.events, self.settings.recorder.as_ref(), e);
+        send_event(&self.events, &self.settings.taps, e);
     }
 
     /// `HALT` for a request the driver did not serve (raised between commands).
@@ -333,8 +331,9 @@ impl Serial {
                 halted: false,
             });
         }
-        let (events, recorder) = (self.events.clone(), self.settings.recorder.clone());
-        let report = |e: ArmEvent| send_event(&events, recorder.as_ref(), e);
+        self.settings.taps.plan(plan_id, waypoints);
+        let (events, taps) = (self.events.clone(), self.settings.taps.clone());
+        let report = |e: ArmEvent| send_event(&events, &taps, e);
         let result = self.arm.stream(waypoints, &mut |p: Progress| match p {
             Progress::Polled { joints_deg, .. } => report(ArmEvent::Position(Reading {
                 joints_deg,
@@ -399,7 +398,7 @@ mod tests {
         let settings = SerialSettings {
             idle_poll: Duration::from_millis(20),
             backoff: (Duration::from_millis(10), Duration::from_millis(40)),
-            recorder: None,
+            taps: Taps::default(),
         };
         let t = std::thread::spawn(move || run(Box::new(arm), settings, rx, etx, gate, s, hb));
         for c in cmds {

@@ -332,7 +332,7 @@ fn a_dry_run_gives_a_byte_identical_log() {
 }
 
 #[test]
-fn a_recorded_session_holds_frames_estimates_serial_traffic_and_joints_with_schemas_on_the_wall_clock()
+fn a_recorded_session_holds_frames_estimates_serial_joints_goals_and_plans_with_schemas_on_the_wall_clock()
  {
     let _one = serial();
     let (cfg, text) = config("record", &[]);
@@ -362,6 +362,7 @@ fn a_recorded_session_holds_frames_estimates_serial_traffic_and_joints_with_sche
     let bytes = std::fs::read(&path).unwrap();
     let mut topics = std::collections::BTreeMap::<String, usize>::new();
     let mut serial = String::new();
+    let mut goal_events = Vec::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         *topics.entry(m.channel.topic.clone()).or_default() += 1;
@@ -369,11 +370,19 @@ fn a_recorded_session_holds_frames_estimates_serial_traffic_and_joints_with_sche
             let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
             serial.push_str(v["text"].as_str().unwrap());
         }
+        if m.channel.topic == "/goal" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            goal_events.push(v["event"].as_str().unwrap().to_string());
+        }
     }
+    assert_eq!(goal_events.first().map(String::as_str), Some("Accepted"));
+    assert_eq!(goal_events.last().map(String::as_str), Some("Done"));
+    assert!(topics.get("/plan").copied().unwrap_or(0) >= 1, "{topics:?}");
     let n = |t: &str| topics.get(t).copied().unwrap_or(0);
     assert!(n("/cam0/image") > 10 && n("/cam1/image") > 10, "{topics:?}");
     assert!(n("/estimate") > 10, "{topics:?}");
     assert!(n("/joints") > 5, "controller readings: {topics:?}");
+    assert!(n("/status") >= 1, "{topics:?}");
     assert!(
         serial.contains("POINT") && serial.contains("W2"),
         "{serial}"

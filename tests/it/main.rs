@@ -17,6 +17,7 @@ mod crs_conformance;
 mod daemon_gating;
 mod daemon_halts;
 mod daemon_ipc;
+mod daemon_live;
 mod daemon_sim;
 mod daemon_view;
 mod frame_sources;

@@ -224,19 +224,44 @@ fn sysusers_and_tmpfiles_create_what_the_unit_needs() {
 #[test]
 fn installed_unit_is_rated_at_most_2_0_by_systemd_analyze_security() {
     let root = installed_tree();
+    let score = exposure(root.path());
+    assert!(score <= 2.0, "exposure {score} > 2.0");
+}
+
+/// `systemd-analyze security`'s overall exposure of the unit in `root`.
+fn exposure(root: &Path) -> f64 {
     let out = run(Command::new(tool("systemd-analyze"))
         .arg("security")
         .arg("--offline=yes")
-        .arg(format!("--root={}", root.path().display()))
+        .arg(format!("--root={}", root.display()))
         .arg("--no-pager")
         .arg("visroad.service"));
     let text =
         String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
-    let score: f64 = text
-        .lines()
+    text.lines()
         .find_map(|l| l.split_once("Overall exposure level for visroad.service:"))
         .and_then(|(_, rest)| rest.split_whitespace().next())
         .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| panic!("no overall exposure level in:\n{text}"));
-    assert!(score <= 2.0, "exposure {score} > 2.0:\n{text}");
+        .unwrap_or_else(|| panic!("no overall exposure level in:\n{text}"))
+}
+
+/// The live view's drop-in (systemd/live-view.conf, installed beside the
+/// docs) verifies cleanly in place, and opens loopback TCP only: the rating
+/// it costs (0.9 to 1.6 when measured) stays within the unit's own bound.
+#[test]
+fn the_live_view_drop_in_verifies_and_keeps_the_rating_at_most_2_0() {
+    let root = installed_tree();
+    let doc = root.path().join("usr/share/doc/visroad/live-view.conf");
+    let dir = root.path().join("etc/systemd/system/visroad.service.d");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(&doc, dir.join("live-view.conf"))
+        .expect("make install puts live-view.conf in the docs");
+    let (ok, stderr) = verify(root.path(), &root.path().join(UNIT));
+    assert!(
+        ok && stderr.trim().is_empty(),
+        "systemd-analyze verify:\n{stderr}"
+    );
+    let score = exposure(root.path());
+    eprintln!("exposure with the live view's drop-in: {score}");
+    assert!(score <= 2.0, "exposure {score} > 2.0");
 }
