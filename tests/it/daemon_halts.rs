@@ -186,10 +186,15 @@ fn a_burst_of_preempting_goals_halts_each_plan_within_50_ms_and_the_last_is_reac
             Ok(GoalEvent::Accepted)
         );
         wait_until_moving(&d.sim());
-        let streams: Vec<GoalStream> = (1..=4)
-            .map(|k| {
+        // The goals first, so that nothing but the 30 ms lies between them.
+        let goals: Vec<(u64, Vec<f64>)> = (1..=4)
+            .map(|k| (1000 * run + k, d.unseen(1000 * run + k)))
+            .collect();
+        let streams: Vec<GoalStream> = goals
+            .iter()
+            .map(|(id, q)| {
                 std::thread::sleep(Duration::from_millis(30));
-                d.goal(1000 * run + k, &d.unseen(1000 * run + k))
+                d.goal(*id, q)
             })
             .collect();
         let (e0, r0) = last_event(&follow(&s0));

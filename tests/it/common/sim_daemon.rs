@@ -35,6 +35,19 @@ pub fn model() -> &'static (tempfile::TempDir, PathBuf) {
     })
 }
 
+/// The learned joints of every pair of the shared model's dataset, read
+/// once: opening the dataset checks each of its frames, which under a
+/// loaded machine takes seconds, too long between goals meant to come in
+/// a burst.
+pub fn training_angles() -> &'static [Vec<f64>] {
+    static ANGLES: OnceLock<Vec<Vec<f64>>> = OnceLock::new();
+    ANGLES.get_or_init(|| {
+        let cfg = Config::embedded().unwrap();
+        let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+        (0..ds.len()).map(|k| ds.angles(k).to_vec()).collect()
+    })
+}
+
 /// `crs.sim.start_deg` at the first pose of the shared model's dataset.
 ///
 /// A synthetic tour starts at a random configuration, and a few hundred pairs cover
@@ -47,8 +60,7 @@ pub fn start_line() -> &'static str {
     static LINE: OnceLock<String> = OnceLock::new();
     LINE.get_or_init(|| {
         let cfg = Config::embedded().unwrap();
-        let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
-        let q = cfg.arm.full_joints(ds.angles(0));
+        let q = cfg.arm.full_joints(&training_angles()[0]);
         let list: Vec<String> = q.iter().map(|v| format!("{v:?}")).collect();
         format!("start_deg = [{}]", list.join(", "))
     })
@@ -156,9 +168,9 @@ impl SimDaemon {
     /// A configuration of the training sequence far from where the arm is.
     pub fn far_goal(&self) -> Vec<f64> {
         let at = self.at();
-        let ds = Dataset::open(&model().0.path().join("ds"), &self.cfg).unwrap();
-        (0..ds.len())
-            .map(|k| ds.angles(k).to_vec())
+        training_angles()
+            .iter()
+            .cloned()
             .max_by(|a, b| {
                 let d = |q: &[f64]| q.iter().zip(&at).map(|(x, y)| (x - y).abs()).sum::<f64>();
                 d(a).total_cmp(&d(b))
@@ -248,11 +260,16 @@ pub fn events(rs: &[GoalResponse]) -> Vec<GoalEvent> {
 /// A configuration on the training sequence between two of its samples:
 /// not a training configuration, inside what the model has seen.
 pub fn unseen_configuration(cfg: &Config, seed: u64) -> Vec<f64> {
-    let ds = Dataset::open(&model().0.path().join("ds"), cfg).unwrap();
+    let angles = training_angles();
+    assert_eq!(
+        angles[0].len(),
+        cfg.n_learned(),
+        "the shared model's joints"
+    );
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let k = rng.random_range(50..ds.len() - 1);
+    let k = rng.random_range(50..angles.len() - 1);
     let f: f64 = rng.random_range(0.25..0.75);
-    let (a, b) = (ds.angles(k), ds.angles(k + 1));
+    let (a, b) = (&angles[k], &angles[k + 1]);
     a.iter().zip(b).map(|(x, y)| x + f * (y - x)).collect()
 }
 
