@@ -4,6 +4,7 @@
 
 mod arm;
 mod bench;
+mod bridge;
 mod cameras;
 mod collect;
 mod config;
@@ -97,6 +98,8 @@ enum Command {
     Watch(watch::WatchArgs),
     /// Stop the arm now and abort the daemon's current goal.
     Halt(halt::HaltArgs),
+    /// Goals, halts and status over a Unix socket, for users other than the daemon's.
+    Bridge(bridge::BridgeArgs),
     /// Man pages and shell completions (for packaging; `make` runs it).
     #[command(subcommand, hide = true)]
     Generate(generate::GenerateCommand),
@@ -166,6 +169,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Config(cmd) => config::run(&ctx, cmd),
         Command::Goal(args) => goal::run(&ctx, args),
         Command::Watch(args) => watch::run(&ctx, args),
+        Command::Bridge(args) => bridge::run(&ctx, args),
         Command::Halt(args) => halt::run(&ctx, args),
         Command::Generate(cmd) => generate::run(cmd),
     }

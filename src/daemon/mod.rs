@@ -9,9 +9,10 @@
 //! [`halt_gate`]. [`health`] gates the systemd
 //! watchdog ([`notify`]) on every thread's heartbeat; [`run`] starts and
 //! stops it all; [`client`] is the other end, for `visroad goal`, `watch`
-//! and `halt`. [`taps`] hands what the threads see and do to the recording
+//! and `halt`, and [`bridge`] lends it to other users over a Unix socket. [`taps`] hands what the threads see and do to the recording
 //! ([`recorder`]) and the live view ([`live`]), in [`session`]'s words.
 
+pub mod bridge;
 pub mod client;
 pub mod control;
 pub mod control_core;

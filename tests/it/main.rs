@@ -14,6 +14,7 @@ mod cli_record;
 mod collect;
 mod common;
 mod crs_conformance;
+mod daemon_bridge;
 mod daemon_gating;
 mod daemon_halts;
 mod daemon_ipc;
