@@ -36,6 +36,10 @@ fn decode_error(path: &Path, message: impl ToString) -> ImageError {
     }
 }
 
+/// The largest decoded PNG read, 256 MiB (an 8K RGBA frame is 127 MiB): the
+/// header's size is the file's word, and a crafted one asked for 32 GiB.
+const MAX_DECODED_BYTES: usize = 256 << 20;
+
 fn open(path: &Path) -> Result<png::Reader<BufReader<File>>, ImageError> {
     let file = crate::input_file::open(path).map_err(|source| ImageError::Io {
         path: path.to_path_buf(),
@@ -89,7 +93,20 @@ pub fn read_picture(path: &Path) -> Result<Picture, ImageError> {
     let mut reader = open(path)?;
     let size = reader
         .output_buffer_size()
-        .ok_or_else(|| decode_error(path, "image too large"))?;
+        .filter(|&n| n <= MAX_DECODED_BYTES)
+        .ok_or_else(|| {
+            let i = reader.info();
+            ImageError::Unsupported {
+                path: path.to_path_buf(),
+                message: format!(
+                    "{}x{} pixels is larger than any camera frame this program reads \
+                     (at most {} MiB decoded)",
+                    i.width,
+                    i.height,
+                    MAX_DECODED_BYTES >> 20
+                ),
+            }
+        })?;
     let mut buf = vec![0; size];
     let info = reader
         .next_frame(&mut buf)
@@ -334,6 +351,24 @@ mod tests {
         write_gray(&path, &img).unwrap();
         assert_eq!(image_size(&path).unwrap(), (5, 3));
         assert_eq!(read_gray(&path).unwrap(), img);
+    }
+
+    #[test]
+    fn a_header_claiming_a_huge_image_is_refused_before_anything_is_allocated() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("huge.png");
+        // A real 1x1 PNG, then its IHDR rewritten to 65536 x 65536 RGBA
+        // (16 GiB decoded) with the chunk's CRC fixed.
+        write_gray(&path, &GrayImage::from_vec(1, 1, vec![0]).unwrap()).unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        bytes[16..24].copy_from_slice(&[0, 1, 0, 0, 0, 1, 0, 0]);
+        bytes[25] = 6;
+        let crc = crc32fast::hash(&bytes[12..29]);
+        bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+        std::fs::write(&path, &bytes).unwrap();
+        assert_eq!(image_size(&path).unwrap(), (65536, 65536));
+        let e = read_picture(&path).unwrap_err().to_string();
+        assert!(e.contains("65536x65536") && e.contains("huge.png"), "{e}");
     }
 
     #[test]
