@@ -19,7 +19,7 @@ const ACCEPT_POLL: Duration = Duration::from_millis(20);
 #[derive(Debug, thiserror::Error)]
 pub enum LiveError {
     #[error(
-        "cannot listen on {addr}: {source} (is another program on that port? pick another `live.address`)"
+        "cannot listen on `{addr}`: {source} (expected a free HOST:PORT such as 127.0.0.1:8765)"
     )]
     Bind {
         addr: String,
