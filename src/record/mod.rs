@@ -30,6 +30,7 @@ pub mod foxglove;
 pub mod import;
 mod joints;
 pub mod json_topics;
+mod lengths;
 mod playback;
 mod reader;
 mod writer;

@@ -73,8 +73,16 @@ impl RecordingReader {
         };
         let file = crate::input_file::open(path).map_err(io)?;
         let len = file.metadata().map_err(io)?.len();
+        // A chunk's CRC is checked before any of its records is handed out:
+        // checked only at the chunk's end, lz4 turns damage into garbage
+        // messages that fail to decode before the CRC names it as damage.
+        // The data and summary CRCs catch damage to the records outside chunks
+        // (message indexes, the summary), which reading would otherwise skip.
         let options = LinearReaderOptions::default()
             .with_validate_chunk_crcs(true)
+            .with_prevalidate_chunk_crcs(true)
+            .with_validate_data_section_crc(true)
+            .with_validate_summary_section_crc(true)
             .with_record_length_limit(RECORD_LENGTH_LIMIT);
         let mut reader = Self {
             path: path.to_path_buf(),
@@ -153,7 +161,10 @@ impl RecordingReader {
                     self.lin.notify_read(n);
                 }
                 Ok(LinearReadEvent::Record { opcode, data }) => {
-                    let record = match mcap::parse_record(opcode, data) {
+                    let parsed = super::lengths::check(opcode, data)
+                        .map_err(Corrupt::Lengths)
+                        .and_then(|()| mcap::parse_record(opcode, data).map_err(Corrupt::Mcap));
+                    let record = match parsed {
                         Ok(r) => r,
                         Err(e) => {
                             self.done = true;
@@ -184,16 +195,31 @@ impl RecordingReader {
     }
 
     fn damaged(&self, e: mcap::McapError) -> RecordError {
-        damaged(&self.path, e, self.fed, self.len, self.state.messages)
+        damaged(
+            &self.path,
+            Corrupt::Mcap(e),
+            self.fed,
+            self.len,
+            self.state.messages,
+        )
     }
 }
 
-fn damaged(path: &Path, e: mcap::McapError, offset: u64, len: u64, messages: u64) -> RecordError {
-    let what = match e {
-        mcap::McapError::UnexpectedEof => {
-            "file ends early (truncated: was the recording interrupted?)"
-        }
-        _ => "corrupt data",
+/// Why a record could not be read: the mcap crate's reason, or a length
+/// prefix that [`super::lengths`] found running past its record.
+enum Corrupt {
+    Mcap(mcap::McapError),
+    Lengths(String),
+}
+
+fn damaged(path: &Path, e: Corrupt, offset: u64, len: u64, messages: u64) -> RecordError {
+    let (what, message) = match e {
+        Corrupt::Mcap(mcap::McapError::UnexpectedEof) => (
+            "file ends early (truncated: was the recording interrupted?)",
+            mcap::McapError::UnexpectedEof.to_string(),
+        ),
+        Corrupt::Mcap(e) => ("corrupt data", e.to_string()),
+        Corrupt::Lengths(message) => ("corrupt data", message),
     };
     RecordError::Damaged {
         path: path.to_path_buf(),
@@ -201,7 +227,7 @@ fn damaged(path: &Path, e: mcap::McapError, offset: u64, len: u64, messages: u64
         offset,
         len,
         messages,
-        message: e.to_string(),
+        message,
     }
 }
 

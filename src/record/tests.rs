@@ -345,21 +345,26 @@ fn a_corrupt_chunk_is_an_error_with_its_offset() {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("rec.mcap");
     write_sample(&path);
-    let mut bytes = std::fs::read(&path).unwrap();
-    // The metadata record holds the whole configuration text (not checksummed,
-    // and larger than the tiny frames): corrupt the middle of what follows it.
-    let after_config = after_config(&bytes);
-    let mid = after_config + (bytes.len() - after_config) / 2;
-    for b in &mut bytes[mid..mid + 64] {
-        *b ^= 0x5A;
+    let clean = std::fs::read(&path).unwrap();
+    // The metadata record holds the whole configuration text; the chunk, its
+    // message indexes and the summary follow it. Where each lies moves with
+    // the version string in the metadata, so corrupt spots all across them:
+    // wherever the damage falls it is reported as damage at an offset, never
+    // as a message that fails to decode, never not at all.
+    let start = after_config(&clean);
+    for mid in (start..clean.len() - 64).step_by(61) {
+        let mut bytes = clean.clone();
+        for b in &mut bytes[mid..mid + 64] {
+            *b ^= 0x5A;
+        }
+        std::fs::write(&path, &bytes).unwrap();
+        let (_, _, _, end) = read_all(&path);
+        let msg = end.expect_err(&format!("corrupted at {mid}")).to_string();
+        assert!(
+            msg.contains("rec.mcap") && msg.contains("at byte "),
+            "corrupted at {mid}: {msg}"
+        );
     }
-    std::fs::write(&path, &bytes).unwrap();
-    let (_, _, _, end) = read_all(&path);
-    let msg = end.unwrap_err().to_string();
-    assert!(
-        msg.contains("rec.mcap") && msg.contains("at byte "),
-        "{msg}"
-    );
     // Not an MCAP at all.
     std::fs::write(&path, b"hello").unwrap();
     let e = match RecordingReader::open(&path) {
@@ -371,6 +376,32 @@ fn a_corrupt_chunk_is_an_error_with_its_offset() {
         .err()
         .unwrap();
     assert!(missing.to_string().contains("none.mcap"), "{missing}");
+}
+
+#[test]
+fn a_string_length_past_its_record_is_damage_not_a_huge_allocation() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("rec.mcap");
+    write_sample(&path);
+    let mut bytes = std::fs::read(&path).unwrap();
+    // The metadata record follows the 8-byte magic and the header record;
+    // its first field is the name's u32 length. The fuzzer's input declared
+    // almost 4 GiB there, which the mcap crate would reserve before reading.
+    let header_len = u64::from_le_bytes(bytes[9..17].try_into().unwrap()) as usize;
+    let meta = 8 + 9 + header_len;
+    assert_eq!(bytes[meta], 0x0C, "the metadata record");
+    bytes[meta + 9..meta + 13].copy_from_slice(&0xFFFF_FF00u32.to_le_bytes());
+    std::fs::write(&path, &bytes).unwrap();
+    let e = match RecordingReader::open(&path) {
+        Ok(mut r) => r.next_entry().unwrap_err(),
+        Err(e) => e,
+    };
+    assert!(e.is_damage(), "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("rec.mcap") && msg.contains("at byte ") && msg.contains("4294967040 bytes"),
+        "{msg}"
+    );
 }
 
 #[test]
