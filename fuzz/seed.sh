@@ -51,9 +51,9 @@ cp "$here"/seeds/mjpeg/* "$corpus/mjpeg/"
 { printf '\001'; cat "$work/m.vrm"; } >"$corpus/model/tiny-sealed"
 { printf '\000'; cat "$work/m.vrm"; } >"$corpus/model/tiny"
 
-"$visroad" --config "$cfg" -q record --sim --out "$corpus/recording/lz4.mcap" --duration 0.3 >/dev/null
+"$visroad" --config "$cfg" -q record --sim --out "$corpus/recording/lz4.mcap" --duration 0.3 --force >/dev/null
 sed -i 's/^compression = "lz4"/compression = "none"/' "$cfg"
-"$visroad" --config "$cfg" -q record --sim --out "$corpus/recording/none.mcap" --duration 0.3 >/dev/null
+"$visroad" --config "$cfg" -q record --sim --out "$corpus/recording/none.mcap" --duration 0.3 --force >/dev/null
 
 # Goal requests as the client builds them (visroad::daemon::client): the
 # header's fields little-endian, then the payload; the target's limits are
