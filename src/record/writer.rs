@@ -111,14 +111,6 @@ pub struct RecordingWriter {
     jpeg_quality: Option<u8>,
 }
 
-/// Wall clock minus `CLOCK_MONOTONIC`, in nanoseconds, now.
-fn wall_minus_monotonic_ns() -> i64 {
-    let wall = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as i64);
-    wall - visroad_camera::clock::monotonic_ns() as i64
-}
-
 impl RecordingWriter {
     /// Creates `path` (refusing an existing file unless `overwrite`) and
     /// writes the metadata record.
@@ -157,7 +149,7 @@ impl RecordingWriter {
         let mut mcap = options
             .create(BufWriter::with_capacity(1 << 20, file))
             .map_err(mcap_err)?;
-        let log_offset_ns = wall_minus_monotonic_ns();
+        let log_offset_ns = visroad_camera::clock::wall_minus_monotonic_ns();
         let mut metadata = info.to_map();
         metadata.insert(LOG_OFFSET_KEY.into(), log_offset_ns.to_string());
         mcap.write_metadata(&mcap::records::Metadata {

@@ -15,6 +15,15 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
+/// Wall clock minus `CLOCK_MONOTONIC`, in nanoseconds, now: what turns a
+/// monotonic stamp into one on the wall clock for people and other programs.
+pub fn wall_minus_monotonic_ns() -> i64 {
+    let wall = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as i64);
+    wall - monotonic_ns() as i64
+}
+
 #[cfg(test)]
 mod tests {
     use super::monotonic_ns;
