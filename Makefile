@@ -58,6 +58,7 @@ install:
 	install -Dm0644 README.md $(DESTDIR)$(PREFIX)/share/doc/visroad/README.md
 	install -m0644 LICENSE-MIT LICENSE-APACHE $(DESTDIR)$(PREFIX)/share/doc/visroad/
 	install -m0644 systemd/live-view.conf $(DESTDIR)$(PREFIX)/share/doc/visroad/
+	install -m0644 systemd/ros2.conf $(DESTDIR)$(PREFIX)/share/doc/visroad/
 	cp -r docs $(DESTDIR)$(PREFIX)/share/doc/visroad/
 	$(INSTALL_BIN) generate man --out $(DESTDIR)$(PREFIX)/share/man/man1
 	@tmp=$$(mktemp -d) && $(INSTALL_BIN) generate completions --out $$tmp && \

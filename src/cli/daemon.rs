@@ -54,6 +54,10 @@ pub struct DaemonArgs {
     /// live.address from the config; empty there means none].
     #[arg(long, value_name = "HOST:PORT", conflicts_with = "dry_run")]
     live: Option<String>,
+    /// Join ROS 2 (DDS domain ros2.domain_id): joint states and estimates
+    /// out, JointTrajectory goals in [default: ros2.enabled from the config].
+    #[arg(long, conflicts_with = "dry_run")]
+    ros2: bool,
     #[command(flatten)]
     devices: DeviceArgs,
 }
@@ -63,6 +67,7 @@ pub fn run(ctx: &Context, args: DaemonArgs) -> anyhow::Result<()> {
     if let Some(addr) = &args.live {
         cfg.live.address = addr.clone();
     }
+    cfg.ros2.enabled |= args.ros2;
     let model_path = args
         .model
         .clone()

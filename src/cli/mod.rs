@@ -185,9 +185,13 @@ fn init_logging(verbose: u8, quiet: bool) {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
         tracing_subscriber::EnvFilter::new(format!(
             // iceoryx2 warns that it runs on its built-in defaults (no config file) in
-            // every process; its errors still show, the rest from -v on.
-            "visroad={level},iceoryx2_bb_loggers={},warn",
-            if verbose > 0 { level } else { "error" }
+            // every process; its errors still show, the rest from -v on. RustDDS logs
+            // its own shutdown as errors (a writer removed after its event loop
+            // ended); what fails for the bridge is an error of visroad's own, so
+            // RustDDS speaks only from -v on.
+            "visroad={level},iceoryx2_bb_loggers={},rustdds={},warn",
+            if verbose > 0 { level } else { "error" },
+            if verbose > 0 { level } else { "off" }
         ))
     });
     tracing_subscriber::fmt()

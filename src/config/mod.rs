@@ -15,6 +15,7 @@ mod locate;
 mod methods;
 mod plan;
 mod record;
+mod ros2;
 pub mod seconds;
 mod seeds;
 mod serial;
@@ -47,6 +48,7 @@ pub mod plan_limits {
     };
 }
 pub use record::{RecordCompression, RecordConfig, RecordImages};
+pub use ros2::Ros2Config;
 pub use seeds::Seeds;
 pub use serial::{FlowControlConfig, ParityConfig, SerialConfig};
 pub use sim::{BoxObstacle, Disturbance, DisturbanceKind, MAX_SHIFT_PX, ScenePreset, SimConfig};
@@ -78,6 +80,7 @@ pub struct Config {
     pub capture: CaptureConfig,
     pub record: RecordConfig,
     pub live: LiveConfig,
+    pub ros2: Ros2Config,
 }
 
 /// Where a configuration came from, for messages.

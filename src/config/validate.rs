@@ -113,6 +113,7 @@ impl Config {
         self.capture.validate()?;
         self.record.validate()?;
         self.live.validate()?;
+        self.ros2.validate()?;
         if self.serial.baud == 0 {
             return fail("serial.baud", "must be a positive baud rate such as 38400");
         }

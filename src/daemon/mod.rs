@@ -29,6 +29,7 @@ pub mod ipc_server;
 pub mod live;
 pub mod notify;
 pub mod recorder;
+pub mod ros2;
 pub mod run;
 pub mod serial;
 pub mod session;

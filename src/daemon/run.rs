@@ -26,6 +26,7 @@ use super::ipc_server::{self, IpcSettings};
 use super::live::LiveView;
 use super::notify::Notifier;
 use super::recorder::Recording;
+use super::ros2::Ros2Bridge;
 use super::serial::{self, SerialSettings};
 use super::taps::Taps;
 use crate::bundle::{Planning, load};
@@ -63,6 +64,8 @@ pub struct Daemon {
     recorder: Option<JoinHandle<()>>,
     /// Dropped after every thread that feeds it.
     live: Option<LiveView>,
+    /// The same.
+    ros2: Option<Ros2Bridge>,
 }
 
 /// A model file loaded for the daemon: model, stored configuration, roadmap.
@@ -128,8 +131,21 @@ impl Daemon {
         ready_rx
             .recv_timeout(Duration::from_secs(10))
             .context("the IPC thread did not start")??;
-        let rig = match open_rig() {
-            Ok(rig) => rig,
+        // The bridge sends its goals over IPC, so it comes after the ports;
+        // like them, before any device is opened.
+        let bridge_and_rig = if cfg.ros2.enabled {
+            Ros2Bridge::start(cfg)
+                .context(
+                    "starting the ROS 2 bridge (`ros2.enabled`; under the systemd unit it \
+                     needs the drop-in ros2.conf: docs/ros2.md)",
+                )
+                .map(|(b, f)| (Some(b), Some(f)))
+        } else {
+            Ok((None, None))
+        }
+        .and_then(|ros2| Ok((ros2, open_rig()?)));
+        let ((ros2, ros2_feed), rig) = match bridge_and_rig {
+            Ok(v) => v,
             Err(e) => {
                 stop.store(true, Ordering::SeqCst);
                 for t in threads {
@@ -142,6 +158,7 @@ impl Daemon {
         let taps = Taps {
             recorder: recording.as_ref().map(Recording::recorder),
             live: live_feed,
+            ros2: ros2_feed,
         };
 
         let Rig {
@@ -272,6 +289,7 @@ impl Daemon {
             _rig_sim: sim,
             recorder: recorder_thread,
             live,
+            ros2,
         })
     }
 
@@ -332,6 +350,7 @@ impl Drop for Daemon {
             let _ = r.join();
         }
         drop(self.live.take());
+        drop(self.ros2.take());
     }
 }
 

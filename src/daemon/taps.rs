@@ -1,6 +1,7 @@
 //! Where the daemon's threads hand what they see and do, for whoever
-//! listens: the recording (`--record`) and the live view (`live.address`).
-//! Either may be absent; nothing here ever blocks the caller.
+//! listens: the recording (`--record`), the live view (`live.address`) and
+//! the ROS 2 bridge (`ros2.enabled`). Any may be absent; nothing here ever
+//! blocks the caller.
 
 use visroad_camera::GrayImage;
 use visroad_camera::clock::monotonic_ns;
@@ -11,6 +12,7 @@ use visroad_ipc::{GoalResponse, StatusMsg};
 use super::estimator::Estimate;
 use super::live::{LiveFeed, LiveItem};
 use super::recorder::{RecordItem, Recorder};
+use super::ros2::Ros2Feed;
 use super::serial::Reading;
 use super::session::Event;
 
@@ -19,6 +21,7 @@ use super::session::Event;
 pub struct Taps {
     pub recorder: Option<Recorder>,
     pub live: Option<LiveFeed>,
+    pub ros2: Option<Ros2Feed>,
 }
 
 impl Taps {
@@ -44,6 +47,9 @@ impl Taps {
 
     /// `event`, to each listener.
     fn event(&self, event: Event) {
+        if let Some(ros2) = &self.ros2 {
+            ros2.send(&event);
+        }
         if let Some(live) = &self.live {
             live.send(LiveItem::Event(event.clone()));
         }

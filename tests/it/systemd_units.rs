@@ -245,23 +245,38 @@ fn exposure(root: &Path) -> f64 {
         .unwrap_or_else(|| panic!("no overall exposure level in:\n{text}"))
 }
 
-/// The live view's drop-in (systemd/live-view.conf, installed beside the
-/// docs) verifies cleanly in place, and opens loopback TCP only: the rating
-/// it costs (0.9 to 1.6 when measured) stays within the unit's own bound.
-#[test]
-fn the_live_view_drop_in_verifies_and_keeps_the_rating_at_most_2_0() {
+/// `unit`'s drop-in `name`, installed beside the docs, put in place: it
+/// verifies cleanly; the unit's rating with it.
+fn rating_with_drop_in(name: &str) -> f64 {
     let root = installed_tree();
-    let doc = root.path().join("usr/share/doc/visroad/live-view.conf");
+    let doc = root.path().join("usr/share/doc/visroad").join(name);
     let dir = root.path().join("etc/systemd/system/visroad.service.d");
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::copy(&doc, dir.join("live-view.conf"))
-        .expect("make install puts live-view.conf in the docs");
+    std::fs::copy(&doc, dir.join(name))
+        .unwrap_or_else(|e| panic!("make install puts {name} in the docs: {e}"));
     let (ok, stderr) = verify(root.path(), &root.path().join(UNIT));
     assert!(
         ok && stderr.trim().is_empty(),
-        "systemd-analyze verify:\n{stderr}"
+        "systemd-analyze verify with {name}:\n{stderr}"
     );
     let score = exposure(root.path());
-    eprintln!("exposure with the live view's drop-in: {score}");
+    eprintln!("exposure with {name}: {score}");
+    score
+}
+
+/// The live view's drop-in (systemd/live-view.conf) opens loopback TCP
+/// only: the rating it costs (0.9 to 1.6 when measured) stays within the
+/// unit's own bound.
+#[test]
+fn the_live_view_drop_in_verifies_and_keeps_the_rating_at_most_2_0() {
+    let score = rating_with_drop_in("live-view.conf");
+    assert!(score <= 2.0, "exposure {score} > 2.0");
+}
+
+/// The ROS 2 bridge's drop-in (systemd/ros2.conf) opens the host's network
+/// to UDP, the one thing DDS needs (1.8 when measured).
+#[test]
+fn the_ros2_drop_in_verifies_and_keeps_the_rating_at_most_2_0() {
+    let score = rating_with_drop_in("ros2.conf");
     assert!(score <= 2.0, "exposure {score} > 2.0");
 }

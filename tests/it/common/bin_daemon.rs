@@ -3,6 +3,7 @@
 //! a busy build machine, a start where the model has seen the arm), for the
 //! tests whose client is another program.
 
+use std::path::Path;
 use std::process::{Child, Command, ExitStatus};
 use std::sync::MutexGuard;
 
@@ -20,6 +21,11 @@ pub struct BinDaemon {
 impl BinDaemon {
     /// Starts it; returns once its cameras stream.
     pub fn start(tag: &str) -> Self {
+        Self::start_with(tag, &model().1, &[])
+    }
+
+    /// Starts it on `model` with `extra` arguments after `daemon --sim`.
+    pub fn start_with(tag: &str, model: &Path, extra: &[&str]) -> Self {
         let one = one_at_a_time();
         let prefix = unique_prefix("vrbin", tag);
         let text = format!(
@@ -38,7 +44,8 @@ impl BinDaemon {
             .env(layers::SYSTEM_CONFIG_ENV, "")
             .env("XDG_CONFIG_HOME", tmp.path().join("none"))
             .args(["-q", "--config", file.to_str().unwrap(), "daemon", "--sim"])
-            .args(["--model", model().1.to_str().unwrap()])
+            .args(["--model", model.to_str().unwrap()])
+            .args(extra)
             .stderr(std::process::Stdio::null())
             .spawn()
             .unwrap();
