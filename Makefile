@@ -6,7 +6,8 @@ CARGO ?= cargo
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 DEMO_OUT ?= demo-out
 DEMO_N ?= 600
-APT_PACKAGES := libclang-dev pkg-config python3-venv
+# iproute2: `ip`, for the ROS 2 tests' network namespace (docs/ros2.md).
+APT_PACKAGES := libclang-dev pkg-config python3-venv iproute2
 # make install: PREFIX/DESTDIR as usual; BIN=path installs that binary
 # instead of building the release one (the systemd unit test does this).
 PREFIX ?= /usr

@@ -24,10 +24,14 @@ pub fn inside() -> bool {
 /// `false` with a printed reason when this machine allows no unprivileged
 /// namespaces (then nothing ran).
 pub fn run_inside(test: &str, env: &[(&str, String)]) -> bool {
-    let probe = Command::new("unshare").args(["-rn", "true"]).output();
+    // The set-up itself, so that a machine without `ip` skips too.
+    let probe = Command::new("unshare")
+        .args(["-rn", "sh", "-c", SETUP, "sh", "true"])
+        .output();
     if !probe.as_ref().is_ok_and(|o| o.status.success()) {
         eprintln!(
-            "skipped: `unshare -rn` (an unprivileged network namespace) is not allowed here: {:?}",
+            "skipped: no unprivileged network namespace with a multicast loopback here \
+             (`unshare -rn` and `ip` from iproute2): {:?}",
             probe.map(|o| String::from_utf8_lossy(&o.stderr).into_owned())
         );
         return false;
