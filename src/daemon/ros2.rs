@@ -169,7 +169,10 @@ fn run(
         };
         let states = match &reading {
             Some(r) if Instant::now() >= next_states => {
-                next_states = (next_states + period).max(Instant::now());
+                // Late (a stalled thread), the beat starts again from now
+                // rather than catching up in a burst.
+                let now = Instant::now();
+                next_states = (next_states + period).max(now + period / 2);
                 node.publish_joint_states(r.clone())
             }
             _ => Ok(()),
