@@ -195,6 +195,7 @@ fn record(
                 s.spawn(move || feed_joints(&mut arm, motion, baud, names, &tx, feed_stop));
             (thread, halt)
         });
+        let stoppers = [cam0.stopper(), cam1.stopper()];
         let mut input = Interleave::new(&mut cam0, &mut cam1);
         let captured = (|| -> anyhow::Result<()> {
             while !stop.load(Ordering::Relaxed) && until.is_none_or(|d| started.elapsed() < d) {
@@ -220,6 +221,17 @@ fn record(
                 }
                 if feeder.as_ref().is_some_and(|(t, _)| t.is_finished()) {
                     break;
+                }
+            }
+            // Frames captured but still queued (a writer behind the cameras
+            // holds up to the queue's depth) belong to the recording too.
+            for s in &stoppers {
+                s.stop();
+            }
+            while let Some((cam, frame)) = input.next_frame()? {
+                if let Some(f) = frame {
+                    seq[cam].observe(input.name(cam), &f)?;
+                    writer.write_frame(cam, &f)?;
                 }
             }
             Ok(())

@@ -22,4 +22,4 @@ pub use gray::GrayImage;
 pub use picture::Picture;
 pub use rgb::{RgbImage, luma};
 pub use seq::SeqTracker;
-pub use thread::CaptureThread;
+pub use thread::{CaptureStopper, CaptureThread};

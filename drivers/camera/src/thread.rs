@@ -81,6 +81,23 @@ impl CaptureThread {
     pub fn overruns(&self) -> u64 {
         self.overruns.load(Ordering::Relaxed)
     }
+
+    /// A handle that ends capture from elsewhere while the thread is
+    /// borrowed as a [`FrameSource`]: frames already queued still come out,
+    /// then the end of the stream.
+    pub fn stopper(&self) -> CaptureStopper {
+        CaptureStopper(self.stop.clone())
+    }
+}
+
+/// Ends a [`CaptureThread`]'s capture; see [`CaptureThread::stopper`].
+#[derive(Debug, Clone)]
+pub struct CaptureStopper(Arc<AtomicBool>);
+
+impl CaptureStopper {
+    pub fn stop(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
 }
 
 fn pump<S: FrameSource>(
@@ -187,6 +204,30 @@ mod tests {
                 data: vec![0],
             }))
         }
+    }
+
+    #[test]
+    fn a_stopped_capture_still_hands_out_what_it_queued_then_ends() {
+        let mut t = CaptureThread::spawn("cam-stop", 64, || {
+            Ok(Counter {
+                n: 0,
+                limit: u64::MAX,
+                fail_at: None,
+            })
+        })
+        .unwrap();
+        // Let it queue frames the consumer has not taken.
+        while t.rx.as_ref().unwrap().iter().next().is_none() {}
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        t.stopper().stop();
+        let (mut last, mut after) = (1, 0);
+        while let Some(f) = t.next_frame().unwrap() {
+            assert!(f.seq > last, "in order");
+            last = f.seq;
+            after += 1;
+        }
+        // The queue was full (64) when the stop came.
+        assert!(after >= 63, "{after} queued frames came out after the stop");
     }
 
     #[test]
