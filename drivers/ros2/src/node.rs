@@ -21,8 +21,12 @@ pub enum Ros2Error {
     Namespace(String),
 }
 
-fn dds(what: &'static str) -> impl FnOnce(String) -> Ros2Error {
-    move |message| Ros2Error::Dds { what, message }
+/// For `map_err`: the crate's error, named by what was being done.
+fn dds<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> Ros2Error {
+    move |e| Ros2Error::Dds {
+        what,
+        message: format!("{e:?}"),
+    }
 }
 
 /// Where the node lives.
@@ -105,17 +109,16 @@ impl Endpoints {
             return Err(Ros2Error::Namespace(options.namespace.clone()));
         }
         let context = Context::with_options(ContextOptions::new().domain_id(options.domain_id))
-            .map_err(|e| dds("domain participant")(format!("{e:?}")))?;
-        let name = NodeName::new(&ns, &options.node_name)
-            .map_err(|e| dds("node name")(format!("{e:?}")))?;
+            .map_err(dds("domain participant"))?;
+        let name = NodeName::new(&ns, &options.node_name).map_err(dds("node name"))?;
         let node = context
             .new_node(name, NodeOptions::new().enable_rosout(false))
-            .map_err(|e| dds("node")(format!("{e:?}")))?;
+            .map_err(dds("node"))?;
         Ok(Self { node, ns })
     }
 
     fn name(&self, base: &str) -> Result<Name, Ros2Error> {
-        Name::new(&self.ns, base).map_err(|e| dds("topic name")(format!("{e:?}")))
+        Name::new(&self.ns, base).map_err(dds("topic name"))
     }
 
     fn publisher<D: serde::Serialize>(
@@ -126,10 +129,10 @@ impl Endpoints {
         let topic = self
             .node
             .create_topic(&name, MessageTypeName::new(pkg, ty), &qos())
-            .map_err(|e| dds("topic")(format!("{e:?}")))?;
+            .map_err(dds("topic"))?;
         self.node
             .create_publisher(&topic, None)
-            .map_err(|e| dds("publisher")(format!("{e:?}")))
+            .map_err(dds("publisher"))
     }
 
     fn subscription<D: 'static>(
@@ -140,10 +143,10 @@ impl Endpoints {
         let topic = self
             .node
             .create_topic(&name, MessageTypeName::new(pkg, ty), &qos())
-            .map_err(|e| dds("topic")(format!("{e:?}")))?;
+            .map_err(dds("topic"))?;
         self.node
             .create_subscription(&topic, None)
-            .map_err(|e| dds("subscription")(format!("{e:?}")))
+            .map_err(dds("subscription"))
     }
 }
 
@@ -151,9 +154,7 @@ fn take<D: serde::de::DeserializeOwned + 'static>(
     s: &Subscription<D>,
     what: &'static str,
 ) -> Result<Option<D>, Ros2Error> {
-    s.take()
-        .map(|m| m.map(|(msg, _)| msg))
-        .map_err(|e| dds(what)(format!("{e:?}")))
+    s.take().map(|m| m.map(|(msg, _)| msg)).map_err(dds(what))
 }
 
 fn publish<D: serde::Serialize + std::fmt::Debug>(
@@ -161,7 +162,7 @@ fn publish<D: serde::Serialize + std::fmt::Debug>(
     msg: D,
     what: &'static str,
 ) -> Result<(), Ros2Error> {
-    p.publish(msg).map_err(|e| dds(what)(format!("{e:?}")))
+    p.publish(msg).map_err(dds(what))
 }
 
 impl Ros2Node {
