@@ -10,6 +10,7 @@ use clap::Args;
 use super::Context;
 use super::exit::BadInput;
 use visroad::bundle::{build_roadmap, describe};
+use visroad::experiment::calibrate::held_out;
 use visroad::experiment::data::{Stages, angles, dataset_features, project};
 use visroad::learn::features::Source;
 use visroad::learn::gating::Neighbourhood;
@@ -133,6 +134,17 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
             )
         }
     };
+    // σ corrected on training pairs a second copy of the method never saw.
+    let held = stages.run("σ calibration", || {
+        held_out(
+            &cfg,
+            &mut stored_method(&cfg, kind),
+            &y,
+            &target,
+            &train_idx,
+        )
+        .context("calibrating σ on held-out training pairs")
+    })?;
     let (roadmap, built) = stages.run("roadmap", || {
         build_roadmap(&cfg, &target)
             .context("building the roadmap over the training configurations")
@@ -165,6 +177,10 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         nodes: target,
         silhouettes: set.silhouettes.select(&train_idx),
         neighbourhood,
+        calibration: held
+            .as_ref()
+            .map(|h| h.calibration.clone())
+            .unwrap_or_default(),
         extra: [(ROADMAP_TAG, roadmap.to_bytes())].into(),
     };
     stages.run("write", || model.save(&args.out).map_err(Into::into))?;
@@ -174,8 +190,26 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         ds.len(),
         args.dataset.display(),
     );
+    match &held {
+        Some(h) => println!(
+            "σ calibrated on {} held-out training pairs (learn.sigma_calibration = {:?}): σ × {:?}, 95.4 % interval ± {:?} σ'; held-out errors in σ / 2σ {:.1} / {:.1} % → in σ' / the interval {:.1} / {:.1} %",
+            h.held_out_pairs,
+            cfg.learn.sigma_calibration,
+            round2(&h.scale),
+            round2(&h.wide),
+            100.0 * h.coverage_before[0],
+            100.0 * h.coverage_before[1],
+            100.0 * h.coverage_after[0],
+            100.0 * h.coverage_after[1],
+        ),
+        None => println!("σ not calibrated (learn.sigma_calibration = \"off\")"),
+    }
     println!("roadmap: {}", describe(&built));
     println!("wrote {} ({:.1} MB)", args.out.display(), size as f64 / 1e6);
     println!("stages: {}", stages.summary());
     Ok(())
+}
+
+fn round2(v: &[f64]) -> Vec<f64> {
+    v.iter().map(|x| (x * 100.0).round() / 100.0).collect()
 }

@@ -42,14 +42,31 @@ pub struct LearnConfig {
     /// their sum (smaller datasets split 84/16).
     pub train: usize,
     pub test: usize,
-    /// Share of the training split held out by `eval --validation`.
+    /// Share of the training split held out by `eval --validation`, and
+    /// by the σ calibration.
     pub validation_fraction: f64,
+    /// Which held-out pairs `train` and `eval` calibrate σ on
+    /// ([`crate::learn::calibration`]): whole trajectory segments, random
+    /// pairs, or none (σ stays the method's own).
+    pub sigma_calibration: SigmaCalibration,
     /// A downscaled cell is part of a stored silhouette when the arm fills at least this share of it.
     pub silhouette_min_fill: f32,
     /// `[learn.gplvm]`
     pub gplvm: GplvmSettings,
     /// `[learn.sgplvm]`
     pub sgplvm: SgplvmSettings,
+}
+
+/// `learn.sigma_calibration`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SigmaCalibration {
+    /// Whole runs of `dataset.frames_per_configuration` consecutive pairs:
+    /// held-out inputs lie off the training trajectories, as a goal does.
+    Segments,
+    /// A seeded choice of random pairs.
+    Pairs,
+    Off,
 }
 
 /// Neighbours any method conditions on: work per point.

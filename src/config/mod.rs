@@ -37,7 +37,7 @@ pub use crs::{
 pub use daemon::DaemonConfig;
 pub use dataset::{DatasetConfig, Tour};
 pub use layers::{Layer, Layered, load_files, search_path};
-pub use learn::LearnConfig;
+pub use learn::{LearnConfig, SigmaCalibration};
 pub use live::LiveConfig;
 pub use methods::{GplvmSettings, LengthScales, Optimizer, ReducerKind, SgplvmSettings};
 pub use plan::{GraphKind, KeepOutBox, PlanConfig};

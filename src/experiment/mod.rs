@@ -3,6 +3,7 @@
 //! scored on one. The command line (`visroad eval`) parses, calls
 //! [`evaluate`] and prints; training shares the [`data`] helpers.
 
+pub mod calibrate;
 pub mod data;
 pub mod gating;
 mod score;
@@ -14,11 +15,13 @@ use std::time::Instant;
 
 use anyhow::Context as _;
 
+pub use calibrate::HeldOut;
 pub use score::Scored;
 pub use split::{Part, Split, Validation};
 
 use crate::config::{Config, ConfigSource};
 use crate::error::BadInput;
+use crate::learn::calibration::Calibration;
 use crate::learn::features::Source;
 use crate::learn::gating::{Neighbourhood, Rule};
 use crate::learn::metrics::MethodReport;
@@ -59,6 +62,24 @@ pub struct MethodResult {
     pub tip: TipErrors,
     /// How the acceptance rule did, when asked for.
     pub gating: Option<Gating>,
+    /// The σ calibration fitted on held-out training pairs (methods fitted
+    /// here, unless `learn.sigma_calibration` is off).
+    pub calibration: Option<HeldOut>,
+}
+
+/// Calibrates the scored σ with `c` and reports the coverage before and
+/// after (after: within σ' and within the 95.4 % interval `c` states).
+fn apply_calibration(c: &Calibration, report: &mut MethodReport, scored: &mut Scored) {
+    if c.is_identity() {
+        return;
+    }
+    for s in &mut scored.sigma {
+        c.apply(s);
+    }
+    let [c1, c2] = calibrate::coverages(&scored.truth, &scored.pred, &scored.sigma, c);
+    report.raw_coverage_1sigma = Some(report.coverage_1sigma);
+    report.raw_coverage_2sigma = Some(report.coverage_2sigma);
+    (report.coverage_1sigma, report.coverage_2sigma) = (c1, c2);
 }
 
 /// Everything an evaluation found.
@@ -116,7 +137,9 @@ pub fn evaluate(
                 )
             })?;
             let name = model.pipeline.name();
-            let (report, scored) = score(&name, &model.pipeline, &model.basis, &split.test)?;
+            let (mut report, mut scored) =
+                score(&name, &model.pipeline, &model.basis, &split.test)?;
+            apply_calibration(&model.calibration, &mut report, &mut scored);
             fitted(&report);
             // The rule with this run's thresholds (as the daemon applies
             // them) against the training inputs the model stores.
@@ -134,6 +157,7 @@ pub fn evaluate(
                 scored,
                 training_latent: model.pipeline.training_latent().cloned(),
                 gating,
+                calibration: None,
             };
             Ok(Evaluation {
                 methods: vec![result],
@@ -178,14 +202,21 @@ pub fn evaluate(
             let mut methods = Vec::new();
             for name in names {
                 let mut m = method(cfg, name)?;
+                let held = stages.run(&format!("{name} σ calibration"), || {
+                    calibrate::held_out(cfg, method(cfg, name)?.as_mut(), &y, &target, &train.pairs)
+                        .with_context(|| format!("calibrating the σ of {name}"))
+                })?;
                 let t = Instant::now();
                 stages.run(name, || {
                     m.fit(&y, &target)
                         .with_context(|| format!("fitting {name}"))
                 })?;
                 let fit_s = t.elapsed().as_secs_f64();
-                let (mut report, scored) = score(name, m.as_ref(), &basis, &split.test)?;
+                let (mut report, mut scored) = score(name, m.as_ref(), &basis, &split.test)?;
                 report.fit_s = Some(fit_s);
+                if let Some(h) = &held {
+                    apply_calibration(&h.calibration, &mut report, &mut scored);
+                }
                 fitted(&report);
                 let gating = req.gating.then(|| {
                     let dims = scored.input.first().map_or(0, Vec::len);
@@ -198,6 +229,7 @@ pub fn evaluate(
                     scored,
                     training_latent: m.training_latent().cloned(),
                     gating,
+                    calibration: held,
                 });
             }
             Ok(Evaluation {

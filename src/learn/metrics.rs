@@ -16,6 +16,12 @@ pub struct MethodReport {
     pub per_joint_mean_deg: Vec<f64>,
     pub coverage_1sigma: f64,
     pub coverage_2sigma: f64,
+    /// The same shares with the method's own σ, when the reported σ is
+    /// calibrated ([`crate::learn::calibration`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub raw_coverage_1sigma: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub raw_coverage_2sigma: Option<f64>,
     /// Reducer + GP (or kNN) fitting time; null for a loaded model.
     pub fit_s: Option<f64>,
     pub transform_us_per_sample: f64,
@@ -57,6 +63,8 @@ pub fn summarize(
             .collect(),
         coverage_1sigma: in1 as f64 / n,
         coverage_2sigma: in2 as f64 / n,
+        raw_coverage_1sigma: None,
+        raw_coverage_2sigma: None,
         fit_s: None,
         transform_us_per_sample: 0.0,
         predict_us_per_sample: 0.0,

@@ -10,6 +10,7 @@
 //! predicts angles itself) share the [`Method`] trait.
 
 mod basis;
+pub mod calibration;
 mod error;
 pub mod features;
 pub mod gating;

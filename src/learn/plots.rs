@@ -230,3 +230,83 @@ pub fn latent_scatter(
         .map_err(|e| err(path, e))?;
     root.present().map_err(|e| err(path, e))
 }
+
+/// One method's refusal curve: (share refused, worst accepted error in
+/// degrees) as the acceptance rule's limits are scaled, and the point of
+/// the configured limits.
+pub struct RefusalCurve {
+    pub method: String,
+    pub points: Vec<(f64, f64)>,
+    pub default: (f64, f64),
+}
+
+/// The worst joint error the acceptance rule lets through against the
+/// share of estimates it refuses, one line per method, the configured
+/// limits marked; the y axis is logarithmic (errors span 0.1° to tens).
+pub fn refusal_curve(path: &Path, curves: &[RefusalCurve]) -> Result<(), PlotError> {
+    font();
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let top = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.1).chain([c.default.1]))
+        .fold(1.0f64, f64::max)
+        * 1.3;
+    let bottom = curves
+        .iter()
+        .flat_map(|c| c.points.iter().map(|p| p.1))
+        .filter(|&w| w > 0.0)
+        .fold(top, f64::min)
+        .clamp(0.01, 1.0)
+        / 1.5;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "goal acceptance: worst accepted error against refusals",
+            ("sans-serif", 20),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..100f64, (bottom..top).log_scale())
+        .map_err(|e| err(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc("estimates refused (%)")
+        .y_desc("worst joint error of an accepted estimate (deg)")
+        .draw()
+        .map_err(|e| err(path, e))?;
+    chart
+        .draw_series(LineSeries::new(
+            [(0.0, 5.0), (100.0, 5.0)],
+            BLACK.mix(0.6).stroke_width(1),
+        ))
+        .map_err(|e| err(path, e))?
+        .label("5°")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.mix(0.6)));
+    for (i, c) in curves.iter().enumerate() {
+        let colour = Palette99::pick(i).to_rgba();
+        let floor = |v: f64| v.max(bottom);
+        chart
+            .draw_series(LineSeries::new(
+                c.points.iter().map(|&(r, w)| (100.0 * r, floor(w))),
+                colour.stroke_width(2),
+            ))
+            .map_err(|e| err(path, e))?
+            .label(c.method.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], colour.stroke_width(2)));
+        let (r, w) = c.default;
+        chart
+            .draw_series([Circle::new((100.0 * r, floor(w)), 6, colour.filled())])
+            .map_err(|e| err(path, e))?
+            .label(format!("{}: configured limits", c.method))
+            .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(path, e))?;
+    root.present().map_err(|e| err(path, e))
+}

@@ -16,7 +16,7 @@ use serde::Serialize;
 use crate::cli::Context;
 use visroad::experiment::gating::Gating;
 use visroad::experiment::task_space::TipErrors;
-use visroad::experiment::{Evaluation, Fit, MethodResult, Request, Validation, evaluate};
+use visroad::experiment::{Evaluation, Fit, HeldOut, MethodResult, Request, Validation, evaluate};
 use visroad::learn::features::Source;
 use visroad::learn::metrics::MethodReport;
 use visroad::learn::plots;
@@ -64,7 +64,9 @@ pub struct EvalArgs {
     /// Write PNG plots into this folder: predicted vs true per joint, error
     /// comparison, and per method with a latent space a 3-D scatter of its
     /// training embedding's first three dimensions coloured by k-means
-    /// cluster of the training angles.
+    /// cluster of the training angles; with --gating the refusal curve
+    /// (gating.png: worst accepted error against the share refused as the
+    /// acceptance rule's limits are scaled).
     #[arg(long, value_name = "DIR")]
     plots: Option<PathBuf>,
     /// k-means clusters of the training angles colouring the latent scatter plots.
@@ -86,6 +88,8 @@ struct MethodJson<'a> {
     tip: &'a TipErrors,
     #[serde(skip_serializing_if = "Option::is_none")]
     gating: Option<&'a Gating>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    calibration: Option<&'a HeldOut>,
 }
 
 #[derive(Serialize)]
@@ -149,6 +153,7 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
                 report: &m.report,
                 tip: &m.tip,
                 gating: m.gating.as_ref(),
+                calibration: m.calibration.as_ref(),
             })
             .collect();
         let out = EvalJson {
@@ -160,6 +165,7 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string(&out)?);
     } else {
         print_table(&ev.methods, &ev.split.protocol, ev.n_train, n_test);
+        print_calibration(&ev.methods);
         if args.gating {
             print_gating(&ev.methods);
         }
@@ -196,6 +202,28 @@ fn write_plots(ctx: &Context, ev: &Evaluation, dir: &Path, clusters: usize) -> a
     }
     let reports: Vec<MethodReport> = ev.methods.iter().map(|m| m.report.clone()).collect();
     plots::error_comparison(&dir.join("errors.png"), &reports, &names)?;
+    let curves: Vec<plots::RefusalCurve> = ev
+        .methods
+        .iter()
+        .filter_map(|m| {
+            let g = m.gating.as_ref()?;
+            Some(plots::RefusalCurve {
+                method: m.report.name.clone(),
+                points: g
+                    .curve
+                    .iter()
+                    .map(|p| (p.refused, p.worst_accepted_deg))
+                    .collect(),
+                default: (
+                    1.0 - g.accepted as f64 / g.pairs.max(1) as f64,
+                    g.accepted_max_deg,
+                ),
+            })
+        })
+        .collect();
+    if !curves.is_empty() {
+        plots::refusal_curve(&dir.join("gating.png"), &curves)?;
+    }
     if ev.methods.iter().any(|m| m.training_latent.is_some()) {
         let assignment = kmeans(
             ev.train_angles.as_slice(),
@@ -261,6 +289,34 @@ fn print_table(methods: &[MethodResult], protocol: &str, n_train: usize, n_test:
             r.predict_us_per_sample
         ));
         println!("{line}");
+    }
+}
+
+fn print_calibration(methods: &[MethodResult]) {
+    for m in methods {
+        let (Some(h), r) = (&m.calibration, &m.report) else {
+            continue;
+        };
+        let per_joint: Vec<String> = h
+            .scale
+            .iter()
+            .zip(&h.wide)
+            .map(|(a, w)| format!("σ × {a:.2}, 95.4 % at ± {w:.2} σ'"))
+            .collect();
+        let pct = |c: [f64; 2]| format!("{:.1} / {:.1} %", 100.0 * c[0], 100.0 * c[1]);
+        println!(
+            "{}: σ calibrated on {} held-out training pairs ({}): in σ / 2σ there {} → in σ' / 95.4 % interval {}; on the test pairs {} → {}",
+            r.name,
+            h.held_out_pairs,
+            per_joint.join(", "),
+            pct(h.coverage_before),
+            pct(h.coverage_after),
+            pct([
+                r.raw_coverage_1sigma.unwrap_or(r.coverage_1sigma),
+                r.raw_coverage_2sigma.unwrap_or(r.coverage_2sigma)
+            ]),
+            pct([r.coverage_1sigma, r.coverage_2sigma]),
+        );
     }
 }
 

@@ -17,7 +17,8 @@
 //! downscaled silhouettes, `HOOD` (version 3) the training inputs in the
 //! method's input space and their median nearest-neighbour distance, which
 //! the acceptance rule ([`crate::learn::gating`]) compares a goal's input
-//! with. Other tags (the roadmap's graph) are kept as raw
+//! with, and `CALI` (optional) the σ calibration
+//! ([`crate::learn::calibration`]; without it σ is the method's own). Other tags (the roadmap's graph) are kept as raw
 //! [`Model::extra`] sections for the stage that owns them. Loading checks
 //! magic, version, length and checksum before decoding anything; files of
 //! versions 1 and 2 lack `HOOD`, so the daemon could not tell an ambiguous
@@ -34,6 +35,7 @@ use visroad_camera::Picture;
 pub use codec::{ReadResult, Reader, Writer};
 
 use super::basis::Basis;
+use super::calibration::Calibration;
 use super::error::LearnError;
 use super::gating::{Judged, Neighbourhood, Rule};
 use super::gp::Prediction;
@@ -114,6 +116,9 @@ pub struct Model {
     pub silhouettes: Silhouettes,
     /// The training inputs and angles (the nodes) as the acceptance rule sees them.
     pub neighbourhood: Neighbourhood,
+    /// The correction of the method's σ fitted on held-out pairs (the
+    /// identity for a model trained without it).
+    pub calibration: Calibration,
     /// Sections written by later stages, by tag.
     pub extra: BTreeMap<Tag, Vec<u8>>,
 }
@@ -129,17 +134,24 @@ impl Model {
     }
 
     /// Angles ± σ from front-end features: the basis coordinates the method
-    /// reads, then the method.
+    /// reads, then the method, then the σ calibration.
     pub fn predict(&self, y: &[f32]) -> Result<Prediction, LearnError> {
         let z = self.basis.project_first(y, self.pipeline.inputs_used())?;
-        self.pipeline.predict(&z)
+        self.predict_input(&z)
+    }
+
+    /// Angles ± (calibrated) σ from the basis coordinates the method reads.
+    pub fn predict_input(&self, z: &[f64]) -> Result<Prediction, LearnError> {
+        let mut p = self.pipeline.predict(z)?;
+        self.calibration.apply(&mut p.sigma);
+        Ok(p)
     }
 
     /// Angles ± σ from front-end features and the acceptance rule's
     /// verdict on them, measured against the training inputs.
     pub fn judge(&self, y: &[f32], rule: &Rule) -> Result<Judged, LearnError> {
         let z = self.basis.project_first(y, self.pipeline.inputs_used())?;
-        let prediction = self.pipeline.predict(&z)?;
+        let prediction = self.predict_input(&z)?;
         let checks =
             self.neighbourhood
                 .checks(rule.neighbours, &z, &prediction.mean, &prediction.sigma);
@@ -202,6 +214,10 @@ impl Model {
         sections.push((*b"SILH", std::mem::take(&mut w.buf)));
         parts::put_neighbourhood(&mut w, &self.neighbourhood);
         sections.push((*b"HOOD", std::mem::take(&mut w.buf)));
+        if !self.calibration.is_identity() {
+            parts::put_calibration(&mut w, &self.calibration);
+            sections.push((*b"CALI", std::mem::take(&mut w.buf)));
+        }
         for (tag, bytes) in &self.extra {
             sections.push((*tag, bytes.clone()));
         }
@@ -344,6 +360,15 @@ impl Model {
             |r| parts::get_neighbourhood(r, &nodes, basis.dim()),
             &bad,
         )?;
+        let calibration = match take(b"CALI").ok() {
+            Some(data) => decode(
+                b"CALI",
+                data,
+                |r| parts::get_calibration(r, nodes.dim()),
+                &bad,
+            )?,
+            None => Calibration::default(),
+        };
         let backgrounds = match (take(b"BKG0").ok(), take(b"BKG1").ok()) {
             (Some(a), Some(b)) => Some([
                 decode(b"BKG0", a, |r| parts::get_image(r, "background"), &bad)?,
@@ -376,6 +401,7 @@ impl Model {
             nodes,
             silhouettes,
             neighbourhood,
+            calibration,
             extra,
         })
     }

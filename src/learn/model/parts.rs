@@ -5,6 +5,7 @@
 use visroad_camera::{GrayImage, Picture, RgbImage};
 
 use super::codec::{ReadResult, Reader, Writer};
+use crate::learn::calibration::{Calibration, JointCalibration};
 use crate::learn::gating::Neighbourhood;
 use crate::learn::gplvm::backconstraint::BackConstraint;
 use crate::learn::gplvm::kernel::ArdBias;
@@ -675,4 +676,28 @@ pub fn get_neighbourhood(
             nodes.len()
         )
     })
+}
+
+pub fn put_calibration(w: &mut Writer, c: &Calibration) {
+    w.u32(c.joints().len() as u32);
+    for j in c.joints() {
+        w.f64(j.scale);
+        w.f64(j.wide);
+    }
+}
+
+/// The CALI section of a model that learns `joints` joints.
+pub fn get_calibration(r: &mut Reader<'_>, joints: usize) -> ReadResult<Calibration> {
+    let what = "σ calibration";
+    let n = r.u32(what)? as usize;
+    check(n == joints, what)?;
+    let mut v = Vec::with_capacity(n);
+    for _ in 0..n {
+        v.push(JointCalibration {
+            scale: r.f64(what)?,
+            wide: r.f64(what)?,
+        });
+    }
+    Calibration::from_joints(v)
+        .ok_or_else(|| format!("{what}: a scale that is not positive or a 95.4 % width below 1"))
 }

@@ -6,6 +6,7 @@ use std::path::Path;
 use visroad_camera::GrayImage;
 
 use super::random_points;
+use crate::learn::calibration::{Calibration, JointCalibration};
 use crate::learn::gating::{Neighbourhood, Reason, Rule};
 use crate::learn::{
     AnyMethod, AnyReducer, Basis, GpSettings, HyperSettings, Isomap, LbfgsSettings, LengthScales,
@@ -81,6 +82,14 @@ pub fn small_model_with(mut method: AnyMethod) -> Model {
         nodes: angles,
         silhouettes,
         neighbourhood,
+        calibration: Calibration::from_joints(vec![
+            JointCalibration {
+                scale: 1.5,
+                wide: 2.5,
+            };
+            3
+        ])
+        .unwrap(),
         extra,
     }
 }
@@ -109,6 +118,54 @@ pub fn assert_model_round_trip(model: &Model) {
     assert_eq!(
         back.pipeline.predict(&q).unwrap(),
         model.pipeline.predict(&q).unwrap()
+    );
+}
+
+#[test]
+fn the_model_reports_the_calibrated_sigma_and_a_file_without_calibration_still_loads() {
+    let mut model = small_model(AnyReducer::Pca(PcaReducer::new(3)));
+    let y = vec![0.1f32; 12];
+    let z = model
+        .basis
+        .project_first(&y, model.pipeline.inputs_used())
+        .unwrap();
+    let raw = model.pipeline.predict(&z).unwrap();
+    let p = model.predict(&y).unwrap();
+    assert_eq!(p.mean, raw.mean);
+    for (s, r) in p.sigma.iter().zip(&raw.sigma) {
+        assert!((s - 1.5 * r).abs() < 1e-12, "{s} from {r}");
+    }
+    let judged = model
+        .judge(
+            &y,
+            &Rule::from_config(&crate::config::Config::embedded().unwrap()),
+        )
+        .unwrap();
+    assert_eq!(
+        judged.prediction, p,
+        "the acceptance rule sees the calibrated σ"
+    );
+    model.calibration = Calibration::default();
+    let back = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm")).unwrap();
+    assert!(back.calibration.is_identity());
+    assert_eq!(back.predict(&y).unwrap(), raw);
+}
+
+#[test]
+fn a_damaged_calibration_is_refused_naming_its_section() {
+    let mut model = small_model(AnyReducer::Pca(PcaReducer::new(2)));
+    model.calibration = Calibration::from_joints(vec![
+        JointCalibration {
+            scale: 2.0,
+            ..JointCalibration::IDENTITY
+        };
+        2
+    ])
+    .unwrap();
+    let e = Model::from_bytes(&model.to_bytes(), Path::new("m.vrm")).unwrap_err();
+    assert!(
+        e.to_string().contains("CALI"),
+        "two joints' calibration for three joints: {e}"
     );
 }
 
