@@ -21,6 +21,7 @@ use super::ipc_server::ToIpc;
 use super::taps::Taps;
 use crate::config::Config;
 use crate::learn::Model;
+use crate::learn::gating::{Reason, Rule};
 use crate::vision::{DisturbanceReason, Frontend, ViewHealth};
 
 /// One estimate of the learned joints.
@@ -34,6 +35,10 @@ pub struct Estimate {
     pub t_cam_ns: [u64; 2],
     /// From the later frame's capture to the estimate being ready.
     pub latency_ns: u64,
+    /// Why the goal acceptance rule would not act on this estimate
+    /// (`None`: it would). Supervision takes a refused estimate as no
+    /// evidence either way, as it takes an uncertain one.
+    pub refused: Option<Reason>,
 }
 
 impl Estimate {
@@ -62,6 +67,8 @@ impl Estimate {
 pub struct Estimator {
     model: Arc<Model>,
     frontend: Frontend,
+    /// The daemon's goal acceptance rule, judged on every estimate.
+    rule: Rule,
     seq: u64,
 }
 
@@ -77,6 +84,7 @@ impl Estimator {
         Ok(Self {
             model,
             frontend,
+            rule: Rule::from_config(cfg),
             seq: 0,
         })
     }
@@ -105,7 +113,8 @@ impl Estimator {
             .frontend
             .features_of_frames([&pair.frames[0], &pair.frames[1]])?;
         let featured = monotonic_ns();
-        let p = self.model.predict(&y)?;
+        let judged = self.model.judge(&y, &self.rule)?;
+        let p = judged.prediction;
         let t_cam_ns = [pair.frames[0].t_ns, pair.frames[1].t_ns];
         tracing::trace!(
             waited_us = started.saturating_sub(t_cam_ns[0].max(t_cam_ns[1])) / 1000,
@@ -121,6 +130,7 @@ impl Estimator {
             sigma: p.sigma,
             t_cam_ns,
             latency_ns: monotonic_ns().saturating_sub(t_cam_ns[0].max(t_cam_ns[1])),
+            refused: judged.refusal.map(|r| r.reason),
         };
         self.seq += 1;
         Ok(e)

@@ -668,11 +668,15 @@ impl<P: GoalPlanner> ControlCore<P> {
             self.divergence.reset();
             return;
         }
-        // An uncertain estimate is no evidence either way (the arm may pass
-        // poses the model never saw); the watch bridges it only briefly.
-        if e.sigma
-            .iter()
-            .any(|&s| s.is_nan() || s > self.s.max_goal_sigma_deg)
+        // An estimate the acceptance rule would not act on (uncertain,
+        // unseen, or a view that fits several poses) is no evidence either
+        // way: the arm may pass poses the model never saw or cannot tell
+        // apart, and halting on a confidently wrong estimate is as wrong as
+        // moving on one. The watch bridges such estimates only briefly.
+        if e.refused.is_some()
+            || e.sigma
+                .iter()
+                .any(|&s| s.is_nan() || s > self.s.max_goal_sigma_deg)
         {
             return;
         }

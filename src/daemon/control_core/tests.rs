@@ -101,6 +101,7 @@ impl T {
             sigma: vec![0.2; 3],
             t_cam_ns: [t_ns; 2],
             latency_ns: 0,
+            refused: None,
         }
     }
 
@@ -461,6 +462,35 @@ fn control_a_divergence_held_too_long_halts_the_motion() {
         (15..=17).contains(&k),
         "after ~0.5 s of divergence, frame {k}"
     );
+}
+
+#[test]
+fn control_estimates_the_acceptance_rule_refuses_are_no_evidence_of_divergence() {
+    use crate::learn::gating::Reason;
+    // A second of estimates 9° off with a small σ: every third one refused
+    // (ambiguous or unseen) still halts, as the watch bridges short gaps;
+    // all of them refused never does.
+    for (refuse_all, expect_halt) in [(false, true), (true, false)] {
+        let mut t = T::streaming();
+        let p = t.moving(1, 1100 * MS);
+        let mut halted = false;
+        for k in 0..30u64 {
+            let now = 1100 * MS + k * 33 * MS;
+            t.on(t.position([0.0; 3], now), now);
+            let mut e = t.estimate([9.0, 0.0, 0.0], now - 5 * MS);
+            if refuse_all || k % 3 == 0 {
+                e.refused = Some(if k % 2 == 0 {
+                    Reason::Ambiguous
+                } else {
+                    Reason::Unseen
+                });
+            }
+            halted |= halts(&t.on(Input::Estimate(e), now + MS))
+                .iter()
+                .any(|h| h.0 == Some(p) && h.1 == "Diverged");
+        }
+        assert_eq!(halted, expect_halt, "every estimate refused: {refuse_all}");
+    }
 }
 
 #[test]
