@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::config::{Config, SigmaCalibration};
 use crate::learn::calibration::Calibration;
-use crate::learn::setup::{split, split_segments};
+use crate::learn::setup::{split_pairs, split_segments};
 use crate::learn::{Method, Points};
 
 /// What the calibration was fitted on and what it did there.
@@ -52,14 +52,7 @@ pub fn held_out(
             fraction,
             seed,
         ),
-        SigmaCalibration::Pairs => {
-            let n_val = (pairs.len() as f64 * fraction).round() as usize;
-            let (a, b) = split(pairs.len(), pairs.len() - n_val, n_val, seed);
-            (
-                a.iter().map(|&i| pairs[i]).collect(),
-                b.iter().map(|&i| pairs[i]).collect(),
-            )
-        }
+        SigmaCalibration::Pairs => split_pairs(pairs, fraction, seed),
     };
     let row: HashMap<usize, usize> = pairs.iter().enumerate().map(|(r, &p)| (p, r)).collect();
     let rows = |ids: &[usize]| -> Vec<usize> { ids.iter().map(|p| row[p]).collect() };

@@ -9,7 +9,7 @@ use crate::config::Config;
 use crate::dataset::Dataset;
 use crate::error::BadInput;
 use crate::learn::features::{FeatureSet, Source};
-use crate::learn::setup::{split, split_segments, split_sizes};
+use crate::learn::setup::{split, split_pairs, split_segments, split_sizes};
 
 use super::data::dataset_features;
 
@@ -104,10 +104,7 @@ pub fn make_split(
             (fit, val, format!("by {len}-pair trajectory segments"))
         }
         Validation::RandomPairs => {
-            let n_val = ((train.len() as f64) * fraction).round() as usize;
-            let (a, b) = split(train.len(), train.len() - n_val, n_val, seed);
-            let fit: Vec<usize> = a.iter().map(|&i| train[i]).collect();
-            let val: Vec<usize> = b.iter().map(|&i| train[i]).collect();
+            let (fit, val) = split_pairs(&train, fraction, seed);
             (fit, val, "of random pairs".into())
         }
     };

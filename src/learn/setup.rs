@@ -56,6 +56,17 @@ pub fn split(n: usize, n_train: usize, n_test: usize, seed: u64) -> (Vec<usize>,
     (train, test)
 }
 
+/// A seeded validation split of `train` (pair indices) holding out
+/// `fraction` of its pairs at random. Returns (fit, validation).
+pub fn split_pairs(train: &[usize], fraction: f64, seed: u64) -> (Vec<usize>, Vec<usize>) {
+    let n_val = ((train.len() as f64) * fraction).round() as usize;
+    let (a, b) = split(train.len(), train.len() - n_val, n_val, seed);
+    (
+        a.iter().map(|&i| train[i]).collect(),
+        b.iter().map(|&i| train[i]).collect(),
+    )
+}
+
 /// A validation split of `train` (pair indices, in any order) by whole
 /// trajectory segments (pair `k` is in segment `k / segment_len`): a seeded
 /// choice of segments, in a shuffled order, is held out until it holds
