@@ -192,11 +192,11 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
     );
     match &held {
         Some(h) => println!(
-            "σ calibrated on {} held-out training pairs (learn.sigma_calibration = {:?}): σ × {:?}, 95.4 % interval ± {:?} σ'; held-out errors in σ / 2σ {:.1} / {:.1} % → in σ' / the interval {:.1} / {:.1} %",
+            "σ calibrated on {} held-out training pairs (learn.sigma_calibration = \"{}\"): σ × {:?}, 95.4 % interval ± {:?} σ'; held-out errors in σ / 2σ {:.1} / {:.1} % → in σ' / the interval {:.1} / {:.1} %",
             h.held_out_pairs,
-            cfg.learn.sigma_calibration,
-            round2(&h.scale),
-            round2(&h.wide),
+            format!("{:?}", cfg.learn.sigma_calibration).to_lowercase(),
+            round2(h.calibration.joints().iter().map(|j| j.scale)),
+            round2(h.calibration.joints().iter().map(|j| j.wide)),
             100.0 * h.coverage_before[0],
             100.0 * h.coverage_before[1],
             100.0 * h.coverage_after[0],
@@ -210,6 +210,6 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn round2(v: &[f64]) -> Vec<f64> {
-    v.iter().map(|x| (x * 100.0).round() / 100.0).collect()
+fn round2(v: impl Iterator<Item = f64>) -> Vec<f64> {
+    v.map(|x| (x * 100.0).round() / 100.0).collect()
 }

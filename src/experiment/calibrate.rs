@@ -20,14 +20,11 @@ pub struct HeldOut {
     /// Pairs fitted on and held out.
     pub fit_pairs: usize,
     pub held_out_pairs: usize,
-    /// Per joint: σ' = scale × σ, and the 95.4 % interval is ± wide × σ'.
-    pub scale: Vec<f64>,
-    pub wide: Vec<f64>,
     /// Shares of the held-out errors, over all joints, within σ and 2σ of
     /// the method's own σ, and within σ' and the 95.4 % interval.
     pub coverage_before: [f64; 2],
     pub coverage_after: [f64; 2],
-    #[serde(skip)]
+    /// Per joint: σ' = `scale` × σ, and the 95.4 % interval is ± `wide` × σ'.
     pub calibration: Calibration,
 }
 
@@ -76,44 +73,15 @@ pub fn held_out(
         sigma.push(p.sigma);
     }
     let calibration = Calibration::fit(target.dim(), &truth, &pred, &sigma)?;
-    let calibrated: Vec<Vec<f64>> = sigma
-        .iter()
-        .map(|s| {
-            let mut s = s.clone();
-            calibration.apply(&mut s);
-            s
-        })
-        .collect();
+    let coverage_before = Calibration::default().coverages(&truth, &pred, &sigma);
+    sigma.iter_mut().for_each(|s| calibration.apply(s));
     Ok(Some(HeldOut {
         fit_pairs: fit_rows.len(),
         held_out_pairs: val_rows.len(),
-        scale: calibration.joints().iter().map(|j| j.scale).collect(),
-        wide: calibration.joints().iter().map(|j| j.wide).collect(),
-        coverage_before: coverages(&truth, &pred, &sigma, &Calibration::default()),
-        coverage_after: coverages(&truth, &pred, &calibrated, &calibration),
+        coverage_before,
+        coverage_after: calibration.coverages(&truth, &pred, &sigma),
         calibration,
     }))
-}
-
-/// Shares of all joints' errors within `sigma` and within the 95.4 %
-/// interval that `c` states (± 2σ without calibration).
-pub fn coverages(
-    truth: &[Vec<f64>],
-    pred: &[Vec<f64>],
-    sigma: &[Vec<f64>],
-    c: &Calibration,
-) -> [f64; 2] {
-    let (mut n, mut in1, mut in2) = (0usize, 0usize, 0usize);
-    for ((t, p), s) in truth.iter().zip(pred).zip(sigma) {
-        for j in 0..t.len() {
-            let e = (t[j] - p[j]).abs();
-            n += 1;
-            in1 += usize::from(e <= s[j]);
-            in2 += usize::from(e <= c.wide(j) * s[j]);
-        }
-    }
-    let n = n.max(1) as f64;
-    [in1 as f64 / n, in2 as f64 / n]
 }
 
 #[cfg(test)]

@@ -76,7 +76,7 @@ fn apply_calibration(c: &Calibration, report: &mut MethodReport, scored: &mut Sc
     for s in &mut scored.sigma {
         c.apply(s);
     }
-    let [c1, c2] = calibrate::coverages(&scored.truth, &scored.pred, &scored.sigma, c);
+    let [c1, c2] = c.coverages(&scored.truth, &scored.pred, &scored.sigma);
     report.raw_coverage_1sigma = Some(report.coverage_1sigma);
     report.raw_coverage_2sigma = Some(report.coverage_2sigma);
     (report.coverage_1sigma, report.coverage_2sigma) = (c1, c2);

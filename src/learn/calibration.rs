@@ -18,6 +18,8 @@
 //! the share-95.4 % quantile over the same, makes `wide × σ'` the interval
 //! that holds 95.4 % of them, 2 for a Gaussian and more for a heavier tail.
 
+use serde::Serialize;
+
 use super::error::LearnError;
 
 /// A Gaussian's share within 1σ and 2σ.
@@ -27,7 +29,7 @@ pub const NOMINAL: [f64; 2] = [0.682_689, 0.954_500];
 pub const MIN_HELD_OUT: usize = 20;
 
 /// One joint's correction.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct JointCalibration {
     /// σ' = scale × σ.
     pub scale: f64,
@@ -47,8 +49,9 @@ impl JointCalibration {
 }
 
 /// The correction of every learned joint's σ; empty is the identity (a
-/// model trained without calibration).
-#[derive(Debug, Clone, PartialEq, Default)]
+/// model trained without calibration). Serialised as its joints.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+#[serde(transparent)]
 pub struct Calibration {
     joints: Vec<JointCalibration>,
 }
@@ -82,6 +85,23 @@ impl Calibration {
     /// (calibrated) σ: 2 without calibration.
     pub fn wide(&self, j: usize) -> f64 {
         self.joints.get(j).map_or(2.0, |c| c.wide)
+    }
+
+    /// Shares of all joints' errors (`truth` − `pred`, rows of joints)
+    /// within `sigma` and within the 95.4 % interval this calibration
+    /// states (± 2σ for the identity); a NaN σ counts as outside.
+    pub fn coverages(&self, truth: &[Vec<f64>], pred: &[Vec<f64>], sigma: &[Vec<f64>]) -> [f64; 2] {
+        let (mut n, mut in1, mut in2) = (0usize, 0usize, 0usize);
+        for ((t, p), s) in truth.iter().zip(pred).zip(sigma) {
+            for j in 0..t.len() {
+                let e = (t[j] - p[j]).abs();
+                n += 1;
+                in1 += usize::from(e <= s[j]);
+                in2 += usize::from(e <= self.wide(j) * s[j]);
+            }
+        }
+        let n = n.max(1) as f64;
+        [in1 as f64 / n, in2 as f64 / n]
     }
 
     /// Fits one correction for each of `joints` joints on held-out
@@ -133,12 +153,6 @@ fn quantile(v: &[f64], p: f64) -> f64 {
     v[i] + f * (next - v[i])
 }
 
-/// Share of `err` within `k` times `sigma`.
-pub fn coverage(err: &[f64], sigma: &[f64], k: f64) -> f64 {
-    let inside = err.iter().zip(sigma).filter(|&(e, s)| *e <= k * s).count();
-    inside as f64 / err.len().max(1) as f64
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -170,16 +184,9 @@ mod tests {
 
     /// Shares of `h`'s errors within the calibrated σ and 95.4 % interval.
     fn coverages(c: &Calibration, h: &HeldOut) -> [f64; 2] {
-        let err: Vec<f64> = h.1.iter().map(|p| p[0].abs()).collect();
-        let sig: Vec<f64> =
-            h.2.iter()
-                .map(|s| {
-                    let mut s = s.clone();
-                    c.apply(&mut s);
-                    s[0]
-                })
-                .collect();
-        [coverage(&err, &sig, 1.0), coverage(&err, &sig, c.wide(0))]
+        let mut sigma = h.2.clone();
+        sigma.iter_mut().for_each(|s| c.apply(s));
+        c.coverages(&h.0, &h.1, &sigma)
     }
 
     fn fit(h: &HeldOut) -> Calibration {

@@ -5,6 +5,8 @@
 
 use serde::Serialize;
 
+use super::calibration::Calibration;
+
 /// Accuracy and speed of one method.
 #[derive(Debug, Clone, Serialize)]
 pub struct MethodReport {
@@ -38,16 +40,14 @@ pub fn summarize(
     let joints = truth.first().map_or(0, Vec::len);
     let mut all = Vec::new();
     let mut per_joint = vec![0.0; joints];
-    let (mut in1, mut in2) = (0usize, 0usize);
-    for ((t, p), s) in truth.iter().zip(pred).zip(sigma) {
+    for (t, p) in truth.iter().zip(pred) {
         for j in 0..joints {
             let e = (t[j] - p[j]).abs();
             all.push(e);
             per_joint[j] += e;
-            in1 += usize::from(e <= s[j]);
-            in2 += usize::from(e <= 2.0 * s[j]);
         }
     }
+    let [in1, in2] = Calibration::default().coverages(truth, pred, sigma);
     let n = all.len().max(1) as f64;
     let mean = all.iter().sum::<f64>() / n;
     let var = all.iter().map(|e| (e - mean) * (e - mean)).sum::<f64>() / n;
@@ -61,8 +61,8 @@ pub fn summarize(
             .iter()
             .map(|s| s / truth.len().max(1) as f64)
             .collect(),
-        coverage_1sigma: in1 as f64 / n,
-        coverage_2sigma: in2 as f64 / n,
+        coverage_1sigma: in1,
+        coverage_2sigma: in2,
         raw_coverage_1sigma: None,
         raw_coverage_2sigma: None,
         fit_s: None,

@@ -298,10 +298,10 @@ fn print_calibration(methods: &[MethodResult]) {
             continue;
         };
         let per_joint: Vec<String> = h
-            .scale
+            .calibration
+            .joints()
             .iter()
-            .zip(&h.wide)
-            .map(|(a, w)| format!("σ × {a:.2}, 95.4 % at ± {w:.2} σ'"))
+            .map(|j| format!("σ × {:.2}, 95.4 % at ± {:.2} σ'", j.scale, j.wide))
             .collect();
         let pct = |c: [f64; 2]| format!("{:.1} / {:.1} %", 100.0 * c[0], 100.0 * c[1]);
         println!(

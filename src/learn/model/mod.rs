@@ -18,8 +18,9 @@
 //! method's input space and their median nearest-neighbour distance, which
 //! the acceptance rule ([`crate::learn::gating`]) compares a goal's input
 //! with, and `CALI` (optional) the σ calibration
-//! ([`crate::learn::calibration`]; without it σ is the method's own). Other tags (the roadmap's graph) are kept as raw
-//! [`Model::extra`] sections for the stage that owns them. Loading checks
+//! ([`crate::learn::calibration`]; without it σ is the method's own).
+//! Other tags (the roadmap's graph) are kept as raw [`Model::extra`]
+//! sections for the stage that owns them. Loading checks
 //! magic, version, length and checksum before decoding anything; files of
 //! versions 1 and 2 lack `HOOD`, so the daemon could not tell an ambiguous
 //! goal from a sure one with them, and they are refused.
