@@ -110,10 +110,34 @@ fn load_interleaved(rgb: &[u8], space: ColorSpace, out: &mut Planes) {
         ColorSpace::Rgb => {
             let (r, rest) = data.split_at_mut(n);
             let (g, b) = rest.split_at_mut(n);
-            for (((p, r), g), b) in rgb.chunks_exact(3).zip(r).zip(g).zip(b) {
-                (*r, *g, *b) = (p[0], p[1], p[2]);
-            }
+            deinterleave(rgb, [r, g, b]);
         }
+    }
+}
+
+/// Splits interleaved R, G, B into three planes. Compiled a second time
+/// for AVX2 and chosen at run time where the CPU has it: the baseline's
+/// SSE2 has no byte shuffle, so its stride-3 loads stay scalar.
+fn deinterleave(rgb: &[u8], planes: [&mut [u8]; 3]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        unsafe { deinterleave_avx2(rgb, planes) };
+        return;
+    }
+    deinterleave_any(rgb, planes);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn deinterleave_avx2(rgb: &[u8], planes: [&mut [u8]; 3]) {
+    deinterleave_any(rgb, planes);
+}
+
+#[inline(always)]
+fn deinterleave_any(rgb: &[u8], [r, g, b]: [&mut [u8]; 3]) {
+    for (((p, r), g), b) in rgb.chunks_exact(3).zip(r).zip(g).zip(b) {
+        (*r, *g, *b) = (p[0], p[1], p[2]);
     }
 }
 

@@ -30,6 +30,7 @@ const BRIGHT: u32 = 250;
 pub struct GainCompensator {
     cfg: GainConfig,
     hist: Vec<u32>,
+    references: Vec<u32>,
     last: f32,
 }
 
@@ -38,6 +39,7 @@ impl GainCompensator {
         Self {
             cfg: *cfg,
             hist: vec![0; BINS],
+            references: Vec::new(),
             last: 1.0,
         }
     }
@@ -76,11 +78,12 @@ impl GainCompensator {
         self.hist.fill(0);
         let ch = frame.channels() as u32;
         let mut used = 0u32;
-        for i in (0..frame.len()).step_by(STEP) {
+        model.references(STEP, &mut self.references);
+        for (i, &b) in (0..frame.len()).step_by(STEP).zip(&self.references) {
             if previous.is_some_and(|m| m.pixels()[i] != 0) {
                 continue;
             }
-            let (x, b) = (frame.sum_at(i), model.reference(i));
+            let x = frame.sum_at(i);
             if b < DARK * ch || x > BRIGHT * ch {
                 continue;
             }
@@ -103,10 +106,28 @@ impl GainCompensator {
 }
 
 /// Every byte divided by `gain`, rounded, clipped to 255 (fixed point, so
-/// the loop vectorises).
+/// the loop vectorises; compiled a second time for AVX2, twice the lanes,
+/// and chosen at run time where the CPU has it).
 fn divide(frame: &mut Planes, gain: f32) {
     let k = (256.0 / gain).round() as u32;
-    for v in frame.data_mut() {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        unsafe { divide_avx2(frame.data_mut(), k) };
+        return;
+    }
+    divide_any(frame.data_mut(), k);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn divide_avx2(data: &mut [u8], k: u32) {
+    divide_any(data, k);
+}
+
+#[inline(always)]
+fn divide_any(data: &mut [u8], k: u32) {
+    for v in data {
         *v = ((*v as u32 * k + 128) >> 8).min(255) as u8;
     }
 }

@@ -101,11 +101,14 @@ impl Subtractor for RunningGaussian {
         Ok(())
     }
 
-    fn reference(&self, pixel: usize) -> u32 {
+    fn references(&self, step: usize, out: &mut Vec<u32>) {
         let n = self.var.len();
-        (0..self.channels)
-            .map(|c| self.mean[c * n + pixel] as u32)
-            .sum()
+        out.clear();
+        out.extend((0..n).step_by(step).map(|pixel| {
+            (0..self.channels)
+                .map(|c| self.mean[c * n + pixel] as u32)
+                .sum::<u32>()
+        }));
     }
 }
 

@@ -35,16 +35,22 @@ impl ShadowTest {
     /// `max_chroma` of Σx (plus the noise floor).
     #[inline]
     pub fn explains(&self, x: [u8; 3], b: [u8; 3]) -> bool {
-        let sx = (x[0] as u32 + x[1] as u32 + x[2] as u32) as f32;
-        let sb = (b[0] as u32 + b[1] as u32 + b[2] as u32) as f32;
-        if sx >= sb * self.max_ratio || sx < sb * self.min_ratio {
-            return false;
-        }
+        self.explains_f32(x.map(f32::from), b.map(f32::from))
+    }
+
+    /// [`explains`](Self::explains) on channel values already in `f32`
+    /// (exact, as they are whole numbers), without branches, so that a
+    /// loop over pixels vectorises.
+    #[inline(always)]
+    pub fn explains_f32(&self, x: [f32; 3], b: [f32; 3]) -> bool {
+        let sx = x[0] + x[1] + x[2];
+        let sb = b[0] + b[1] + b[2];
+        let in_band = (sx < sb * self.max_ratio) & (sx >= sb * self.min_ratio);
+        // Where Σb is 0 the band test has already failed.
         let alpha = sx / sb;
-        let distortion: f32 = (0..3)
-            .map(|c| (x[c] as f32 - alpha * b[c] as f32).abs())
-            .sum();
-        distortion <= self.max_chroma * sx + NOISE_FLOOR
+        let distortion =
+            (x[0] - alpha * b[0]).abs() + (x[1] - alpha * b[1]).abs() + (x[2] - alpha * b[2]).abs();
+        in_band & (distortion <= self.max_chroma * sx + NOISE_FLOOR)
     }
 }
 

@@ -18,7 +18,7 @@
 //! optionally with uniform noise.
 //!
 //! Layout, for the cache: the model is N sample planes, each one image
-//! (in colour the three channels of each 64-pixel block side by side). A
+//! (in colour the three channels of each 16-pixel group side by side). A
 //! block of 64 pixels is compared plane by plane and stops as soon
 //! as every pixel of the block has #min matches, which for background blocks
 //! happens after #min planes. So a frame reads about #min planes plus all N
@@ -42,6 +42,10 @@ use crate::config::{ShadowConfig, VibeConfig, VibeInit};
 
 /// Pixels compared together; planes are padded to a whole number of blocks.
 const BLOCK: usize = 64;
+
+/// Pixels whose values of one channel are stored side by side (the shadow
+/// test takes them together too).
+const GROUP: usize = 16;
 
 /// Offsets (dx, dy) of the 8-neighbourhood.
 const NEIGHBOURS: [(isize, isize); 8] = [
@@ -196,15 +200,16 @@ impl Vibe {
     }
 
     /// Where channel `c` of pixel `p`'s sample `k` lives. The channels of
-    /// a block sit side by side, so that an update event, which writes one
-    /// pixel's channels into a random sample plane, touches one page of
-    /// memory rather than one per channel (the model is 18 MB in colour,
-    /// far beyond what the TLB maps: the page walks, not the writes, were
-    /// most of the update's time).
+    /// a group of 16 pixels sit side by side (48 bytes in colour), so that
+    /// an update event, which writes one pixel's channels into a random
+    /// sample plane, touches one cache line or two rather than three: the
+    /// model is 18 MB in colour, and the events' cache misses, as many in
+    /// flight as the core allows, were most of the update's time (with
+    /// the channels a page apart it was the page walks).
     #[inline(always)]
     fn index(&self, k: usize, c: usize, p: usize) -> usize {
         let ch = self.channels;
-        k * ch * self.stride + (p / BLOCK) * ch * BLOCK + c * BLOCK + p % BLOCK
+        k * ch * self.stride + (p / GROUP) * ch * GROUP + c * GROUP + p % GROUP
     }
 
     /// Foreground (255) where fewer than #min samples match, shadow (127)
@@ -230,14 +235,18 @@ impl Vibe {
 
     #[inline(always)]
     fn segment_any(&self, frame: &Planes, mask: &mut [u8]) {
-        match self.channels {
-            1 => self.segment_planes::<1>(frame, mask),
-            _ => self.segment_planes::<3>(frame, mask),
+        // A distance below 255 is compared in saturating bytes (twice the
+        // lanes of u16): a sum that saturates is above the radius either way.
+        match (self.channels, self.max_distance < u8::MAX as u16) {
+            (1, true) => self.segment_planes::<1, u8>(frame, mask),
+            (1, false) => self.segment_planes::<1, u16>(frame, mask),
+            (_, true) => self.segment_planes::<3, u8>(frame, mask),
+            (_, false) => self.segment_planes::<3, u16>(frame, mask),
         }
     }
 
     #[inline(always)]
-    fn segment_planes<const C: usize>(&self, frame: &Planes, mask: &mut [u8]) {
+    fn segment_planes<const C: usize, D: Distance>(&self, frame: &Planes, mask: &mut [u8]) {
         let n = frame.len();
         let full = n / BLOCK * BLOCK;
         let planes: [&[u8]; C] = std::array::from_fn(|c| frame.plane(c));
@@ -250,7 +259,7 @@ impl Vibe {
             let m: &mut [u8; BLOCK] = (&mut mask[start..start + BLOCK])
                 .try_into()
                 .expect("exact chunk");
-            self.segment_block::<C>(start, f, m);
+            self.segment_block::<C, D>(start, f, m);
         }
         if full < n {
             // The padding behind the last pixels holds zeros in every plane.
@@ -261,28 +270,37 @@ impl Vibe {
             }
             let f: [&[u8; BLOCK]; C] = std::array::from_fn(|c| &fb[c]);
             let mut m = [0u8; BLOCK];
-            self.segment_block::<C>(full, f, &mut m);
+            self.segment_block::<C, D>(full, f, &mut m);
             mask[full..].copy_from_slice(&m[..tail]);
         }
     }
 
+    /// Sample `k`, channel `c` of the group of pixels from `start` (a
+    /// multiple of [`GROUP`]).
     #[inline(always)]
-    fn segment_block<const C: usize>(
+    fn group(&self, k: usize, c: usize, start: usize) -> &[u8; GROUP] {
+        self.model[self.index(k, c, start)..][..GROUP]
+            .try_into()
+            .expect("group inside the plane")
+    }
+
+    #[inline(always)]
+    fn segment_block<const C: usize, D: Distance>(
         &self,
         start: usize,
         f: [&[u8; BLOCK]; C],
         m: &mut [u8; BLOCK],
     ) {
         let mut count = [0u8; BLOCK];
-        let (r, min) = (self.max_distance, self.min_matches);
+        let (r, min) = (D::radius(self.max_distance), self.min_matches);
         for k in 0..self.samples {
-            let mut dist = [0u16; BLOCK];
+            let mut dist = [D::default(); BLOCK];
             for (c, fc) in f.iter().enumerate() {
-                let plane: &[u8; BLOCK] = self.model[self.index(k, c, start)..][..BLOCK]
-                    .try_into()
-                    .expect("block inside the plane");
-                for p in 0..BLOCK {
-                    dist[p] += fc[p].abs_diff(plane[p]) as u16;
+                for g in (0..BLOCK).step_by(GROUP) {
+                    let sample = self.group(k, c, start + g);
+                    for q in 0..GROUP {
+                        dist[g + q] = dist[g + q].plus(fc[g + q].abs_diff(sample[q]));
+                    }
                 }
             }
             for p in 0..BLOCK {
@@ -296,30 +314,54 @@ impl Vibe {
         for p in 0..BLOCK {
             m[p] = if count[p] >= min { 0 } else { FOREGROUND };
         }
-        if let Some(shadow) = &self.shadow {
-            for p in 0..BLOCK {
-                if m[p] == FOREGROUND && self.is_shadow(shadow, start + p, |c| f[c][p]) {
-                    m[p] = SHADOW;
-                }
+        if let (Some(shadow), 3) = (&self.shadow, C) {
+            for g in (0..BLOCK).step_by(GROUP) {
+                self.shadow_group(shadow, start, g, [f[0], f[1], f[2]], m);
             }
         }
     }
 
-    /// Whether at least #min samples explain pixel `i` (channel values
-    /// `x(c)`) as their own colour in shadow.
-    fn is_shadow(&self, test: &ShadowTest, i: usize, x: impl Fn(usize) -> u8) -> bool {
-        let xs = [x(0), x(1), x(2)];
-        let mut found = 0;
+    /// The shadow test on pixels `at..at + GROUP` of the block from
+    /// `start`, those of them still foreground: shadow where at least #min
+    /// samples explain the pixel as their own colour in shadow. Lane-wise
+    /// over the samples (the lines are still in L1 from segmentation), so
+    /// a run of the arm's pixels, which no sample explains and which
+    /// therefore try all N, costs a few vector steps per sample.
+    #[inline(always)]
+    fn shadow_group(
+        &self,
+        test: &ShadowTest,
+        start: usize,
+        at: usize,
+        f: [&[u8; BLOCK]; 3],
+        m: &mut [u8; BLOCK],
+    ) {
+        let m: &mut [u8; GROUP] = (&mut m[at..at + GROUP])
+            .try_into()
+            .expect("group inside the block");
+        // A fold, not `contains`: 16 bytes are one vector compare, not a memchr call.
+        if !m.iter().fold(false, |any, &v| any | (v == FOREGROUND)) {
+            return;
+        }
+        let x: [[f32; GROUP]; 3] =
+            std::array::from_fn(|c| std::array::from_fn(|p| f[c][at + p] as f32));
+        let min = self.min_matches;
+        let mut found = [0u8; GROUP];
         for k in 0..self.samples {
-            let b: [u8; 3] = std::array::from_fn(|c| self.model[self.index(k, c, i)]);
-            if test.explains(xs, b) {
-                found += 1;
-                if found >= self.min_matches {
-                    return true;
-                }
+            let b: [&[u8; GROUP]; 3] = std::array::from_fn(|c| self.group(k, c, start + at));
+            for p in 0..GROUP {
+                let bg = [b[0][p] as f32, b[1][p] as f32, b[2][p] as f32];
+                found[p] += test.explains_f32([x[0][p], x[1][p], x[2][p]], bg) as u8;
+            }
+            if (0..GROUP).all(|p| m[p] != FOREGROUND || found[p] >= min) {
+                break;
             }
         }
-        false
+        for p in 0..GROUP {
+            if m[p] == FOREGROUND && found[p] >= min {
+                m[p] = SHADOW;
+            }
+        }
     }
 
     /// The conservative update from the raw segmentation: each background
@@ -385,9 +427,9 @@ impl Vibe {
                         pos
                     };
                     let at = self.index(self.sample_index(bits), 0, target);
-                    for c in 0..ch {
-                        prefetch(&self.model[at + c * BLOCK]);
-                    }
+                    // The first channel's line and the last's (the same or the next).
+                    prefetch(&self.model[at]);
+                    prefetch(&self.model[at + (ch - 1) * GROUP]);
                     next[next_len] = (at, pos);
                     next_len += 1;
                 }
@@ -415,7 +457,7 @@ impl Vibe {
     fn write(&mut self, events: &[(usize, usize)], data: &[u8], n: usize) {
         for &(at, src) in events {
             for c in 0..self.channels {
-                self.model[at + c * BLOCK] = data[c * n + src];
+                self.model[at + c * GROUP] = data[c * n + src];
             }
         }
     }
@@ -452,11 +494,43 @@ impl Subtractor for Vibe {
         Ok(())
     }
 
-    /// The pixel's first sample: a background value it has seen.
-    fn reference(&self, pixel: usize) -> u32 {
-        (0..self.channels)
-            .map(|c| self.model[self.index(0, c, pixel)] as u32)
-            .sum()
+    /// Each pixel's first sample: a background value it has seen.
+    fn references(&self, step: usize, out: &mut Vec<u32>) {
+        out.clear();
+        out.extend((0..self.width * self.height).step_by(step).map(|pixel| {
+            (0..self.channels)
+                .map(|c| self.model[self.index(0, c, pixel)] as u32)
+                .sum::<u32>()
+        }));
+    }
+}
+
+/// A pixel's L1 distance to a sample, summed over the channels: saturating
+/// bytes where the radius is below 255, else u16 (up to 3 x 255).
+trait Distance: Copy + Default + PartialOrd {
+    fn radius(r: u16) -> Self;
+    fn plus(self, d: u8) -> Self;
+}
+
+impl Distance for u8 {
+    #[inline(always)]
+    fn radius(r: u16) -> Self {
+        r as u8
+    }
+    #[inline(always)]
+    fn plus(self, d: u8) -> Self {
+        self.saturating_add(d)
+    }
+}
+
+impl Distance for u16 {
+    #[inline(always)]
+    fn radius(r: u16) -> Self {
+        r
+    }
+    #[inline(always)]
+    fn plus(self, d: u8) -> Self {
+        self + d as u16
     }
 }
 
@@ -837,6 +911,86 @@ mod tests {
         assert_eq!(plain, expected);
         for (i, &m) in mask.pixels().iter().enumerate() {
             assert_eq!(m != 0, (i % 37) < 18, "pixel {i}");
+        }
+    }
+
+    /// The definition in colour, pixel by pixel: background with #min
+    /// samples within the L1 radius, else shadow where #min samples
+    /// explain the pixel as themselves in shadow, else foreground.
+    fn reference_colour(v: &Vibe, frame: &Planes) -> Vec<u8> {
+        let test = v.shadow.expect("the shadow test is on");
+        (0..frame.len())
+            .map(|p| {
+                let x: [u8; 3] = std::array::from_fn(|c| frame.plane(c)[p]);
+                let sample =
+                    |k: usize| -> [u8; 3] { std::array::from_fn(|c| v.model[v.index(k, c, p)]) };
+                let near = (0..v.samples)
+                    .filter(|&k| {
+                        let b = sample(k);
+                        (0..3).map(|c| x[c].abs_diff(b[c]) as u16).sum::<u16>() <= v.max_distance
+                    })
+                    .count();
+                let shadow = (0..v.samples)
+                    .filter(|&k| test.explains(x, sample(k)))
+                    .count();
+                if near >= v.min_matches as usize {
+                    0
+                } else if shadow >= v.min_matches as usize {
+                    SHADOW
+                } else {
+                    FOREGROUND
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn colour_segmentation_with_shadows_equals_the_definition_in_bytes_and_in_u16() {
+        // 37x23: the tail block runs too. Radius 59 is compared in
+        // saturating bytes, 257 in u16.
+        let (w, h) = (37u32, 23u32);
+        let bg = |i: usize| {
+            [
+                (40 + i * 37 % 180) as u8,
+                (60 + i * 53 % 150) as u8,
+                (30 + i * 11 % 200) as u8,
+            ]
+        };
+        for radius in [20, 86] {
+            let mut v = vibe(&VibeConfig { radius, ..params() }, &colour(w, h, bg), 9);
+            assert_eq!(v.max_distance < 255, radius == 20);
+            for round in 0..6u64 {
+                let mut rng = Xoshiro256PlusPlus::seed_from_u64(round);
+                // Per pixel: the background with noise, in shadow, or anything.
+                let pixels: Vec<[u8; 3]> = (0..(w * h) as usize)
+                    .map(|i| {
+                        let b = bg(i);
+                        match rng.next_u32() % 3 {
+                            0 => b.map(|c| c.saturating_add((i % 5) as u8)),
+                            1 => b.map(|c| (c as f32 * 0.6) as u8),
+                            // Far from any background value.
+                            _ if b[0] < 128 => [255, 255, 255],
+                            _ => [0, 0, 0],
+                        }
+                    })
+                    .collect();
+                let frame = colour(w, h, |i| pixels[i]);
+                let expected = reference_colour(&v, &frame);
+                let mut mask = GrayImage::new(w, h);
+                v.apply(&frame, &mut mask).unwrap();
+                assert_eq!(
+                    mask.pixels(),
+                    &expected[..],
+                    "radius {radius}, round {round}"
+                );
+                let count = |m: u8| expected.iter().filter(|&&e| e == m).count();
+                // At radius 257 the shadows lie within the radius.
+                let shadows = if radius == 20 { 20 } else { 0 };
+                assert!(
+                    count(FOREGROUND) > 20 && count(SHADOW) >= shadows,
+                    "radius {radius}"
+                );
+            }
         }
     }
 
