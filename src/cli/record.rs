@@ -258,12 +258,14 @@ fn record(
     let secs = started.elapsed().as_secs_f64();
     let bytes = std::fs::metadata(&args.out).map_or(0, |m| m.len());
     println!(
-        "recorded {secs:.1} s to {}: cam0 {} frames ({} missing), cam1 {} frames ({} missing), {} joint readings; {:.1} MB, {:.1} MB/s",
+        "recorded {secs:.1} s to {}: cam0 {} frames ({} missing in the camera's sequence, {} dropped behind the writer), cam1 {} frames ({} missing, {} dropped), {} joint readings; {:.1} MB, {:.1} MB/s",
         args.out.display(),
         counts.frames[0],
         seq[0].dropped(),
+        overruns[0],
         counts.frames[1],
         seq[1].dropped(),
+        overruns[1],
         counts.joints,
         bytes as f64 / 1e6,
         bytes as f64 / 1e6 / secs.max(1e-9)
