@@ -292,23 +292,26 @@ impl Vibe {
         m: &mut [u8; BLOCK],
     ) {
         let mut count = [0u8; BLOCK];
-        let (r, min) = (D::radius(self.max_distance), self.min_matches);
-        for k in 0..self.samples {
-            let mut dist = [D::default(); BLOCK];
-            for (c, fc) in f.iter().enumerate() {
-                for g in (0..BLOCK).step_by(GROUP) {
-                    let sample = self.group(k, c, start + g);
-                    for q in 0..GROUP {
-                        dist[g + q] = dist[g + q].plus(fc[g + q].abs_diff(sample[q]));
-                    }
+        let min = self.min_matches;
+        let first = (min as usize).min(self.samples);
+        // The first #min samples for the whole block: a background block
+        // is settled after them.
+        for k in 0..first {
+            self.add_matches::<C, D, BLOCK>(k, start, 0, f, &mut count);
+        }
+        // The rest group by group, each only until all its pixels have
+        // #min matches: where the arm's edge crosses a block, most of its
+        // groups are background and stop here.
+        for g in (0..BLOCK).step_by(GROUP) {
+            let count: &mut [u8; GROUP] = (&mut count[g..g + GROUP])
+                .try_into()
+                .expect("group inside the block");
+            for k in first..self.samples {
+                // Branch-free minimum over the group, then one predictable branch.
+                if count.iter().fold(u8::MAX, |a, &c| a.min(c)) >= min {
+                    break;
                 }
-            }
-            for p in 0..BLOCK {
-                count[p] += (dist[p] <= r) as u8;
-            }
-            // Branch-free minimum over the block, then one predictable branch.
-            if k + 1 >= min as usize && count.iter().fold(u8::MAX, |a, &c| a.min(c)) >= min {
-                break;
+                self.add_matches::<C, D, GROUP>(k, start, g, f, count);
             }
         }
         for p in 0..BLOCK {
@@ -318,6 +321,32 @@ impl Vibe {
             for g in (0..BLOCK).step_by(GROUP) {
                 self.shadow_group(shadow, start, g, [f[0], f[1], f[2]], m);
             }
+        }
+    }
+
+    /// Counts sample `k`'s matches for pixels `at..at + W` of the block
+    /// from `start` (`at` and `W` whole groups).
+    #[inline(always)]
+    fn add_matches<const C: usize, D: Distance, const W: usize>(
+        &self,
+        k: usize,
+        start: usize,
+        at: usize,
+        f: [&[u8; BLOCK]; C],
+        count: &mut [u8; W],
+    ) {
+        let r = D::radius(self.max_distance);
+        let mut dist = [D::default(); W];
+        for (c, fc) in f.iter().enumerate() {
+            for g in (0..W).step_by(GROUP) {
+                let sample = self.group(k, c, start + at + g);
+                for q in 0..GROUP {
+                    dist[g + q] = dist[g + q].plus(fc[at + g + q].abs_diff(sample[q]));
+                }
+            }
+        }
+        for p in 0..W {
+            count[p] += (dist[p] <= r) as u8;
         }
     }
 
