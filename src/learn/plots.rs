@@ -1,9 +1,10 @@
 //! PNG plots of an evaluation (plotters, bitmap backend): predicted against
-//! true angles per joint over the test points (the report's Fig. 3.6–3.8)
-//! and the mean error of every method per joint (Fig. 3.9), and a 3-D
-//! scatter of a method's training embedding (Fig. 3.4/3.5). Text uses an
-//! embedded DejaVu Sans Mono (see `assets/fonts/`), so no system font
-//! library is needed.
+//! true angles per joint over the test points with their 2σ intervals (the
+//! report's Fig. 3.6–3.8), the error of every method per joint, mean with
+//! spread (Fig. 3.9), and 3-D scatters of the training angles and of a
+//! method's training embedding coloured by k-means cluster (Fig. 3.4/3.5).
+//! Text uses an embedded DejaVu Sans Mono (see `assets/fonts/`), so no
+//! system font library is needed.
 
 use std::path::Path;
 use std::sync::Once;
@@ -11,7 +12,6 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
-use super::metrics::MethodReport;
 use super::points::Points;
 
 static FONT: Once = Once::new();
@@ -41,39 +41,58 @@ pub(crate) fn err(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
-/// One panel per joint: true angle (line) and prediction (dots) over the test points.
+/// One panel per joint: true angle (line), prediction (dots) and its 2σ
+/// interval (bars) over the test points; `sigma` as reported (calibrated
+/// where the model is). `title` names the view ("all 675 test points").
 pub fn predicted_vs_truth(
     path: &Path,
     method: &str,
+    title: &str,
     joints: &[String],
     truth: &[Vec<f64>],
     pred: &[Vec<f64>],
+    sigma: &[Vec<f64>],
 ) -> Result<(), PlotError> {
     font();
     let n_j = joints.len().max(1);
     let root = BitMapBackend::new(path, (1200, 320 * n_j as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;
+    let band =
+        |i: usize, j: usize| 2.0 * sigma.get(i).and_then(|s| s.get(j)).copied().unwrap_or(0.0);
     for (j, area) in root.split_evenly((n_j, 1)).iter().enumerate() {
-        let vals = truth.iter().map(|t| t[j]).chain(pred.iter().map(|p| p[j]));
+        let vals = truth.iter().map(|t| t[j]).chain(
+            pred.iter()
+                .enumerate()
+                .flat_map(|(i, p)| [p[j] - band(i, j), p[j] + band(i, j)]),
+        );
         let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(v), b.max(v))
         });
         let pad = ((hi - lo) * 0.05).max(1.0);
         let mut chart = ChartBuilder::on(area)
             .caption(
-                format!("{method}: {} (deg), true vs predicted", joints[j]),
+                format!("{method}: {}, true vs predicted, {title}", joints[j]),
                 ("sans-serif", 18),
             )
             .margin(8)
-            .x_label_area_size(28)
-            .y_label_area_size(48)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
             .build_cartesian_2d(0usize..truth.len().max(1), (lo - pad)..(hi + pad))
             .map_err(|e| err(path, e))?;
         chart
             .configure_mesh()
             .x_desc("test point")
+            .y_desc(format!("{} (deg)", joints[j]))
             .draw()
             .map_err(|e| err(path, e))?;
+        let pink = RED.mix(0.25);
+        chart
+            .draw_series(pred.iter().enumerate().map(|(i, p)| {
+                PathElement::new([(i, p[j] - band(i, j)), (i, p[j] + band(i, j))], pink)
+            }))
+            .map_err(|e| err(path, e))?
+            .label("predicted ± 2σ")
+            .legend(move |(x, y)| PathElement::new([(x + 8, y - 6), (x + 8, y + 6)], pink));
         chart
             .draw_series(LineSeries::new(
                 truth.iter().enumerate().map(|(i, t)| (i, t[j])),
@@ -101,53 +120,129 @@ pub fn predicted_vs_truth(
     root.present().map_err(|e| err(path, e))
 }
 
-/// Grouped bars: mean absolute error per joint (and overall) for each method.
+/// Absolute errors of one method over the test points: per joint and over
+/// all joints, their mean, standard deviation, minimum and maximum (deg).
+pub struct ErrorSpread {
+    pub method: String,
+    /// One per learned joint, then one over all of them.
+    pub spread: Vec<Spread>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spread {
+    pub mean: f64,
+    pub std: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Spread {
+    fn of(errors: impl Iterator<Item = f64> + Clone) -> Self {
+        let n = errors.clone().count().max(1) as f64;
+        let mean = errors.clone().sum::<f64>() / n;
+        let std = (errors.clone().map(|e| (e - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let (min, max) = errors.fold((f64::INFINITY, 0.0f64), |(a, b), e| (a.min(e), b.max(e)));
+        Self {
+            mean,
+            std,
+            min: min.min(max),
+            max,
+        }
+    }
+}
+
+impl ErrorSpread {
+    /// The spread of |pred - truth| per joint and over all joints.
+    pub fn of(method: &str, truth: &[Vec<f64>], pred: &[Vec<f64>]) -> Self {
+        let joints = truth.first().map_or(0, Vec::len);
+        let err = move |j: usize| {
+            truth
+                .iter()
+                .zip(pred)
+                .map(move |(t, p)| (p[j] - t[j]).abs())
+        };
+        let mut spread: Vec<Spread> = (0..joints).map(|j| Spread::of(err(j))).collect();
+        spread.push(Spread::of((0..joints).flat_map(err)));
+        Self {
+            method: method.to_string(),
+            spread,
+        }
+    }
+}
+
+/// Grouped bars: the mean absolute error per joint (and overall) for each
+/// method, a whisker from the smallest to the largest error and a box of
+/// ± one standard deviation about the mean; the y axis is logarithmic
+/// (means of tenths of a degree beside maxima of tens).
 pub fn error_comparison(
     path: &Path,
-    reports: &[MethodReport],
+    methods: &[ErrorSpread],
     joints: &[String],
 ) -> Result<(), PlotError> {
     font();
-    let root = BitMapBackend::new(path, (1000, 500)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;
     let groups = joints.len() + 1;
-    let top = reports
-        .iter()
-        .flat_map(|r| r.per_joint_mean_deg.iter().copied().chain([r.mean_deg]))
-        .fold(0.0f64, f64::max)
-        .max(1e-3)
-        * 1.15;
-    let slots = reports.len() * (groups + 1);
+    let all = || methods.iter().flat_map(|m| m.spread.iter());
+    let top = all().map(|s| s.max).fold(1e-3f64, f64::max) * 2.0;
+    let bottom = all()
+        .map(|s| s.mean.min((s.mean - s.std).max(s.min)))
+        .filter(|&v| v > 0.0)
+        .fold(top, f64::min)
+        .clamp(1e-4, 1.0)
+        / 2.0;
+    let slots = methods.len() * (groups + 1);
     let mut chart = ChartBuilder::on(&root)
-        .caption("mean absolute error per joint (deg)", ("sans-serif", 20))
+        .caption(
+            "absolute error per joint: mean (bar), ± 1 std (box), min to max (whisker)",
+            ("sans-serif", 18),
+        )
         .margin(10)
         .x_label_area_size(30)
-        .y_label_area_size(50)
-        .build_cartesian_2d(0f64..slots.max(1) as f64, 0f64..top)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..slots.max(1) as f64, (bottom..top).log_scale())
         .map_err(|e| err(path, e))?;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_label_formatter(&|_| String::new())
+        .y_desc("absolute error (deg)")
         .draw()
         .map_err(|e| err(path, e))?;
     // Method names above their groups (the x axis carries no numbers).
     chart
-        .draw_series(reports.iter().enumerate().map(|(m, r)| {
+        .draw_series(methods.iter().enumerate().map(|(m, r)| {
             let x = (m * (groups + 1)) as f64 + 0.5;
-            Text::new(r.name.clone(), (x, top * 0.97), ("sans-serif", 18))
+            Text::new(r.method.clone(), (x, top / 1.2), ("sans-serif", 18))
         }))
         .map_err(|e| err(path, e))?;
     let colour = |g: usize| Palette99::pick(g).to_rgba();
-    for (m, r) in reports.iter().enumerate() {
-        let vals = r.per_joint_mean_deg.iter().copied().chain([r.mean_deg]);
-        for (g, v) in vals.enumerate() {
+    let floor = |v: f64| v.max(bottom);
+    for (m, r) in methods.iter().enumerate() {
+        for (g, s) in r.spread.iter().enumerate() {
             let x0 = (m * (groups + 1) + g) as f64 + 0.5;
+            let mid = x0 + 0.45;
             chart
-                .draw_series([Rectangle::new(
-                    [(x0, 0.0), (x0 + 0.9, v)],
-                    colour(g).filled(),
-                )])
+                .draw_series([
+                    Rectangle::new(
+                        [(x0, bottom), (x0 + 0.9, floor(s.mean))],
+                        colour(g).mix(0.5).filled(),
+                    ),
+                    Rectangle::new(
+                        [
+                            (x0 + 0.25, floor(s.mean - s.std)),
+                            (x0 + 0.65, floor(s.mean + s.std)),
+                        ],
+                        BLACK.stroke_width(1),
+                    ),
+                ])
+                .map_err(|e| err(path, e))?;
+            chart
+                .draw_series([
+                    PathElement::new([(mid, floor(s.min)), (mid, floor(s.max))], BLACK),
+                    PathElement::new([(x0 + 0.3, floor(s.max)), (x0 + 0.6, floor(s.max))], BLACK),
+                    PathElement::new([(x0 + 0.3, floor(s.min)), (x0 + 0.6, floor(s.min))], BLACK),
+                ])
                 .map_err(|e| err(path, e))?;
         }
     }
@@ -161,11 +256,12 @@ pub fn error_comparison(
             .map_err(|e| err(path, e))?
             .label(label)
             .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour(g).filled())
+                Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour(g).mix(0.5).filled())
             });
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE)
         .border_style(BLACK)
         .draw()
@@ -173,12 +269,14 @@ pub fn error_comparison(
     root.present().map_err(|e| err(path, e))
 }
 
-/// The first three dimensions of a training embedding (zero past its
-/// dimension), each point coloured by its cluster (`clusters[i]`, e.g. a
-/// k-means cluster of the training angles).
-pub fn latent_scatter(
+/// The first three coordinates of `points` (zero past their dimension),
+/// each point coloured by its cluster (`clusters[i]`, e.g. a k-means
+/// cluster of the training angles), the axes named by `axes`: a training
+/// embedding (Fig. 3.5) or the training angles themselves (Fig. 3.4).
+pub fn cluster_scatter(
     path: &Path,
-    method: &str,
+    title: &str,
+    axes: [&str; 3],
     latent: &Points,
     clusters: &[u32],
 ) -> Result<(), PlotError> {
@@ -208,13 +306,11 @@ pub fn latent_scatter(
     let root = BitMapBackend::new(path, (900, 800)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{method}: latent dimensions 1-3, colour = k-means cluster of the angles"),
-            ("sans-serif", 18),
-        )
+        .caption(title, ("sans-serif", 18))
         .margin(20)
         .build_cartesian_3d(range(0), range(1), range(2))
         .map_err(|e| err(path, e))?;
+    let (x, y, z) = (range(0), range(1), range(2));
     chart.with_projection(|mut p| {
         p.pitch = 0.45;
         p.yaw = 0.7;
@@ -222,6 +318,15 @@ pub fn latent_scatter(
         p.into_matrix()
     });
     chart.configure_axes().draw().map_err(|e| err(path, e))?;
+    // plotters' 3-D axes take no descriptions: each name at its axis's far end.
+    let label = ("sans-serif", 16);
+    chart
+        .draw_series([
+            Text::new(axes[0].to_string(), (x.end, y.start, z.start), label),
+            Text::new(axes[1].to_string(), (x.start, y.end, z.start), label),
+            Text::new(axes[2].to_string(), (x.start, y.start, z.end), label),
+        ])
+        .map_err(|e| err(path, e))?;
     chart
         .draw_series((0..latent.len()).map(|i| {
             let colour = Palette99::pick(clusters[i] as usize).to_rgba();

@@ -189,6 +189,7 @@ fn train_eval_estimate_and_bench_a_model() {
         "pred_vs_truth_knn.png",
         "pred_vs_truth_lle.png",
         "errors.png",
+        "train_angles_kmeans.png",
         "latent_pca.png",
         "latent_lle.png",
         "latent_gplvm-lle.png",

@@ -174,8 +174,14 @@ pub fn run(ctx: &Context, args: EvalArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Predicted against true angles per method, the error comparison, and the
-/// training embeddings coloured by k-means cluster of the training angles.
+/// Test points drawn in the close view of predicted against true angles
+/// (the report's figures show 100).
+const CLOSE_VIEW: usize = 100;
+
+/// Predicted against true angles per method (all test points, and the
+/// first 100 as the report shows them), the error comparison, and the
+/// training angles and embeddings coloured by k-means cluster of the
+/// training angles.
 fn write_plots(ctx: &Context, ev: &Evaluation, dir: &Path, clusters: usize) -> anyhow::Result<()> {
     let truth = &ev.methods.first().map_or(&[][..], |m| &m.scored.truth[..]);
     let names: Vec<String> = (0..truth.first().map_or(0, Vec::len))
@@ -192,16 +198,36 @@ fn write_plots(ctx: &Context, ev: &Evaluation, dir: &Path, clusters: usize) -> a
         .with_context(|| format!("creating plot folder {}", dir.display()))?;
     for m in &ev.methods {
         let name = &m.report.name;
+        let (pred, sigma) = (&m.scored.pred, &m.scored.sigma);
+        let all = format!("all {} test points", truth.len());
         plots::predicted_vs_truth(
             &dir.join(format!("pred_vs_truth_{name}.png")),
             name,
+            &all,
             &names,
             truth,
-            &m.scored.pred,
+            pred,
+            sigma,
         )?;
+        if truth.len() > CLOSE_VIEW {
+            let n = CLOSE_VIEW;
+            plots::predicted_vs_truth(
+                &dir.join(format!("pred_vs_truth_{name}_{n}.png")),
+                name,
+                &format!("the first {n} test points"),
+                &names,
+                &truth[..n],
+                &pred[..n],
+                &sigma[..n.min(sigma.len())],
+            )?;
+        }
     }
-    let reports: Vec<MethodReport> = ev.methods.iter().map(|m| m.report.clone()).collect();
-    plots::error_comparison(&dir.join("errors.png"), &reports, &names)?;
+    let spreads: Vec<plots::ErrorSpread> = ev
+        .methods
+        .iter()
+        .map(|m| plots::ErrorSpread::of(&m.report.name, truth, &m.scored.pred))
+        .collect();
+    plots::error_comparison(&dir.join("errors.png"), &spreads, &names)?;
     let curves: Vec<plots::RefusalCurve> = ev
         .methods
         .iter()
@@ -224,7 +250,7 @@ fn write_plots(ctx: &Context, ev: &Evaluation, dir: &Path, clusters: usize) -> a
     if !curves.is_empty() {
         plots::refusal_curve(&dir.join("gating.png"), &curves)?;
     }
-    if ev.methods.iter().any(|m| m.training_latent.is_some()) {
+    if !ev.train_angles.is_empty() {
         let assignment = kmeans(
             ev.train_angles.as_slice(),
             ev.train_angles.dim(),
@@ -233,12 +259,23 @@ fn write_plots(ctx: &Context, ev: &Evaluation, dir: &Path, clusters: usize) -> a
             ctx.config.seeds.kmeans,
         )
         .assignment;
+        let joint = |j: usize| names.get(j).map_or("-", String::as_str);
+        plots::cluster_scatter(
+            &dir.join("train_angles_kmeans.png"),
+            &format!("training angles (deg), colour = k-means cluster ({clusters})"),
+            [joint(0), joint(1), joint(2)],
+            &ev.train_angles,
+            &assignment,
+        )?;
         for m in &ev.methods {
             if let Some(x) = &m.training_latent {
                 let name = &m.report.name;
-                plots::latent_scatter(
+                plots::cluster_scatter(
                     &dir.join(format!("latent_{name}.png")),
-                    name,
+                    &format!(
+                        "{name}: latent dimensions 1-3, colour = k-means cluster of the angles"
+                    ),
+                    ["latent 1", "latent 2", "latent 3"],
                     x,
                     &assignment,
                 )?;
