@@ -1,7 +1,8 @@
-//! PNG pictures of a plan (plotters, bitmap backend): the roadmap and the
-//! path in 3-D joint space (like the report's Fig. 3.11), a filmstrip of the
-//! stored silhouettes along the path with the obstacle over them (like
-//! Fig. 3.12), and the obstacle's silhouettes alone.
+//! PNG pictures of a plan (plotters, bitmap backend): the roadmap with the
+//! direct move, the roadmap path and the executed path in 3-D and 2-D joint
+//! space (like the report's Fig. 3.10–3.11), a filmstrip of the stored
+//! silhouettes of the roadmap nodes along the path with the obstacle over
+//! them (like Fig. 3.12), and the obstacle's silhouettes alone.
 
 use std::path::Path;
 
@@ -17,9 +18,22 @@ fn xyz(q: &[f64]) -> (f64, f64, f64) {
     (at(0), at(1), at(2))
 }
 
-/// Roadmap nodes (grey; blocked ones red), the searched path through them
-/// (orange), and the shortcut path the waypoints follow (blue), start green
-/// and goal purple, over the first three learned joints.
+/// Colours of the roadmap pictures: nodes, blocked nodes, the direct move,
+/// the searched path through the roadmap, the executed (shortcut) path,
+/// start and goal.
+const NODE: RGBColor = RGBColor(170, 170, 170);
+const BLOCKED: RGBColor = RGBColor(220, 40, 40);
+const DIRECT: RGBColor = RGBColor(60, 60, 60);
+const SEARCHED: RGBColor = RGBColor(240, 150, 20);
+const EXECUTED: RGBColor = RGBColor(30, 80, 230);
+const START: RGBColor = RGBColor(30, 160, 60);
+const GOAL: RGBColor = RGBColor(140, 40, 170);
+
+/// Roadmap nodes (grey; blocked ones red), the direct move from start to
+/// goal (dark grey), the searched path through the roadmap (orange) and the
+/// shortcut path the waypoints follow (blue), start green and goal purple:
+/// in 3-D over the first three learned joints (left) and in 2-D over the
+/// first two (right), each with a legend.
 pub fn roadmap_3d(
     path: &Path,
     roadmap: &Roadmap,
@@ -31,12 +45,18 @@ pub fn roadmap_3d(
     let nodes: Vec<(f64, f64, f64)> = (0..roadmap.len() as u32)
         .map(|i| xyz(roadmap.node(i)))
         .collect();
+    let executed: Vec<(f64, f64, f64)> = plan.path.iter().map(|q| xyz(q)).collect();
+    let searched: Vec<_> = plan.nodes.iter().map(|&i| nodes[i as usize]).collect();
+    let red: Vec<_> = blocked.iter().map(|&i| nodes[i as usize]).collect();
+    let direct: Vec<_> = executed
+        .first()
+        .into_iter()
+        .chain(executed.last())
+        .copied()
+        .collect();
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
-    for p in nodes
-        .iter()
-        .chain(plan.path.iter().map(|q| xyz(q)).collect::<Vec<_>>().iter())
-    {
+    for p in nodes.iter().chain(&executed) {
         for (k, v) in [p.0, p.1, p.2].into_iter().enumerate() {
             lo[k] = lo[k].min(v);
             hi[k] = hi[k].max(v);
@@ -47,19 +67,23 @@ pub fn roadmap_3d(
         (lo[k] - pad)..(hi[k] + pad)
     };
     let name = |k: usize| joints.get(k).map_or("-", |s| s.as_str());
-    let root = BitMapBackend::new(path, (1100, 900)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1900, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;
-    let mut chart = ChartBuilder::on(&root)
+    let (left, right) = root.split_horizontally(1100);
+    let title = format!(
+        "{} roadmap, {} nodes; path {:.1} deg, direct {:.1} deg",
+        plan.graph.name(),
+        roadmap.len(),
+        plan.length_deg,
+        roadmap.distance(
+            plan.path.first().map_or(&[][..], |q| q),
+            plan.path.last().map_or(&[][..], |q| q)
+        ),
+    );
+    let mut chart = ChartBuilder::on(&left)
         .caption(
-            format!(
-                "{} roadmap, {} nodes: x {}, y {}, z {} (deg)",
-                plan.graph.name(),
-                roadmap.len(),
-                name(0),
-                name(1),
-                name(2)
-            ),
-            ("sans-serif", 20),
+            format!("{title}: x {}, y {}, z {} (deg)", name(0), name(1), name(2)),
+            ("sans-serif", 18),
         )
         .margin(20)
         .build_cartesian_3d(range(0), range(1), range(2))
@@ -76,39 +100,101 @@ pub fn roadmap_3d(
         .max_light_lines(4)
         .draw()
         .map_err(|e| err(path, e))?;
-    let dots = |pts: Vec<(f64, f64, f64)>, size: i32, color: RGBColor| {
-        PointSeries::of_element(pts, size, color, &|c, s, st| {
-            EmptyElement::at(c) + Circle::new((0, 0), s, st.filled())
-        })
+    let line = |color: RGBColor, width: u32| {
+        move |(x, y): (i32, i32)| PathElement::new([(x, y), (x + 18, y)], color.stroke_width(width))
     };
+    let disc =
+        |color: RGBColor| move |(x, y): (i32, i32)| Circle::new((x + 9, y), 4, color.filled());
     chart
-        .draw_series(dots(nodes.clone(), 1, RGBColor(170, 170, 170)))
-        .map_err(|e| err(path, e))?;
-    let red: Vec<_> = blocked.iter().map(|&i| nodes[i as usize]).collect();
+        .draw_series(nodes.iter().map(|&p| Circle::new(p, 1, NODE.filled())))
+        .map_err(|e| err(path, e))?
+        .label("roadmap node")
+        .legend(disc(NODE));
     chart
-        .draw_series(dots(red, 2, RGBColor(220, 40, 40)))
-        .map_err(|e| err(path, e))?;
-    let searched: Vec<_> = plan.nodes.iter().map(|&i| nodes[i as usize]).collect();
+        .draw_series(red.iter().map(|&p| Circle::new(p, 2, BLOCKED.filled())))
+        .map_err(|e| err(path, e))?
+        .label("blocked node")
+        .legend(disc(BLOCKED));
     chart
-        .draw_series(LineSeries::new(
-            searched,
-            RGBColor(240, 150, 20).stroke_width(2),
-        ))
+        .draw_series(LineSeries::new(direct.clone(), DIRECT.stroke_width(1)))
+        .map_err(|e| err(path, e))?
+        .label("direct move")
+        .legend(line(DIRECT, 1));
+    chart
+        .draw_series(LineSeries::new(searched.clone(), SEARCHED.stroke_width(2)))
+        .map_err(|e| err(path, e))?
+        .label("roadmap path (searched)")
+        .legend(line(SEARCHED, 2));
+    chart
+        .draw_series(LineSeries::new(executed.clone(), EXECUTED.stroke_width(3)))
+        .map_err(|e| err(path, e))?
+        .label("executed path (shortcut)")
+        .legend(line(EXECUTED, 3));
+    for (q, color, label) in [
+        (executed.first(), START, "start"),
+        (executed.last(), GOAL, "goal"),
+    ] {
+        if let Some(&q) = q {
+            chart
+                .draw_series([Circle::new(q, 7, color.filled())])
+                .map_err(|e| err(path, e))?
+                .label(label)
+                .legend(disc(color));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(path, e))?;
+
+    // The same over the first two joints.
+    let flat = |v: &[(f64, f64, f64)]| v.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>();
+    let mut chart = ChartBuilder::on(&right)
+        .caption(
+            format!("{} against {}", name(1), name(0)),
+            ("sans-serif", 18),
+        )
+        .margin(20)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(range(0), range(1))
         .map_err(|e| err(path, e))?;
     chart
-        .draw_series(LineSeries::new(
-            plan.path.iter().map(|q| xyz(q)),
-            BLUE.stroke_width(3),
-        ))
+        .configure_mesh()
+        .x_desc(format!("{} (deg)", name(0)))
+        .y_desc(format!("{} (deg)", name(1)))
+        .draw()
         .map_err(|e| err(path, e))?;
-    let ends = [
-        (plan.path.first(), RGBColor(30, 160, 60)),
-        (plan.path.last(), RGBColor(140, 40, 170)),
-    ];
-    for (q, color) in ends {
+    chart
+        .draw_series(
+            flat(&nodes)
+                .into_iter()
+                .map(|p| Circle::new(p, 1, NODE.filled())),
+        )
+        .map_err(|e| err(path, e))?;
+    chart
+        .draw_series(
+            flat(&red)
+                .into_iter()
+                .map(|p| Circle::new(p, 2, BLOCKED.filled())),
+        )
+        .map_err(|e| err(path, e))?;
+    chart
+        .draw_series(LineSeries::new(flat(&direct), DIRECT.stroke_width(1)))
+        .map_err(|e| err(path, e))?;
+    chart
+        .draw_series(LineSeries::new(flat(&searched), SEARCHED.stroke_width(2)))
+        .map_err(|e| err(path, e))?;
+    chart
+        .draw_series(LineSeries::new(flat(&executed), EXECUTED.stroke_width(3)))
+        .map_err(|e| err(path, e))?;
+    for (q, color) in [(executed.first(), START), (executed.last(), GOAL)] {
         if let Some(q) = q {
             chart
-                .draw_series(dots(vec![xyz(q)], 7, color))
+                .draw_series([Circle::new((q.0, q.1), 7, color.filled())])
                 .map_err(|e| err(path, e))?;
         }
     }
@@ -162,9 +248,10 @@ pub fn obstacle(path: &Path, obstacle: &VisualObstacle) -> Result<(), PlotError>
     )
 }
 
-/// `frames` configurations evenly along the waypoints (the start first),
-/// each shown by its nearest node's stored silhouettes with the obstacle
-/// over them, camera 0 above camera 1.
+/// Up to `frames` roadmap nodes along the plan, as the report's Fig. 3.12
+/// shows them: the start's nearest node, nodes evenly along the searched
+/// path, the goal's nearest node; each by its stored silhouettes with the
+/// obstacle over them, camera 0 above camera 1.
 pub fn filmstrip(
     path: &Path,
     roadmap: &Roadmap,
@@ -174,11 +261,14 @@ pub fn filmstrip(
     plan: &Plan,
     frames: usize,
 ) -> Result<(), PlotError> {
-    let mut along: Vec<&[f64]> = vec![start];
-    along.extend(plan.waypoints.iter().map(|w| w.joints_deg.as_slice()));
+    let goal = plan.path.last().map_or(start, |q| q.as_slice());
+    let mut along: Vec<u32> = vec![roadmap.nearest_node(start)];
+    along.extend(&plan.nodes);
+    along.push(roadmap.nearest_node(goal));
+    along.dedup();
     let n = frames.clamp(1, along.len());
     let nodes: Vec<usize> = (0..n)
-        .map(|k| roadmap.nearest_node(along[k * (along.len() - 1) / (n - 1).max(1)]) as usize)
+        .map(|k| along[k * (along.len() - 1) / (n - 1).max(1)] as usize)
         .collect();
     paint_tiles(
         path,
