@@ -21,8 +21,8 @@ use super::{DatasetError, DatasetWriter};
 use crate::config::{Config, Tour};
 use crate::imageio::FileFormat;
 use crate::kinematics::collision;
-use crate::sim::trajectory::Move;
 use crate::sim::{Renderer, Scratch};
+use visroad_crs::motion::SyncMove;
 
 /// How configurations follow each other.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -139,7 +139,7 @@ fn sequence(cfg: &Config, spec: &SynthSpec, rng: &mut impl Rng) -> (Vec<Vec<f64>
                 .map(|(_, mv)| mv),
         }
         // No free target fits: hold still for this segment.
-        .unwrap_or_else(|| Move::new(&current, &current, &speed, &accel));
+        .unwrap_or_else(|| SyncMove::new(&current, &current, &speed, &accel));
         for q in frames_of(&mv, end - start, dt) {
             seen.push(&q);
             out.push(q);
@@ -150,7 +150,7 @@ fn sequence(cfg: &Config, spec: &SynthSpec, rng: &mut impl Rng) -> (Vec<Vec<f64>
 }
 
 /// The `n` frames of a segment that starts with `mv`, `dt` apart.
-fn frames_of(mv: &Move, n: usize, dt: f64) -> impl Iterator<Item = Vec<f64>> + '_ {
+fn frames_of(mv: &SyncMove, n: usize, dt: f64) -> impl Iterator<Item = Vec<f64>> + '_ {
     (0..n).map(move |k| mv.at(k as f64 * dt))
 }
 
@@ -164,7 +164,7 @@ fn fitting_move(
     speed: &[f64],
     accel: &[f64],
     rng: &mut impl Rng,
-) -> Option<Move> {
+) -> Option<SyncMove> {
     let target = sample_free(cfg, rng);
     let mut scale = 1.0;
     while scale > 0.05 {
@@ -173,7 +173,7 @@ fn fitting_move(
             .zip(&target)
             .map(|(a, b)| a + (b - a) * scale)
             .collect();
-        let mv = Move::new(from, &to, speed, accel);
+        let mv = SyncMove::new(from, &to, speed, accel);
         if mv.duration() <= budget.max(0.0) {
             return path_is_free(cfg, from, &to).then_some(mv);
         }

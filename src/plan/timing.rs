@@ -1,13 +1,14 @@
 //! Waypoints and their timing under the CRS driver's execution model:
 //! stop-and-go, one waypoint in flight. Each waypoint is a rest-to-rest
 //! joint move with the controller's synchronised trapezoidal profile (every
-//! joint starts and stops together) at the driver's SPEED percentage of each
-//! joint's maximum speed and its full acceleration, sent and then watched by
-//! polling until the driver counts it done ([`Polling`]). The arrival times
-//! add up to what the arm will take.
+//! joint starts and stops together; [`visroad_crs::motion::SyncMove`], the
+//! profile the simulated controller executes too) at the driver's SPEED
+//! percentage of each joint's maximum speed and its full acceleration, sent
+//! and then watched by polling until the driver counts it done
+//! ([`Polling`]). The arrival times add up to what the arm will take.
 
 use crate::config::ArmConfig;
-use crate::sim::trajectory::Move;
+use visroad_crs::motion::SyncMove;
 
 use super::validity::{Sampling, lerp_into};
 
@@ -58,7 +59,7 @@ impl ExecutionModel {
 
     /// Seconds of motion from rest at `from` to rest at `to`.
     pub fn motion_s(&self, from: &[f64], to: &[f64]) -> f64 {
-        Move::new(from, to, &self.speed_deg_s, &self.accel_deg_s2).duration()
+        SyncMove::new(from, to, &self.speed_deg_s, &self.accel_deg_s2).duration()
     }
 
     /// Time from being at rest at `from` to the driver reporting `to` reached.

@@ -1,6 +1,8 @@
 //! The simulator that stands in for the arm and its cameras everywhere
 //! (demo, tests, CI): both camera views rendered from the true joint state,
-//! with the exact silhouettes, and the motion profiles the arm moves with.
+//! with the exact silhouettes. The simulated arm moves on the CRS driver's
+//! motion profiles ([`visroad_crs::motion`]), the ones the planner times
+//! waypoints with.
 
 pub mod camera;
 mod disturb;
@@ -10,6 +12,5 @@ mod noise;
 pub mod pinhole;
 mod render;
 pub mod scene;
-pub mod trajectory;
 
 pub use render::{RenderedPair, Renderer, Scratch};

@@ -24,6 +24,7 @@ mod daemon_sim;
 mod daemon_view;
 mod frame_sources;
 mod hardening;
+mod motion_timing;
 mod python_client;
 mod sim_coverage;
 mod systemd_units;

@@ -7,6 +7,8 @@
 //! - [`codec`]: framing, reply parsers and the command encoder, free of I/O;
 //! - [`aci`]: the ACI → terminal handshake bytes;
 //! - [`model`]: joint limits and per-model pulse tables;
+//! - [`motion`]: the controller's motion profiles (synchronised and per
+//!   joint), which the simulator executes and a planner times moves with;
 //! - [`arm`]: the [`Arm`] trait a daemon drives (with `MockArm` under the
 //!   `mocks` feature), and [`driver::CrsArm`], its Profile N implementation;
 //! - [`transport`]: the byte pipe, over `serialport`; [`tap`] shows its
@@ -28,6 +30,7 @@ pub mod driver;
 pub mod error;
 pub mod fixtures;
 pub mod model;
+pub mod motion;
 pub mod priority;
 pub mod settings;
 pub mod sim;

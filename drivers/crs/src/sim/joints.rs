@@ -1,20 +1,20 @@
-//! Each simulated joint moves on its own trapezoidal profile (its speed
-//! times `SPEED`%, its acceleration), so the per-axis `DONE` flags drop
-//! out one by one as on a controller; `HALT` brakes every joint at its
-//! acceleration limit; an e-stop stops it where it is. A new move starts
-//! from where the joint is (the simulator does not queue motions).
+//! Each simulated joint follows its own profile in time: the trapezoid
+//! the machine gives it ([`crate::motion`]; for a move, its share of the
+//! synchronised joint-interpolated move, so all joints arrive together and
+//! the per-axis `DONE` flags drop together as the C500's would for a
+//! `MOVE`); `HALT` brakes every joint at its acceleration limit; an e-stop
+//! stops it where it is. A new move starts from where the joint is (the
+//! simulator does not queue motions).
 
 use std::time::Instant;
+
+use crate::motion::Trapezoid;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Profile {
     Hold,
-    /// Rest to rest over `dist` (signed) with peak speed `v` and accel `a`.
-    Trapezoid {
-        dist: f64,
-        v: f64,
-        a: f64,
-    },
+    /// Rest to rest.
+    Trapezoid(Trapezoid),
     /// From speed `v0` (signed) to rest at `a`.
     Brake {
         v0: f64,
@@ -39,19 +39,25 @@ impl JointMotion {
         }
     }
 
-    /// A move to `target` starting now from wherever the joint is.
+    /// A move to `target` starting now from wherever the joint is, on its
+    /// own fastest trapezoid.
+    #[cfg(test)]
     pub fn to(&self, now: Instant, target: f64, speed: f64, accel: f64) -> Self {
         let p0 = self.position(now);
-        let dist = target - p0;
-        if dist == 0.0 {
+        self.along(now, Trapezoid::new(target - p0, speed, accel))
+    }
+
+    /// `profile` starting now from wherever the joint is (at rest: the
+    /// machine starts moves after the previous one ended or braked).
+    pub fn along(&self, now: Instant, profile: Trapezoid) -> Self {
+        let p0 = self.position(now);
+        if profile.dist() == 0.0 {
             return Self::hold(now, p0);
         }
-        // Triangular when the speed limit is never reached.
-        let v = speed.min((dist.abs() * accel).sqrt());
         Self {
             t0: now,
             p0,
-            profile: Profile::Trapezoid { dist, v, a: accel },
+            profile: Profile::Trapezoid(profile),
         }
     }
 
@@ -76,7 +82,7 @@ impl JointMotion {
     fn duration(&self) -> f64 {
         match self.profile {
             Profile::Hold => 0.0,
-            Profile::Trapezoid { dist, v, a } => dist.abs() / v + v / a,
+            Profile::Trapezoid(p) => p.duration(),
             Profile::Brake { v0, a } => v0.abs() / a,
         }
     }
@@ -86,21 +92,9 @@ impl JointMotion {
         let t = now.saturating_duration_since(self.t0).as_secs_f64();
         match self.profile {
             Profile::Hold => (self.p0, 0.0),
-            Profile::Trapezoid { dist, v, a } => {
-                let total = self.duration();
-                let t_acc = v / a;
-                let s = dist.signum();
-                let (d, vel) = if t >= total {
-                    (dist.abs(), 0.0)
-                } else if t < t_acc {
-                    (0.5 * a * t * t, a * t)
-                } else if t > total - t_acc {
-                    let r = total - t;
-                    (dist.abs() - 0.5 * a * r * r, a * r)
-                } else {
-                    (0.5 * a * t_acc * t_acc + v * (t - t_acc), v)
-                };
-                (self.p0 + s * d, s * vel)
+            Profile::Trapezoid(p) => {
+                let (d, v) = p.sample(t);
+                (self.p0 + d, v)
             }
             Profile::Brake { v0, a } => {
                 let t = t.min(v0.abs() / a);

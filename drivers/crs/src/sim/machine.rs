@@ -12,6 +12,7 @@ use super::joints::JointMotion;
 use super::{EstopOutput, PromptMode, SimSettings, WorldFn};
 use crate::codec::{Command, ErrorLine, MAX_LINE, PointName, Status, W2};
 use crate::fixtures::errors;
+use crate::motion::SyncMove;
 use crate::units::Percent;
 
 /// One line the controller received.
@@ -397,9 +398,15 @@ impl Machine {
         if self.s.model.check(target).is_err() {
             return Err(errors::JOINT_LIMIT);
         }
+        // The C500 interpolates a move's joints together (crate::motion).
         let f = self.speed.fraction();
-        for ((j, spec), &t) in self.joints.iter_mut().zip(&self.s.model.joints).zip(target) {
-            *j = j.to(now, t, spec.max_speed_deg_s * f, spec.max_accel_deg_s2);
+        let specs = &self.s.model.joints;
+        let speed: Vec<f64> = specs.iter().map(|j| j.max_speed_deg_s * f).collect();
+        let accel: Vec<f64> = specs.iter().map(|j| j.max_accel_deg_s2).collect();
+        let from = self.joints_deg(now);
+        let profiles = SyncMove::new(&from, target, &speed, &accel).joint_profiles();
+        for (j, p) in self.joints.iter_mut().zip(profiles) {
+            *j = j.along(now, p);
         }
         Ok(vec![])
     }
