@@ -38,6 +38,10 @@ pub const MAX_STEP_DEG: [f64; 2] = [0.1, 180.0];
 /// `plan.joint_weights`: a weighted distance must stay far from overflow.
 pub const JOINT_WEIGHT: [f64; 2] = [1e-3, 1e3];
 
+/// `plan.seen_radius_deg`: from a fraction of the finest check step to
+/// farther than any two configurations lie apart (which turns the test off).
+pub const SEEN_RADIUS_DEG: [f64; 2] = [0.1, 1e4];
+
 /// `[plan]`
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -64,6 +68,9 @@ pub struct PlanConfig {
     pub obstacle_margin_cells: u32,
     /// Nearest roadmap nodes tried when connecting a start or goal.
     pub connect_candidates: usize,
+    /// A configuration within this weighted distance of a roadmap node (a
+    /// filmed configuration) is seen; plans keep every sample inside.
+    pub seen_radius_deg: f64,
     /// Regions of joint space the arm must never enter.
     #[serde(default)]
     pub keep_out: Vec<KeepOutBox>,
@@ -160,6 +167,14 @@ impl PlanConfig {
             "plan.connect_candidates",
             self.connect_candidates,
             1..=MAX_NEIGHBOURS,
+        )?;
+        let [lo, hi] = SEEN_RADIUS_DEG;
+        number_within(
+            "plan.seen_radius_deg",
+            self.seen_radius_deg,
+            lo,
+            hi,
+            " degrees",
         )?;
         for (i, b) in self.keep_out.iter().enumerate() {
             let key = format!("plan.keep_out[{i}].min_deg");

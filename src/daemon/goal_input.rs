@@ -119,7 +119,9 @@ pub fn goal_angles(
 }
 
 /// The plan from `start` to `goal` (learned joints) through the model's
-/// roadmap, around the configured keep-out boxes.
+/// roadmap, around the configured keep-out boxes and inside the seen
+/// region (an unseen goal is refused `Unseen`: a goal request has no flag
+/// to ask for one).
 pub fn plan_goal(
     cfg: &Config,
     planning: &Planning,
@@ -145,6 +147,7 @@ pub fn plan_goal(
             PlanError::OutsideLimits { .. } => {
                 Refusal::new(RejectReason::OutOfLimits, e.to_string())
             }
+            PlanError::Unseen { .. } => Refusal::new(RejectReason::Unseen, e.to_string()),
             _ => Refusal::new(RejectReason::NoPath, e.to_string()),
         })
 }

@@ -8,7 +8,8 @@
 //!   model file; it needs nothing from the model file itself.
 //! - [`Planner`]: a roadmap with one query's obstacles applied — keep-out
 //!   boxes in joint space and obstacles seen by the cameras ([`visual`]) —
-//!   answering [`Planner::plan`] with shortcut, timed [`Waypoint`]s.
+//!   answering [`Planner::plan`] with shortcut, timed [`Waypoint`]s that
+//!   stay in the region the cameras have seen ([`seen`]).
 //! - [`PackedMask`]: a bit-packed downscaled obstacle silhouette, in the
 //!   layout of the nodes' silhouettes the model file stores
 //!   (`learn::Silhouettes`).
@@ -23,6 +24,7 @@ pub mod plots;
 mod query;
 pub mod report;
 mod roadmap;
+pub mod seen;
 pub mod shortcut;
 pub mod simulated;
 pub mod timing;
@@ -30,7 +32,7 @@ pub mod validity;
 pub mod visual;
 
 pub use mask::{MaskError, PackedMask};
-pub use query::{Endpoint, Obstacles, Plan, PlanError, Planner, VisualInput};
+pub use query::{Endpoint, Obstacles, PathMetrics, Plan, PlanError, Planner, VisualInput};
 pub use roadmap::{BuildStats, Roadmap, RoadmapError};
 pub use timing::{ExecutionModel, Polling, Waypoint};
 pub use validity::{Blocker, Sampling};

@@ -2,20 +2,25 @@
 //!
 //! 1. Start and goal are checked: dimension, joint limits, floor and self
 //!    contact, keep-out boxes, the visual obstacle (by the nearest stored
-//!    silhouette). Each failure names its reason.
+//!    silhouette), and for the goal the seen region ([`super::seen`]; an
+//!    unseen goal is refused unless the query allows it). Each failure
+//!    names its reason.
 //! 2. Each connects to the nearest roadmap node it reaches by a free
-//!    straight move (A1, B1; the `plan.connect_candidates` nearest free
-//!    nodes are tried, and on the kNN graph a pair in one component is
-//!    preferred).
+//!    straight move that stays seen (A1, B1; the `plan.connect_candidates`
+//!    nearest free nodes are tried, and on the kNN graph a pair in one
+//!    component is preferred). An unseen end (the arm may stand anywhere;
+//!    a goal only when allowed) connects without the seen test.
 //! 3. The graph is searched with this query's obstacles taken out: A* on the
-//!    kNN graph, Dijkstra over the clusters on the report graph.
-//! 4. The path A → A1 … B1 → B is shortcut and split into waypoints
-//!    ([`super::timing`]).
+//!    kNN graph, Dijkstra over the clusters on the report graph; an edge or
+//!    hop must stay seen too.
+//! 4. The path A → A1 … B1 → B is shortcut where the direct move is free
+//!    and seen, and split into waypoints ([`super::timing`]).
 
 use super::graph::astar;
 use super::kdtree::dist;
 use super::report::Forbidden;
 use super::roadmap::Roadmap;
+use super::seen::SeenRegion;
 use super::shortcut::{length, shortcut};
 use super::timing::{ExecutionModel, Waypoint, waypoints};
 use super::validity::{Blocker, Sampling, StaticCheck, lerp_into};
@@ -65,6 +70,10 @@ pub enum PlanError {
     },
     #[error("{which} is in a blocked region: {reason}")]
     Blocked { which: Endpoint, reason: Blocker },
+    #[error(
+        "the goal lies {distance_deg:.1}° (weighted) from the nearest roadmap node, outside plan.seen_radius_deg = {radius_deg}°: the cameras never saw the arm near it, so its estimate and the motion's supervision are unchecked there (plan --allow-unseen takes it anyway)"
+    )]
+    Unseen { distance_deg: f64, radius_deg: f64 },
     #[error(
         "no roadmap node can be reached from the {which} by a free straight move ({tried} nearest free nodes tried; raise plan.connect_candidates or train closer to it)"
     )]
@@ -137,6 +146,16 @@ pub struct Plan {
     pub duration_s: f64,
 }
 
+/// How a plan relates to the straight move and to the seen region.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathMetrics {
+    /// Weighted joint-space length of the straight move start → goal.
+    pub straight_deg: f64,
+    /// The largest distance of any check sample of the path from its
+    /// nearest roadmap node (weighted degrees).
+    pub max_node_distance_deg: f64,
+}
+
 /// A roadmap with one set of obstacles applied, ready for queries.
 pub struct Planner<'a> {
     roadmap: &'a Roadmap,
@@ -153,6 +172,8 @@ pub struct Planner<'a> {
     blocked: Vec<(u32, Blocker)>,
     model: ExecutionModel,
     candidates: usize,
+    seen_radius_deg: f64,
+    allow_unseen_goal: bool,
 }
 
 impl<'a> Planner<'a> {
@@ -216,7 +237,30 @@ impl<'a> Planner<'a> {
             blocked,
             model,
             candidates: plan.connect_candidates,
+            seen_radius_deg: plan.seen_radius_deg,
+            allow_unseen_goal: false,
         })
+    }
+
+    /// This planner, taking goals outside the seen region when `allow`
+    /// (the client asked for one explicitly) instead of refusing them.
+    pub fn allow_unseen_goal(mut self, allow: bool) -> Self {
+        self.allow_unseen_goal = allow;
+        self
+    }
+
+    /// The region within `plan.seen_radius_deg` of a node.
+    pub fn seen(&self) -> SeenRegion<'a> {
+        SeenRegion::new(self.roadmap, self.seen_radius_deg)
+    }
+
+    /// `plan` against the straight move and the seen region.
+    pub fn metrics(&self, plan: &Plan) -> PathMetrics {
+        let (first, last) = (&plan.path[0], &plan.path[plan.path.len() - 1]);
+        PathMetrics {
+            straight_deg: self.roadmap.distance(first, last),
+            max_node_distance_deg: self.seen().max_distance(&plan.path, &self.sampling),
+        }
     }
 
     /// Nodes this planner's obstacles block, with the reason.
@@ -233,8 +277,17 @@ impl<'a> Planner<'a> {
     pub fn plan(&self, start: &[f64], goal: &[f64], graph: GraphKind) -> Result<Plan, PlanError> {
         self.check_endpoint(start, Endpoint::Start)?;
         self.check_endpoint(goal, Endpoint::Goal)?;
-        let from = self.connect(start, Endpoint::Start)?;
-        let to = self.connect(goal, Endpoint::Goal)?;
+        let seen = self.seen();
+        let goal_distance = self.roadmap.node_distance(goal);
+        let goal_seen = goal_distance <= self.seen_radius_deg;
+        if !goal_seen && !self.allow_unseen_goal {
+            return Err(PlanError::Unseen {
+                distance_deg: goal_distance,
+                radius_deg: self.seen_radius_deg,
+            });
+        }
+        let from = self.connect(start, Endpoint::Start, seen.contains(start))?;
+        let to = self.connect(goal, Endpoint::Goal, goal_seen)?;
         let nodes = match graph {
             GraphKind::Knn => {
                 let (a, b) = self.pick_pair(&from, &to)?;
@@ -247,7 +300,8 @@ impl<'a> Planner<'a> {
         full.extend(nodes.iter().map(|&i| self.roadmap.node(i).to_vec()));
         full.push(goal.to_vec());
         let keep = shortcut(&full, |a, b| {
-            self.segment_blocker(a, b, None, None, true).is_none()
+            seen.covers(a, b, [false; 2], &self.sampling)
+                && self.segment_blocker(a, b, None, None, true).is_none()
         });
         let path: Vec<Vec<f64>> = keep.into_iter().map(|i| full[i].clone()).collect();
         let waypoints = waypoints(&path, &self.sampling, &self.model);
@@ -352,8 +406,16 @@ impl<'a> Planner<'a> {
         }
     }
 
-    /// Free nodes `q` reaches by a free straight move, nearest first, with distances.
-    fn connect(&self, q: &[f64], which: Endpoint) -> Result<Vec<(u32, f64)>, PlanError> {
+    /// Free nodes `q` reaches by a free straight move, nearest first, with
+    /// distances; a move that stays seen when `q` is (else the end's own
+    /// unseen stretch could not be left).
+    fn connect(
+        &self,
+        q: &[f64],
+        which: Endpoint,
+        q_seen: bool,
+    ) -> Result<Vec<(u32, f64)>, PlanError> {
+        let seen = self.seen();
         let mut s = [0.0; MAX_JOINTS];
         self.roadmap.scale_into(q, &mut s);
         let mut near = Vec::new();
@@ -366,8 +428,11 @@ impl<'a> Planner<'a> {
         let reachable: Vec<(u32, f64)> = near
             .iter()
             .filter(|&&(_, id)| {
-                self.segment_blocker(q, self.roadmap.node(id), None, Some(id), true)
-                    .is_none()
+                let node = self.roadmap.node(id);
+                (!q_seen || seen.covers(q, node, [false, true], &self.sampling))
+                    && self
+                        .segment_blocker(q, node, None, Some(id), true)
+                        .is_none()
             })
             .map(|&(d2, id)| (id, d2.sqrt()))
             .collect();
@@ -422,6 +487,7 @@ impl<'a> Planner<'a> {
             || !self.keep_out.is_empty()
             || self.visual.as_ref().is_some_and(|v| v.any());
         let goal = rm.scaled(b);
+        let seen = self.seen();
         let found = astar(
             rm.knn(),
             a,
@@ -429,16 +495,17 @@ impl<'a> Planner<'a> {
             |v| dist(rm.scaled(v), goal),
             |v| self.free[v as usize],
             |u, v| {
-                !check_edges
-                    || self
-                        .segment_blocker(
-                            rm.node(u),
-                            rm.node(v),
-                            Some(u),
-                            Some(v),
-                            !self.trust_build,
-                        )
-                        .is_none()
+                seen.covers(rm.node(u), rm.node(v), [true; 2], &self.sampling)
+                    && (!check_edges
+                        || self
+                            .segment_blocker(
+                                rm.node(u),
+                                rm.node(v),
+                                Some(u),
+                                Some(v),
+                                !self.trust_build,
+                            )
+                            .is_none())
             },
         );
         found.map(|(p, _)| p).ok_or_else(|| self.unreachable())
@@ -454,9 +521,11 @@ impl<'a> Planner<'a> {
         let passable: Vec<bool> = (0..k as u32)
             .map(|c| rg.members(c).iter().any(|&m| self.free[m as usize]))
             .collect();
+        let seen = self.seen();
         let hop_ok = |u: u32, v: u32| {
-            self.segment_blocker(rm.node(u), rm.node(v), Some(u), Some(v), true)
-                .is_none()
+            let (a, b) = (rm.node(u), rm.node(v));
+            seen.covers(a, b, [true; 2], &self.sampling)
+                && self.segment_blocker(a, b, Some(u), Some(v), true).is_none()
         };
         let mut forbidden: Option<Forbidden> = None;
         for _ in 0..REPORT_REPAIRS {

@@ -294,6 +294,31 @@ impl Roadmap {
             .0
     }
 
+    /// Weighted joint-space distance from `q` (learned joints, degrees) to
+    /// the nearest node, valid or not: every node is a filmed configuration.
+    pub fn node_distance(&self, q: &[f64]) -> f64 {
+        let mut s = [0.0; crate::kinematics::MAX_JOINTS];
+        self.scale_into(q, &mut s);
+        self.scaled_node_distance(&s[..self.dim])
+    }
+
+    /// [`Roadmap::node_distance`] of a point already in weighted coordinates.
+    pub(super) fn scaled_node_distance(&self, s: &[f64]) -> f64 {
+        self.tree
+            .nearest(s, |_, _| true)
+            .expect("a roadmap has nodes")
+            .1
+            .sqrt()
+    }
+
+    /// Whether the cameras have seen `q`: `Some(distance to the nearest
+    /// node)` when that lies within `radius_deg` (weighted degrees, the
+    /// planner's metric; `plan.seen_radius_deg`), else `None`.
+    pub fn seen(&self, q: &[f64], radius_deg: f64) -> Option<f64> {
+        let d = self.node_distance(q);
+        (d <= radius_deg).then_some(d)
+    }
+
     /// Weighted joint-space distance.
     pub fn distance(&self, a: &[f64], b: &[f64]) -> f64 {
         a.iter()

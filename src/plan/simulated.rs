@@ -2,15 +2,16 @@
 //! configurations (tests, benchmarks): each node's arm masks rendered,
 //! area-downscaled by the vision front end's downscaler and packed, and an
 //! obstacle's masks taken from renders of the arm-free scene with and
-//! without it.
+//! without it. Also the model's estimate at configurations the simulator
+//! renders ([`predict_rendered`]): the σ a plan's path would be watched with.
 
 use visroad_camera::GrayImage;
 
 use super::PackedMask;
 use crate::config::{BoxObstacle, Config};
-use crate::learn::Silhouettes;
+use crate::learn::{LearnError, Model, Prediction, Silhouettes};
 use crate::sim::{Renderer, Scratch};
-use crate::vision::Downscaler;
+use crate::vision::{Downscaler, Frontend, VisionError};
 
 /// A low box beside the arm at a waist angle of about 33°, in reach of the
 /// tool when the shoulder leans forward: the example obstacle of tests.
@@ -111,4 +112,37 @@ pub fn obstacle_silhouettes(cfg: &Config, boxes: &[BoxObstacle]) -> [PackedMask;
     let mut sil = Silhouettes::new(w, h);
     push_pair(&mut downscaler(cfg), [&masks[0], &masks[1]], 0.0, &mut sil);
     [0, 1].map(|c| PackedMask::from_words(w, h, sil.image(0, c).to_vec()).expect("one pair"))
+}
+
+/// Why the model gave no estimate at a rendered configuration.
+#[derive(Debug, thiserror::Error)]
+pub enum PredictError {
+    #[error("the front end on a rendered pair: {0}")]
+    Vision(#[from] VisionError),
+    #[error("the model on a rendered pair: {0}")]
+    Learn(#[from] LearnError),
+}
+
+/// The model's estimate (mean ± σ, learned joints) at each configuration,
+/// from the pair the simulator renders of `cfg`'s scene (the model's own
+/// configuration), through one front end started on the arm-free frames,
+/// as the daemon would watch the arm pass through them in turn.
+pub fn predict_rendered(
+    cfg: &Config,
+    model: &Model,
+    configs: &[Vec<f64>],
+) -> Result<Vec<Prediction>, PredictError> {
+    let renderer = Renderer::new(cfg);
+    let bg = [renderer.background(0, 0), renderer.background(1, 0)];
+    let mut fe = Frontend::new(cfg, Some([&bg[0], &bg[1]]))?;
+    let mut scratch = Scratch::default();
+    configs
+        .iter()
+        .enumerate()
+        .map(|(k, q)| {
+            let pair = renderer.render_with(&cfg.arm.full_joints(q), 1 + k as u64, &mut scratch);
+            let y = fe.features([&pair.frames[0], &pair.frames[1]])?;
+            Ok(model.predict(&y)?)
+        })
+        .collect()
 }

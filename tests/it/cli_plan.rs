@@ -1,7 +1,11 @@
 //! `visroad train` storing the roadmap, `visroad plan` and `visroad bench
 //! plan` through the binary, on a small simulated dataset: JSON keys,
 //! waypoint limits and steps, obstacles from masks and from frames, plots,
-//! and refusals with exit code 2.
+//! the seen region, and refusals with exit code 2.
+//!
+//! The model's 300 pairs leave most of joint space farther than
+//! `plan.seen_radius_deg` from a node, so queries not about the seen region
+//! ask for their goal with `--allow-unseen`.
 
 use crate::common::{fails, ok, trained_model, visroad};
 
@@ -32,7 +36,14 @@ fn model_path() -> &'static str {
 }
 
 fn plan_json(extra: &[&str]) -> serde_json::Value {
-    let mut args = vec!["-q", "plan", "--model", model_path(), "--json"];
+    let mut args = vec![
+        "-q",
+        "plan",
+        "--model",
+        model_path(),
+        "--json",
+        "--allow-unseen",
+    ];
     args.extend_from_slice(extra);
     serde_json::from_str(&ok(&visroad(&args))).unwrap()
 }
@@ -49,21 +60,50 @@ fn train_stores_the_roadmap_over_the_training_configurations() {
 #[test]
 fn plan_prints_the_issue_keys_and_bounded_waypoints_on_both_graphs() {
     let cfg = Config::embedded().unwrap();
+    // The report graph's hops between the clusters of 300 nodes are longer
+    // than the seen radius covers; here the region is off (tested below).
+    let tmp = tempfile::tempdir().unwrap();
+    let open = tmp.path().join("open.toml");
+    let text = visroad::config::DEFAULT_TOML
+        .replace("seen_radius_deg = 15.0", "seen_radius_deg = 10000.0");
+    assert_ne!(text, visroad::config::DEFAULT_TOML);
+    std::fs::write(&open, text).unwrap();
     for graph in ["knn", "report"] {
-        let v = plan_json(&[
+        let out = ok(&visroad(&[
+            "-q",
+            "--config",
+            open.to_str().unwrap(),
+            "plan",
+            "--model",
+            model_path(),
+            "--json",
             "--from-joints",
             "-30,10,-20",
             "--to-joints",
             "35,-10,25",
             "--graph",
             graph,
-        ]);
+        ]));
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
         let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(|k| k.as_str()).collect();
         keys.sort();
         assert_eq!(
             keys,
-            ["duration_s", "graph", "length_deg", "nodes", "waypoints"]
+            [
+                "duration_s",
+                "graph",
+                "length_deg",
+                "max_node_distance_deg",
+                "max_sigma_deg",
+                "nodes",
+                "straight_deg",
+                "waypoints"
+            ]
         );
+        assert!(v["max_sigma_deg"].is_null());
+        let straight = 65.0f64.hypot(20.0).hypot(45.0);
+        assert!((v["straight_deg"].as_f64().unwrap() - straight).abs() < 1e-9);
+        assert!(v["max_node_distance_deg"].as_f64().unwrap() > 0.0);
         assert_eq!(v["graph"], graph);
         assert!(!v["nodes"].as_array().unwrap().is_empty());
         let mut prev = vec![-30.0, 10.0, -20.0];
@@ -124,6 +164,7 @@ fn refusals_exit_with_2_and_say_why() {
             from,
             "--to-joints",
             to,
+            "--allow-unseen",
         ])
     };
     let o = run("-30,0,0", "30,0,0");
@@ -281,4 +322,72 @@ fn bench_plan_prints_the_issue_keys() {
     );
     assert!(v["build_ms"].as_f64().unwrap() > 0.0);
     assert!(v["query_ms_p50"].as_f64().unwrap() <= v["query_ms_p95"].as_f64().unwrap());
+}
+
+/// A free configuration of the coarse grid farthest from the model's nodes.
+fn farthest_from_the_nodes() -> (f64, String) {
+    let cfg = Config::embedded().unwrap();
+    let m = Model::load(&model().1).unwrap();
+    let rm = Roadmap::from_bytes(&m.extra[&ROADMAP_TAG], &cfg.arm.file_angle_bounds()).unwrap();
+    let mut best = (0.0, String::new());
+    for w in (-60..=60).step_by(20) {
+        for s in (-40..=40).step_by(20) {
+            for e in (-80..=20).step_by(20) {
+                let q = [w as f64, s as f64, e as f64];
+                let free =
+                    visroad::kinematics::collision::check(&cfg.arm, &cfg.arm.full_joints(&q))
+                        .is_none();
+                let d = rm.node_distance(&q);
+                if free && d > best.0 {
+                    best = (d, format!("{w},{s},{e}"));
+                }
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn an_unseen_goal_is_refused_unless_asked_for_and_sigma_is_reported() {
+    let (d, goal) = farthest_from_the_nodes();
+    let radius = Config::embedded().unwrap().plan.seen_radius_deg;
+    assert!(d > radius, "{d}");
+    let m = Model::load(&model().1).unwrap();
+    let start: Vec<String> = m.nodes.row(40).iter().map(|a| a.to_string()).collect();
+    let start = start.join(",");
+    let o = visroad(&[
+        "plan",
+        "--model",
+        model_path(),
+        "--from-joints",
+        &start,
+        "--to-joints",
+        &goal,
+    ]);
+    let err = fails(&o);
+    assert!(
+        err.contains("outside plan.seen_radius_deg") && err.contains("--allow-unseen"),
+        "{err}"
+    );
+    let v = plan_json(&["--from-joints", &start, "--to-joints", &goal]);
+    assert!(v["max_node_distance_deg"].as_f64().unwrap() >= d - 1e-6);
+    // Between two neighbouring training configurations: seen, and the
+    // model's σ along the rendered waypoints is reported.
+    let next: Vec<String> = m.nodes.row(44).iter().map(|a| a.to_string()).collect();
+    let mut args = vec![
+        "-q",
+        "plan",
+        "--model",
+        model_path(),
+        "--json",
+        "--sigma",
+        "--from-joints",
+        &start,
+    ];
+    let next = next.join(",");
+    args.extend(["--to-joints", &next]);
+    let v: serde_json::Value = serde_json::from_str(&ok(&visroad(&args))).unwrap();
+    assert!(v["max_node_distance_deg"].as_f64().unwrap() <= radius);
+    let sigma = v["max_sigma_deg"].as_f64().unwrap();
+    assert!(sigma > 0.0 && sigma.is_finite(), "{sigma}");
 }

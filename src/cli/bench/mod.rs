@@ -5,6 +5,7 @@
 mod daemon;
 mod model;
 mod plan;
+mod plan_seen;
 mod sim;
 mod vision;
 
@@ -22,6 +23,8 @@ pub enum BenchCommand {
     Model(model::ModelBenchArgs),
     /// Roadmap planning: graph build time, query p50/p95 without and with a visual obstacle.
     Plan(plan::PlanBenchArgs),
+    /// The seen-region test: roadmap-node distance against the model's σ as predictors of estimate error.
+    Seen(plan_seen::SeenBenchArgs),
     /// The daemon in sim mode: estimate latency, goal-to-first-command latency, peak RSS.
     Daemon(daemon::DaemonBenchArgs),
 }
@@ -32,6 +35,7 @@ pub fn run(ctx: &Context, cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Vision(args) => vision::run(ctx, args),
         BenchCommand::Model(args) => model::run(ctx, args),
         BenchCommand::Plan(args) => plan::run(ctx, args),
+        BenchCommand::Seen(args) => plan_seen::run(ctx, args),
         BenchCommand::Daemon(args) => daemon::run(ctx, args),
     }
 }

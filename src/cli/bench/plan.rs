@@ -1,7 +1,9 @@
 //! `visroad bench plan`: roadmap planning on a model's training
 //! configurations — the graph's build time, and p50/p95 of random queries
-//! (shortcutting and waypoint timing included) without obstacles and with a
-//! visual obstacle. The obstacle is a box rendered by the simulator with the
+//! (seen-region checks, shortcutting and waypoint timing included) without
+//! obstacles and with a visual obstacle. Queries go to goals in the seen
+//! region (`plan.seen_radius_deg`): an unseen goal is refused at once, which
+//! would time nothing. The obstacle is a box rendered by the simulator with the
 //! model's cameras (`sim.obstacles` of the model's configuration, else a box
 //! in the middle of the learned workspace), so the figure is meaningful for
 //! models trained on simulated data.
@@ -28,6 +30,8 @@ use visroad::rig::crs::execution_model;
 const QUERIES: usize = 1000;
 /// Builds timed; the median is reported.
 const BUILDS: usize = 5;
+/// Random free goals drawn per query kept before giving up on seen ones.
+const DRAWS_PER_QUERY: usize = 100;
 
 #[derive(Debug, Args)]
 pub struct PlanBenchArgs {
@@ -59,9 +63,23 @@ pub fn run(ctx: &Context, args: PlanBenchArgs) -> anyhow::Result<()> {
     let rm = &planning.roadmap;
     let model = execution_model(cfg)?;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seeds.dataset);
-    let ends: Vec<[Vec<f64>; 2]> = (0..QUERIES)
-        .map(|_| [sample_free(cfg, &mut rng), sample_free(cfg, &mut rng)])
-        .collect();
+    let radius = cfg.plan.seen_radius_deg;
+    let mut drawn = 0;
+    let mut ends: Vec<[Vec<f64>; 2]> = Vec::with_capacity(QUERIES);
+    while ends.len() < QUERIES && drawn < DRAWS_PER_QUERY * QUERIES {
+        let (a, b) = (sample_free(cfg, &mut rng), sample_free(cfg, &mut rng));
+        drawn += 1;
+        if rm.seen(&b, radius).is_some() {
+            ends.push([a, b]);
+        }
+    }
+    if ends.len() < QUERIES {
+        return Err(BadInput(format!(
+            "only {} of {drawn} random free goals lie within plan.seen_radius_deg = {radius}° of a roadmap node; raise it for a model this small",
+            ends.len()
+        ))
+        .into());
+    }
     let open = Planner::new(rm, &cfg.arm, &cfg.plan, Obstacles::default(), model.clone())?;
     let pb = bar(2 * QUERIES as u64, "queries", ctx.quiet);
     let mut plain_ms = Vec::with_capacity(QUERIES);
@@ -143,6 +161,7 @@ pub fn run(ctx: &Context, args: PlanBenchArgs) -> anyhow::Result<()> {
             rm.report().clusters()
         );
         println!("  build (median of {BUILDS})  {build_ms:.1} ms");
+        println!("  goals drawn until {QUERIES} were seen (within {radius}° of a node): {drawn}");
         println!(
             "  {QUERIES} random queries  p50 {q50:.3} ms  p95 {q95:.3} ms  ({failed} without a plan)"
         );

@@ -15,7 +15,8 @@ use obstacles::{obstacle_from_images, obstacle_from_masks};
 use visroad::bundle::{Planning, load};
 use visroad::config::GraphKind;
 use visroad::plan::plots::{filmstrip, obstacle as obstacle_png, roadmap_3d};
-use visroad::plan::{Obstacles, Plan, Planner, VisualInput, VisualObstacle};
+use visroad::plan::simulated::predict_rendered;
+use visroad::plan::{Obstacles, PathMetrics, Plan, Planner, VisualInput, VisualObstacle};
 use visroad::rig::crs::execution_model;
 
 /// Silhouettes in the filmstrip.
@@ -57,6 +58,15 @@ pub struct PlanArgs {
     /// Roadmap to search [default: plan.graph].
     #[arg(long, value_enum)]
     graph: Option<GraphKind>,
+    /// Take a goal outside the seen region (farther than
+    /// plan.seen_radius_deg from every roadmap node) instead of refusing it.
+    #[arg(long)]
+    allow_unseen: bool,
+    /// Also report the model's largest σ along the path (max_sigma_deg):
+    /// each waypoint rendered in the model's simulated scene and estimated
+    /// (meaningful for models trained on simulated data).
+    #[arg(long)]
+    sigma: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     json: bool,
@@ -138,8 +148,15 @@ pub fn run(ctx: &Context, args: PlanArgs) -> anyhow::Result<()> {
         &cfg.plan,
         obstacles,
         execution_model(cfg)?,
-    )?;
+    )?
+    .allow_unseen_goal(args.allow_unseen);
     let plan = planner.plan(&start, &goal, graph)?;
+    let metrics = planner.metrics(&plan);
+    let max_sigma = if args.sigma {
+        Some(max_sigma_deg(&planning, &start, &plan)?)
+    } else {
+        None
+    };
     if let Some(dir) = &args.plots {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let names = joint_names(ctx);
@@ -162,9 +179,10 @@ pub fn run(ctx: &Context, args: PlanArgs) -> anyhow::Result<()> {
         )?;
     }
     if args.json {
-        println!("{}", json(&plan));
+        println!("{}", json(&plan, &metrics, max_sigma));
     } else {
         print_plan(ctx, &plan, planner.blocked_nodes().len());
+        print_metrics(&metrics, max_sigma, planner.seen().radius_deg());
         if let Some(dir) = &args.plots {
             println!("plots in {}", dir.display());
         }
@@ -180,7 +198,31 @@ fn joint_names(ctx: &Context) -> Vec<String> {
         .collect()
 }
 
-fn json(plan: &Plan) -> serde_json::Value {
+/// The largest σ of any learned joint over the start and the waypoints,
+/// each rendered in the model's scene and estimated by the model.
+fn max_sigma_deg(planning: &Planning, start: &[f64], plan: &Plan) -> anyhow::Result<f64> {
+    let mut configs = vec![start.to_vec()];
+    configs.extend(plan.waypoints.iter().map(|w| w.joints_deg.clone()));
+    let predictions = predict_rendered(&planning.model_cfg, &planning.model, &configs)
+        .context("--sigma: estimating the rendered waypoints")?;
+    Ok(predictions
+        .iter()
+        .flat_map(|p| p.sigma.iter().copied())
+        .fold(0.0, f64::max))
+}
+
+fn print_metrics(m: &PathMetrics, max_sigma: Option<f64>, radius_deg: f64) {
+    println!(
+        "straight move {:.2} deg; farthest sample {:.2} deg from a roadmap node (seen radius {radius_deg} deg){}",
+        m.straight_deg,
+        m.max_node_distance_deg,
+        max_sigma.map_or(String::new(), |s| format!(
+            "; largest model σ along the path {s:.2} deg"
+        ))
+    );
+}
+
+fn json(plan: &Plan, metrics: &PathMetrics, max_sigma: Option<f64>) -> serde_json::Value {
     let waypoints: Vec<&[f64]> = plan
         .waypoints
         .iter()
@@ -190,6 +232,9 @@ fn json(plan: &Plan) -> serde_json::Value {
         "nodes": plan.nodes,
         "waypoints": waypoints,
         "length_deg": plan.length_deg,
+        "straight_deg": metrics.straight_deg,
+        "max_node_distance_deg": metrics.max_node_distance_deg,
+        "max_sigma_deg": max_sigma,
         "duration_s": plan.duration_s,
         "graph": plan.graph.name(),
     })

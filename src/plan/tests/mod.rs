@@ -3,5 +3,6 @@
 
 mod fixtures;
 mod queries;
+mod seen_region;
 mod serial;
 mod sim_obstacle;

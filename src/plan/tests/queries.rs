@@ -231,7 +231,10 @@ fn refusals_name_their_reason() {
 
 #[test]
 fn a_query_between_knn_components_is_an_error_that_says_so() {
-    let cfg = config(400);
+    let mut cfg = config(400);
+    // The gap between the bands is unseen; the report graph may jump it
+    // only with the seen region off (`seen_region.rs` tests it on).
+    cfg.plan.seen_radius_deg = 1e4;
     // Two bands of waist angles with nothing in between.
     let nodes: Vec<Vec<f64>> = random_configs(&cfg, 3000, 5)
         .into_iter()
