@@ -117,6 +117,7 @@ fn steps_and_counts_that_size_work_or_memory_are_bounded() {
     refused("plan.kmeans_max_iterations", i64::MAX, "1..=100000");
     refused("plan.connect_candidates", 0, "1..=1000");
     refused("plan.seen_radius_deg", 0.0, "0.1..=10000 degrees");
+    refused("plan.shortcut_deviation_deg", -1.0, "0..=10000 degrees");
     refused("learn.hyper_subset", 1_000_000, "0..=10000");
     refused("learn.gplvm.inducing", 1_000_000, "0..=10000");
     refused("learn.sgplvm.max_iters", i64::MAX, "0..=100000");

@@ -42,6 +42,10 @@ pub const JOINT_WEIGHT: [f64; 2] = [1e-3, 1e3];
 /// farther than any two configurations lie apart (which turns the test off).
 pub const SEEN_RADIUS_DEG: [f64; 2] = [0.1, 1e4];
 
+/// `plan.shortcut_deviation_deg`: from shortcuts along straight stretches
+/// only to any shortcut (the seen test still applies).
+pub const SHORTCUT_DEVIATION_DEG: [f64; 2] = [0.0, 1e4];
+
 /// `[plan]`
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -71,6 +75,9 @@ pub struct PlanConfig {
     /// A configuration within this weighted distance of a roadmap node (a
     /// filmed configuration) is seen; plans keep every sample inside.
     pub seen_radius_deg: f64,
+    /// A shortcut keeps within this weighted distance of the stretch of
+    /// the roadmap path (the filmed configurations) it replaces.
+    pub shortcut_deviation_deg: f64,
     /// Regions of joint space the arm must never enter.
     #[serde(default)]
     pub keep_out: Vec<KeepOutBox>,
@@ -172,6 +179,14 @@ impl PlanConfig {
         number_within(
             "plan.seen_radius_deg",
             self.seen_radius_deg,
+            lo,
+            hi,
+            " degrees",
+        )?;
+        let [lo, hi] = SHORTCUT_DEVIATION_DEG;
+        number_within(
+            "plan.shortcut_deviation_deg",
+            self.shortcut_deviation_deg,
             lo,
             hi,
             " degrees",

@@ -14,14 +14,19 @@
 //!    kNN graph, Dijkstra over the clusters on the report graph; an edge or
 //!    hop must stay seen too.
 //! 4. The path A → A1 … B1 → B is shortcut where the direct move is free
-//!    and seen, and split into waypoints ([`super::timing`]).
+//!    and seen and keeps within `plan.shortcut_deviation_deg` of the
+//!    stretch it replaces, and split into waypoints ([`super::timing`]).
+//!    A node-distance radius alone would let a shortcut run along the rim
+//!    of the seen region, far from the filmed path, through poses whose
+//!    nearest nodes show the arm elsewhere: there the estimate can be wrong
+//!    while the roadmap calls the pose seen.
 
 use super::graph::astar;
 use super::kdtree::dist;
 use super::report::Forbidden;
 use super::roadmap::Roadmap;
 use super::seen::SeenRegion;
-use super::shortcut::{length, shortcut};
+use super::shortcut::{deviation, length, shortcut};
 use super::timing::{ExecutionModel, Waypoint, waypoints};
 use super::validity::{Blocker, Sampling, StaticCheck, lerp_into};
 use super::visual::{VisualBlock, VisualObstacle};
@@ -173,6 +178,7 @@ pub struct Planner<'a> {
     model: ExecutionModel,
     candidates: usize,
     seen_radius_deg: f64,
+    shortcut_deviation_deg: f64,
     allow_unseen_goal: bool,
 }
 
@@ -238,6 +244,7 @@ impl<'a> Planner<'a> {
             model,
             candidates: plan.connect_candidates,
             seen_radius_deg: plan.seen_radius_deg,
+            shortcut_deviation_deg: plan.shortcut_deviation_deg,
             allow_unseen_goal: false,
         })
     }
@@ -299,8 +306,11 @@ impl<'a> Planner<'a> {
         full.push(start.to_vec());
         full.extend(nodes.iter().map(|&i| self.roadmap.node(i).to_vec()));
         full.push(goal.to_vec());
-        let keep = shortcut(&full, |a, b| {
-            seen.covers(a, b, [false; 2], &self.sampling)
+        let scaled: Vec<Vec<f64>> = full.iter().map(|q| self.roadmap.scaled_point(q)).collect();
+        let keep = shortcut(&full, |i, j| {
+            let (a, b) = (&full[i], &full[j]);
+            deviation(&scaled[i..=j]) <= self.shortcut_deviation_deg
+                && seen.covers(a, b, [false; 2], &self.sampling)
                 && self.segment_blocker(a, b, None, None, true).is_none()
         });
         let path: Vec<Vec<f64>> = keep.into_iter().map(|i| full[i].clone()).collect();

@@ -294,6 +294,14 @@ impl Roadmap {
             .0
     }
 
+    /// `q` (learned joints, degrees) in the weighted coordinates, in which
+    /// the Euclidean distance is the planner's metric.
+    pub(super) fn scaled_point(&self, q: &[f64]) -> Vec<f64> {
+        let mut s = vec![0.0; q.len()];
+        self.scale_into(q, &mut s);
+        s
+    }
+
     /// Weighted joint-space distance from `q` (learned joints, degrees) to
     /// the nearest node, valid or not: every node is a filmed configuration.
     pub fn node_distance(&self, q: &[f64]) -> f64 {

@@ -86,6 +86,9 @@ fn wall(cfg: &mut Config, elbow_max: f64) {
 #[test]
 fn a_keep_out_box_forces_a_detour_on_both_graphs() {
     let mut cfg = config(800);
+    // Random nodes are no filmed tour to stay close to: shortcuts here are
+    // judged by obstacles and the seen region alone.
+    cfg.plan.shortcut_deviation_deg = 1e4;
     let rm = roadmap(&cfg, &random_configs(&cfg, 800, 3));
     let (start, goal) = ([-40.0, 0.0, -30.0], [40.0, 0.0, -30.0]);
     // Without the box the shortcut path is the straight move.

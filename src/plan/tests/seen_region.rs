@@ -1,13 +1,15 @@
 //! Plans that stay where the cameras have seen the arm: on a roadmap over
 //! a simulated training sequence (the frames `dataset synth` renders), a
 //! straight move that leaves the filmed region becomes a detour through
-//! it, a move along one filmed stretch stays straight, and a goal nobody
-//! filmed is refused unless asked for.
+//! it that follows the searched roadmap path (no shortcut along the rim of
+//! the seen region), a move along one filmed stretch stays straight, and a
+//! goal nobody filmed is refused unless asked for.
 
 use super::fixtures::model;
 use crate::config::{Config, GraphKind};
 use crate::dataset::synth::{Mode, SynthSpec, plan_angles};
 use crate::imageio::FileFormat;
+use crate::plan::shortcut::deviation;
 use crate::plan::{Obstacles, Plan, PlanError, Planner, Roadmap, Sampling};
 
 /// Frames of the training sequence.
@@ -42,6 +44,27 @@ fn assert_seen(rm: &Roadmap, radius: f64, start: &[f64], plan: &Plan) {
     }
 }
 
+/// Every move of the plan keeps within `plan.shortcut_deviation_deg` of the
+/// stretch of the searched path (start, nodes, goal) it replaces.
+fn assert_follows_the_search(cfg: &Config, rm: &Roadmap, start: &[f64], plan: &Plan) {
+    let mut searched = vec![start.to_vec()];
+    searched.extend(plan.nodes.iter().map(|&i| rm.node(i).to_vec()));
+    searched.extend(plan.path.last().cloned());
+    let scaled: Vec<Vec<f64>> = searched.iter().map(|q| rm.scaled_point(q)).collect();
+    let mut i = 0;
+    for q in &plan.path[1..] {
+        let j = i + 1 + searched[i + 1..].iter().position(|s| s == q).unwrap();
+        let d = deviation(&scaled[i..=j]);
+        let limit = cfg.plan.shortcut_deviation_deg;
+        assert!(
+            d <= limit + 1e-9,
+            "the move {i} → {j} strays {d}° from the search"
+        );
+        i = j;
+    }
+    assert_eq!(i, searched.len() - 1);
+}
+
 #[test]
 fn a_straight_move_across_an_unseen_region_becomes_a_detour_through_the_seen_one() {
     let (cfg, angles, _) = sequence();
@@ -74,6 +97,7 @@ fn a_straight_move_across_an_unseen_region_becomes_a_detour_through_the_seen_one
             };
             planned += 1;
             assert_seen(&rm, radius, a, &plan);
+            assert_follows_the_search(&cfg, &rm, a, &plan);
             let m = planner.metrics(&plan);
             assert!(m.max_node_distance_deg <= radius + 1e-9);
             assert!(
@@ -109,6 +133,7 @@ fn a_move_along_one_filmed_stretch_stays_short() {
         }
         let plan = planner.plan(a, b, GraphKind::Knn).unwrap();
         assert_seen(&rm, cfg.plan.seen_radius_deg, a, &plan);
+        assert_follows_the_search(&cfg, &rm, a, &plan);
         assert!(
             plan.length_deg <= 1.2 * straight,
             "segment {seg}: {} vs straight {straight}",
