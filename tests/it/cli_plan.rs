@@ -7,7 +7,7 @@
 //! `plan.seen_radius_deg` from a node, so queries not about the seen region
 //! ask for their goal with `--allow-unseen`.
 
-use crate::common::{fails, ok, trained_model, visroad};
+use crate::common::{fails, farthest_free_configuration, ok, trained_model, visroad};
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -324,27 +324,15 @@ fn bench_plan_prints_the_issue_keys() {
     assert!(v["query_ms_p50"].as_f64().unwrap() <= v["query_ms_p95"].as_f64().unwrap());
 }
 
-/// A free configuration of the coarse grid farthest from the model's nodes.
+/// The free configuration of a coarse grid farthest from the model's nodes,
+/// with that distance, as `--to-joints` takes it.
 fn farthest_from_the_nodes() -> (f64, String) {
     let cfg = Config::embedded().unwrap();
     let m = Model::load(&model().1).unwrap();
     let rm = Roadmap::from_bytes(&m.extra[&ROADMAP_TAG], &cfg.arm.file_angle_bounds()).unwrap();
-    let mut best = (0.0, String::new());
-    for w in (-60..=60).step_by(20) {
-        for s in (-40..=40).step_by(20) {
-            for e in (-80..=20).step_by(20) {
-                let q = [w as f64, s as f64, e as f64];
-                let free =
-                    visroad::kinematics::collision::check(&cfg.arm, &cfg.arm.full_joints(&q))
-                        .is_none();
-                let d = rm.node_distance(&q);
-                if free && d > best.0 {
-                    best = (d, format!("{w},{s},{e}"));
-                }
-            }
-        }
-    }
-    best
+    let (d, q) = farthest_free_configuration(&cfg, &rm);
+    let q: Vec<String> = q.iter().map(|a| a.to_string()).collect();
+    (d, q.join(","))
 }
 
 #[test]

@@ -1,10 +1,13 @@
 //! The goal acceptance rule in the running daemon (sim mode): an image goal
 //! whose silhouettes fit several poses is refused as `Ambiguous`, with the
-//! figure that decided it, and the arm stays where it is.
+//! figure that decided it, and a joint goal far from every filmed
+//! configuration as `Unseen`; either way the arm stays where it is.
 
-use crate::common::sim_daemon::{SimDaemon, events, follow, learned};
+use crate::common::farthest_free_configuration;
+use crate::common::sim_daemon::{SimDaemon, events, follow, learned, model};
 
 use visroad::daemon::client::image_goal;
+use visroad::daemon::run::load_model;
 use visroad::sim::Renderer;
 use visroad_ipc::{GoalEvent, RejectReason, WireCode};
 
@@ -58,4 +61,24 @@ fn an_ambiguous_image_goal_is_refused_or_reached() {
             &rs[0].goal_deg[..3]
         );
     }
+}
+
+#[test]
+fn a_joint_goal_outside_the_seen_region_is_refused_as_unseen() {
+    let d = SimDaemon::start("unseen_goal", &[]);
+    let roadmap = load_model(&model().1).unwrap().roadmap;
+    let (distance, goal) = farthest_free_configuration(&d.cfg, &roadmap);
+    assert!(distance > d.cfg.plan.seen_radius_deg, "{distance}");
+    let before = d.at();
+    let rs = follow(&d.goal(1, &goal));
+    assert_eq!(events(&rs), [GoalEvent::Rejected]);
+    let last = rs.last().unwrap();
+    let text = last.detail.get().unwrap_or("");
+    assert_eq!(
+        RejectReason::try_from(last.reason),
+        Ok(RejectReason::Unseen),
+        "{goal:?}: {text}"
+    );
+    assert!(text.contains("plan.seen_radius_deg"), "{text}");
+    assert_eq!(d.at(), before);
 }

@@ -67,3 +67,29 @@ pub fn trained_model(
     let printed = ok(&visroad(&args));
     (tmp, m, printed)
 }
+
+/// The configuration of a coarse grid over the learned joints (20° steps)
+/// farthest from every node of `rm` without touching the floor or the arm
+/// itself, with its distance (weighted degrees): a goal outside the seen
+/// region, for the tests of `Unseen`.
+pub fn farthest_free_configuration(
+    cfg: &visroad::config::Config,
+    rm: &visroad::plan::Roadmap,
+) -> (f64, Vec<f64>) {
+    let mut best = (0.0, Vec::new());
+    for w in (-60..=60).step_by(20) {
+        for s in (-40..=40).step_by(20) {
+            for e in (-80..=20).step_by(20) {
+                let q = vec![w as f64, s as f64, e as f64];
+                let free =
+                    visroad::kinematics::collision::check(&cfg.arm, &cfg.arm.full_joints(&q))
+                        .is_none();
+                let d = rm.node_distance(&q);
+                if free && d > best.0 {
+                    best = (d, q);
+                }
+            }
+        }
+    }
+    best
+}
