@@ -62,7 +62,8 @@ fn assert_follows_the_search(cfg: &Config, rm: &Roadmap, start: &[f64], plan: &P
         );
         i = j;
     }
-    assert_eq!(i, searched.len() - 1);
+    // The goal may repeat the last node (a training frame is both).
+    assert_eq!(searched[i], searched[searched.len() - 1]);
 }
 
 #[test]
