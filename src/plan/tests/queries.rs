@@ -86,6 +86,9 @@ fn wall(cfg: &mut Config, elbow_max: f64) {
 #[test]
 fn a_keep_out_box_forces_a_detour_on_both_graphs() {
     let mut cfg = config(800);
+    // Random nodes are no filmed tour to stay close to: shortcuts here are
+    // judged by obstacles and the seen region alone.
+    cfg.plan.shortcut_deviation_deg = 1e4;
     let rm = roadmap(&cfg, &random_configs(&cfg, 800, 3));
     let (start, goal) = ([-40.0, 0.0, -30.0], [40.0, 0.0, -30.0]);
     // Without the box the shortcut path is the straight move.
@@ -231,7 +234,10 @@ fn refusals_name_their_reason() {
 
 #[test]
 fn a_query_between_knn_components_is_an_error_that_says_so() {
-    let cfg = config(400);
+    let mut cfg = config(400);
+    // The gap between the bands is unseen; the report graph may jump it
+    // only with the seen region off (`seen_region.rs` tests it on).
+    cfg.plan.seen_radius_deg = 1e4;
     // Two bands of waist angles with nothing in between.
     let nodes: Vec<Vec<f64>> = random_configs(&cfg, 3000, 5)
         .into_iter()
