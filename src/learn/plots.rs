@@ -41,6 +41,26 @@ pub(crate) fn err(path: &Path, e: impl std::fmt::Display) -> PlotError {
     }
 }
 
+/// The chart's series legend at `at`, boxed in black on white (every plot
+/// here draws its legend so).
+pub(crate) fn legend<'a, DB, CT>(
+    path: &Path,
+    chart: &mut ChartContext<'a, DB, CT>,
+    at: SeriesLabelPosition,
+) -> Result<(), PlotError>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(at)
+        .background_style(WHITE)
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(path, e))
+}
+
 /// One panel per joint: true angle (line), prediction (dots) and its 2σ
 /// interval (bars) over the test points; `sigma` as reported (calibrated
 /// where the model is). `title` names the view ("all 675 test points").
@@ -110,12 +130,7 @@ pub fn predicted_vs_truth(
             .map_err(|e| err(path, e))?
             .label("predicted")
             .legend(|(x, y)| Circle::new((x + 8, y), 3, RED.filled()));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE)
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(path, e))?;
+        legend(path, &mut chart, SeriesLabelPosition::MiddleRight)?;
     }
     root.present().map_err(|e| err(path, e))
 }
@@ -259,13 +274,7 @@ pub fn error_comparison(
                 Rectangle::new([(x, y - 5), (x + 12, y + 5)], colour(g).mix(0.5).filled())
             });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(path, e))?;
+    legend(path, &mut chart, SeriesLabelPosition::UpperRight)?;
     root.present().map_err(|e| err(path, e))
 }
 
@@ -406,12 +415,6 @@ pub fn refusal_curve(path: &Path, curves: &[RefusalCurve]) -> Result<(), PlotErr
             .label(format!("{}: configured limits", c.method))
             .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(path, e))?;
+    legend(path, &mut chart, SeriesLabelPosition::LowerLeft)?;
     root.present().map_err(|e| err(path, e))
 }

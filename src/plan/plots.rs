@@ -10,7 +10,7 @@ use plotters::prelude::*;
 
 use super::{PackedMask, Plan, Roadmap, VisualObstacle};
 use crate::learn::Silhouettes;
-use crate::learn::plots::{PlotError, err, font};
+use crate::learn::plots::{PlotError, err, font, legend};
 
 /// The first three learned joints of `q` (missing ones at 0).
 fn xyz(q: &[f64]) -> (f64, f64, f64) {
@@ -142,13 +142,7 @@ pub fn roadmap_3d(
                 .legend(disc(color));
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE)
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(path, e))?;
+    legend(path, &mut chart, SeriesLabelPosition::UpperRight)?;
 
     // The same over the first two joints.
     let flat = |v: &[(f64, f64, f64)]| v.iter().map(|p| (p.0, p.1)).collect::<Vec<_>>();
