@@ -70,7 +70,7 @@ impl RunningGaussian {
             *var += a * (d2 / C as f32 - *var);
             mask[i] = if fg { FOREGROUND } else { 0 };
         }
-        if let Some(test) = self.shadow {
+        if let Some(test) = &self.shadow {
             for i in 0..n {
                 if mask[i] == FOREGROUND {
                     let xs: [u8; 3] = std::array::from_fn(|c| x[c % C][i]);

@@ -374,20 +374,42 @@ impl Vibe {
         }
         let x: [[f32; GROUP]; 3] =
             std::array::from_fn(|c| std::array::from_fn(|p| f[c][at + p] as f32));
+        // Each pixel's brightness and the range of sample brightness whose
+        // ratio to it is in the band.
+        let (mut lo, mut hi) = ([0u16; GROUP], [0u16; GROUP]);
+        for p in 0..GROUP {
+            let sx = f[0][at + p] as u16 + f[1][at + p] as u16 + f[2][at + p] as u16;
+            [lo[p], hi[p]] = test.band_range(sx);
+        }
+        let fg: [bool; GROUP] = std::array::from_fn(|p| m[p] == FOREGROUND);
         let min = self.min_matches;
         let mut found = [0u8; GROUP];
         for k in 0..self.samples {
             let b: [&[u8; GROUP]; 3] = std::array::from_fn(|c| self.group(k, c, start + at));
+            // Most of the arm's pixels are brighter than the wall behind
+            // them or far darker: a sample outside the band of every pixel
+            // still open explains none, and the integer band test costs a
+            // fraction of the full one. (Plain loops and a fold over an
+            // array: a fold over a range with this closure was not inlined
+            // into the AVX2 build.)
+            let mut open = [0u8; GROUP];
+            for p in 0..GROUP {
+                let sb = b[0][p] as u16 + b[1][p] as u16 + b[2][p] as u16;
+                open[p] = (fg[p] & (found[p] < min) & (sb >= lo[p]) & (sb <= hi[p])) as u8;
+            }
+            if open.iter().fold(0, |any, &o| any | o) == 0 {
+                continue;
+            }
             for p in 0..GROUP {
                 let bg = [b[0][p] as f32, b[1][p] as f32, b[2][p] as f32];
                 found[p] += test.explains_f32([x[0][p], x[1][p], x[2][p]], bg) as u8;
             }
-            if (0..GROUP).all(|p| m[p] != FOREGROUND || found[p] >= min) {
+            if (0..GROUP).all(|p| !fg[p] | (found[p] >= min)) {
                 break;
             }
         }
         for p in 0..GROUP {
-            if m[p] == FOREGROUND && found[p] >= min {
+            if fg[p] && found[p] >= min {
                 m[p] = SHADOW;
             }
         }
@@ -947,7 +969,7 @@ mod tests {
     /// samples within the L1 radius, else shadow where #min samples
     /// explain the pixel as themselves in shadow, else foreground.
     fn reference_colour(v: &Vibe, frame: &Planes) -> Vec<u8> {
-        let test = v.shadow.expect("the shadow test is on");
+        let test = v.shadow.as_ref().expect("the shadow test is on");
         (0..frame.len())
             .map(|p| {
                 let x: [u8; 3] = std::array::from_fn(|c| frame.plane(c)[p]);
