@@ -439,14 +439,21 @@ impl Vibe {
     }
 
     /// One stream of update events, into the pixel's own model or into a
-    /// neighbour's. The writes land on random planes, mostly outside the
-    /// cache, so targets are found a batch ahead and prefetched, and a
-    /// batch is written while the next one's lines are on their way.
-    /// Writes still happen in event order: the result is the sequential one.
+    /// neighbour's. The sample to replace is drawn once per row of the
+    /// source pixels rather than per event: each pixel still replaces a
+    /// uniformly chosen sample of its own with probability 1/φ (its
+    /// process is the paper's; only pixels of one row now share the
+    /// choice), and a row's writes land in one plane, in address order,
+    /// where drawn per event they missed the cache one by one (the model
+    /// is 18 MB in colour). Targets are still found a batch ahead and
+    /// prefetched, and a batch is written while the next one's lines are
+    /// on their way; writes happen in event order.
     fn update_pass<const NEIGHBOUR: bool>(&mut self, frame: &Planes, mask: &[u8]) {
         let (n, w, h, ch) = (frame.len(), self.width, self.height, self.channels);
         let data = frame.data();
         let (mut pos, mut x, mut y) = (0usize, 0usize, 0usize);
+        // The sample this row's events replace, and the row it was drawn for.
+        let (mut k, mut k_row) = (0usize, usize::MAX);
         // (first model byte to write, source pixel)
         let mut ready = [(0usize, 0usize); UPDATE_BATCH];
         let mut ready_len = 0;
@@ -457,17 +464,19 @@ impl Vibe {
                 let bits = self.rng.next_u64();
                 let skip = self.gap(bits) - 1;
                 pos += skip;
-                if NEIGHBOUR {
-                    x += skip;
-                    while x >= w {
-                        x -= w;
-                        y += 1;
-                    }
+                x += skip;
+                while x >= w {
+                    x -= w;
+                    y += 1;
                 }
                 if pos >= n {
                     break;
                 }
                 if mask[pos] == 0 {
+                    if y != k_row {
+                        let draw = self.rng.next_u64();
+                        (k, k_row) = (self.sample_index(draw), y);
+                    }
                     let target = if NEIGHBOUR {
                         let (dx, dy) = NEIGHBOURS[(bits >> 48) as usize & 7];
                         // Off-image neighbours clamp to the nearest edge pixel.
@@ -477,7 +486,7 @@ impl Vibe {
                     } else {
                         pos
                     };
-                    let at = self.index(self.sample_index(bits), 0, target);
+                    let at = self.index(k, 0, target);
                     // The first channel's line and the last's (the same or the next).
                     prefetch(&self.model[at]);
                     prefetch(&self.model[at + (ch - 1) * GROUP]);
@@ -485,12 +494,10 @@ impl Vibe {
                     next_len += 1;
                 }
                 pos += 1;
-                if NEIGHBOUR {
-                    x += 1;
-                    if x == w {
-                        x = 0;
-                        y += 1;
-                    }
+                x += 1;
+                if x == w {
+                    x = 0;
+                    y += 1;
                 }
             }
             self.write(&ready[..ready_len], data, n);
