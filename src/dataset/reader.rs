@@ -137,8 +137,12 @@ impl Dataset {
 
     /// Frame of camera `cam` of pair `k` as stored: gray or colour.
     pub fn picture(&self, cam: usize, k: usize) -> Result<Picture, DatasetError> {
-        let path = resolve(frame_path(&self.root, cam, self.labels.indices[k]));
-        self.read_checked(&path)
+        self.read_checked(&self.frame_file(cam, k))
+    }
+
+    /// The file of camera `cam`'s frame of pair `k` (PNG or JPEG, as stored).
+    pub fn frame_file(&self, cam: usize, k: usize) -> PathBuf {
+        resolve(frame_path(&self.root, cam, self.labels.indices[k]))
     }
 
     /// Ground-truth silhouette of camera `cam` of pair `k`, if the dataset has masks.

@@ -17,7 +17,7 @@ use anyhow::Context as _;
 
 pub use calibrate::HeldOut;
 pub use score::Scored;
-pub use split::{Part, Split, Validation};
+pub use split::{Part, Split, Validation, model_test_pairs};
 
 use crate::config::{Config, ConfigSource};
 use crate::error::BadInput;

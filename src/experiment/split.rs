@@ -8,6 +8,7 @@ use std::path::Path;
 use crate::config::Config;
 use crate::dataset::Dataset;
 use crate::error::BadInput;
+use crate::learn::Points;
 use crate::learn::features::{FeatureSet, Source};
 use crate::learn::setup::{split, split_pairs, split_segments, split_sizes};
 
@@ -130,4 +131,39 @@ pub fn make_split(
         test: part(&ds, &set, val),
         protocol,
     })
+}
+
+/// The test pairs of `ds` held out of the model whose training
+/// configurations are `nodes`, in dataset order: protocol (a)'s seeded
+/// split with the configuration stored in the model, the split `visroad
+/// train` made and `visroad eval --model` scores on, so index `k` here is
+/// test point `k` of eval's plots. The split's training part is checked
+/// against `nodes`: a model trained on another dataset or with other sizes
+/// (`train --train N --test M`, which the stored configuration does not
+/// record) is refused rather than answered with the wrong pairs.
+pub fn model_test_pairs(
+    cfg: &Config,
+    ds: &Dataset,
+    nodes: &Points,
+) -> Result<Vec<usize>, BadInput> {
+    let (n_train, n_test) = split_sizes(cfg, ds.len());
+    let (train, test) = split(ds.len(), n_train, n_test, cfg.seeds.learn_split);
+    let same = train.len() == nodes.len()
+        && train
+            .iter()
+            .zip(nodes.rows())
+            .all(|(&k, q)| ds.angles(k) == q);
+    if !same {
+        return Err(BadInput(format!(
+            "dataset {} ({} pairs) is not split as the model was trained: the model's stored \
+             configuration gives {n_train} training pairs (seeds.learn_split = {}) and they are \
+             not its {} training configurations; give the dataset it was trained on, with the \
+             default split (not `train --train N --test M`)",
+            ds.root().display(),
+            ds.len(),
+            cfg.seeds.learn_split,
+            nodes.len()
+        )));
+    }
+    Ok(test)
 }

@@ -379,3 +379,129 @@ fn an_unseen_goal_is_refused_unless_asked_for_and_sigma_is_reported() {
     let sigma = v["max_sigma_deg"].as_f64().unwrap();
     assert!(sigma > 0.0 && sigma.is_finite(), "{sigma}");
 }
+
+/// The `estimate --json` angles of a frame pair.
+fn estimated(frames: &[PathBuf; 2]) -> Vec<f64> {
+    let out = ok(&visroad(&[
+        "-q",
+        "estimate",
+        "--model",
+        model_path(),
+        "--images",
+        frames[0].to_str().unwrap(),
+        frames[1].to_str().unwrap(),
+        "--json",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    v["angles_deg"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn plan_between_test_points_goes_to_the_estimate_of_the_goals_frames_and_names_a_bad_index() {
+    let ds = model().0.path().join("ds");
+    let ds_s = ds.to_str().unwrap();
+    let m = Model::load(&model().1).unwrap();
+    let cfg = visroad::config::Config::from_stored_toml(
+        &m.config_toml,
+        visroad::config::ConfigSource::Embedded,
+    )
+    .unwrap();
+    let dataset = visroad::dataset::Dataset::open(&ds, &cfg).unwrap();
+    let tests = visroad::experiment::model_test_pairs(&cfg, &dataset, &m.nodes).unwrap();
+    // 300 pairs split 84/16, as `train` did.
+    assert_eq!(tests.len(), 48);
+    let frames = |k: usize| [0, 1].map(|cam| dataset.frame_file(cam, tests[k]));
+    let (start, goal) = (estimated(&frames(1)), estimated(&frames(40)));
+    assert_ne!(start, goal);
+    let tmp = tempfile::tempdir().unwrap();
+    let plots = tmp.path().join("plots");
+    let v = plan_json(&[
+        "--from-test",
+        "1",
+        "--to-test",
+        "40",
+        "--dataset",
+        ds_s,
+        "--plots",
+        plots.to_str().unwrap(),
+    ]);
+    let straight: f64 = start
+        .iter()
+        .zip(&goal)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        (v["straight_deg"].as_f64().unwrap() - straight).abs() < 1e-6,
+        "{v}"
+    );
+    let last: Vec<f64> = v["waypoints"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_f64().unwrap())
+        .collect();
+    for (a, b) in last.iter().zip(&goal) {
+        assert!((a - b).abs() < 1e-6, "{last:?} against {goal:?}");
+    }
+    assert!(plots.join("roadmap.png").is_file());
+
+    // `plan` between test points 0 and `goal` of `dataset`: its stderr, failing.
+    let refused = |goal: &str, dataset: &Path| {
+        fails(&visroad(&[
+            "plan",
+            "--model",
+            model_path(),
+            "--from-test",
+            "0",
+            "--to-test",
+            goal,
+            "--dataset",
+            dataset.to_str().unwrap(),
+        ]))
+    };
+    let err = refused("48", &ds);
+    assert!(
+        err.contains("--to-test 48") && err.contains("has 48 test points (0 to 47)"),
+        "{err}"
+    );
+    let err = fails(&visroad(&[
+        "plan",
+        "--model",
+        model_path(),
+        "--from-test",
+        "0",
+        "--to-joints",
+        "0,0,0",
+    ]));
+    assert!(err.contains("--dataset"), "{err}");
+
+    // Another labelling of the same frames (one training angle moved by a
+    // hundredth of a degree) is refused, not answered with other pairs.
+    let other = tmp.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    for entry in std::fs::read_dir(&ds).unwrap() {
+        let entry = entry.unwrap();
+        if entry.file_name() != "joints.csv" {
+            std::os::unix::fs::symlink(entry.path(), other.join(entry.file_name())).unwrap();
+        }
+    }
+    let trained = (0..dataset.len()).find(|k| !tests.contains(k)).unwrap();
+    let csv = std::fs::read_to_string(ds.join("joints.csv")).unwrap();
+    let mut rows: Vec<String> = csv.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = rows[trained + 1].split(',').map(str::to_string).collect();
+    cells[1] = format!("{}", cells[1].parse::<f64>().unwrap() + 0.01);
+    rows[trained + 1] = cells.join(",");
+    std::fs::write(other.join("joints.csv"), rows.join("\n") + "\n").unwrap();
+    let err = refused("1", &other);
+    assert!(err.contains("not split as the model was trained"), "{err}");
+}

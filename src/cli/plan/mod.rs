@@ -1,8 +1,9 @@
 //! `visroad plan`: a path through a model's roadmap from a start to a goal
-//! (joint angles, or estimated from frame pairs), around obstacles seen by
-//! the cameras and the configured keep-out boxes, as timed waypoints.
+//! (joint angles, estimated from frame pairs, or test points of the model's
+//! split), around obstacles seen by the cameras and the configured keep-out
+//! boxes, as timed waypoints.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use clap::{ArgGroup, Args};
@@ -10,10 +11,13 @@ use clap::{ArgGroup, Args};
 pub mod obstacles;
 
 use crate::cli::estimate::estimate_pair;
+use crate::cli::exit::BadInput;
 use crate::cli::{Angles, Context};
 use obstacles::{obstacle_from_images, obstacle_from_masks};
 use visroad::bundle::{Planning, load};
 use visroad::config::GraphKind;
+use visroad::dataset::Dataset;
+use visroad::experiment::model_test_pairs;
 use visroad::plan::plots::{filmstrip, obstacle as obstacle_png, roadmap_3d};
 use visroad::plan::simulated::predict_rendered;
 use visroad::plan::{Obstacles, PathMetrics, Plan, Planner, VisualInput, VisualObstacle};
@@ -23,8 +27,8 @@ use visroad::rig::crs::execution_model;
 const FILMSTRIP_FRAMES: usize = 10;
 
 #[derive(Debug, Args)]
-#[command(group(ArgGroup::new("start").required(true).args(["from_joints", "from_images"])))]
-#[command(group(ArgGroup::new("goal").required(true).args(["to_joints", "to_images"])))]
+#[command(group(ArgGroup::new("start").required(true).args(["from_joints", "from_images", "from_test"])))]
+#[command(group(ArgGroup::new("goal").required(true).args(["to_joints", "to_images", "to_test"])))]
 #[command(
     after_help = "The front end (for --*-images) runs with the configuration stored in \
 the model; limits, [plan] (keep-out boxes, margin, waypoint step) and the CRS speed come from \
@@ -40,12 +44,24 @@ pub struct PlanArgs {
     /// Start: estimated by the model from a frame pair (camera 0, camera 1).
     #[arg(long, num_args = 2, value_names = ["CAM0", "CAM1"])]
     from_images: Option<Vec<PathBuf>>,
+    /// Start: test point K (from 0) of the model's held-out split of
+    /// --dataset, estimated by the model from its frames: the pairs and the
+    /// order of `visroad eval --model`.
+    #[arg(long, value_name = "K", requires = "dataset")]
+    from_test: Option<usize>,
     /// Goal: learned joint angles in degrees, comma-separated.
     #[arg(long, value_name = "DEG,DEG,...", allow_hyphen_values = true)]
     to_joints: Option<Angles>,
     /// Goal: estimated by the model from a frame pair (camera 0, camera 1).
     #[arg(long, num_args = 2, value_names = ["CAM0", "CAM1"])]
     to_images: Option<Vec<PathBuf>>,
+    /// Goal: test point L (from 0) of the model's held-out split of --dataset.
+    #[arg(long, value_name = "L", requires = "dataset")]
+    to_test: Option<usize>,
+    /// The labelled dataset the model was trained on, whose test points
+    /// --from-test and --to-test pick.
+    #[arg(long, value_name = "DIR")]
+    dataset: Option<PathBuf>,
     /// Obstacle silhouettes (PNG, non-zero = obstacle) of camera 0 and 1, at
     /// the camera size or the downscaled size.
     #[arg(long, num_args = 2, value_names = ["CAM0", "CAM1"], conflicts_with = "obstacle_images")]
@@ -77,22 +93,84 @@ pub struct PlanArgs {
     plots: Option<PathBuf>,
 }
 
-/// An end given as angles or estimated from a frame pair.
+/// One end of the plan as the command line gives it.
+enum End<'a> {
+    Joints(&'a Angles),
+    Images(&'a [PathBuf]),
+    Test(usize),
+}
+
+impl<'a> End<'a> {
+    fn of(
+        joints: &'a Option<Angles>,
+        images: &'a Option<Vec<PathBuf>>,
+        test: Option<usize>,
+    ) -> Self {
+        match (joints, images, test) {
+            (Some(a), _, _) => End::Joints(a),
+            (None, Some(p), _) => End::Images(p),
+            (None, None, Some(k)) => End::Test(k),
+            (None, None, None) => unreachable!("clap requires one of the group"),
+        }
+    }
+}
+
+/// The model's test points in the dataset it was trained on.
+struct TestPoints {
+    dataset: Dataset,
+    pairs: Vec<usize>,
+}
+
+impl TestPoints {
+    fn open(planning: &Planning, dir: &Path) -> anyhow::Result<Self> {
+        let dataset = Dataset::open(dir, &planning.model_cfg)
+            .with_context(|| format!("--dataset {}", dir.display()))?;
+        let pairs = model_test_pairs(&planning.model_cfg, &dataset, &planning.model.nodes)
+            .context("--dataset")?;
+        Ok(Self { dataset, pairs })
+    }
+
+    /// The frame files of test point `k`, or an error naming `flag`.
+    fn frames(&self, k: usize, flag: &str) -> Result<[PathBuf; 2], BadInput> {
+        let Some(&pair) = self.pairs.get(k) else {
+            return Err(BadInput(format!(
+                "{flag} {k}: the model's test split of {} has {} test points (0 to {})",
+                self.dataset.root().display(),
+                self.pairs.len(),
+                self.pairs.len().saturating_sub(1)
+            )));
+        };
+        Ok([0, 1].map(|cam| self.dataset.frame_file(cam, pair)))
+    }
+}
+
+/// An end's angles: as given, or estimated from a frame pair (given, or
+/// test point `k`'s). `flag` names the option in errors and the log.
 fn end(
     planning: &Planning,
-    args: &PlanArgs,
-    joints: &Option<Angles>,
-    images: &Option<Vec<PathBuf>>,
+    model_path: &Path,
+    tests: Option<&TestPoints>,
+    which: End,
     flag: &str,
 ) -> anyhow::Result<Vec<f64>> {
-    if let Some(a) = joints {
-        return Ok(a.0.clone());
-    }
-    let paths = images.as_ref().expect("clap requires one of the pair");
+    let paths = match which {
+        End::Joints(a) => return Ok(a.0.clone()),
+        End::Images(p) => [p[0].clone(), p[1].clone()],
+        End::Test(k) => {
+            let tests = tests.expect("opened when a test point is asked for");
+            let frames = tests.frames(k, flag)?;
+            let truth = tests.dataset.angles(tests.pairs[k]);
+            tracing::info!(
+                "{flag} {k}: pair {} of the dataset, true {truth:.2?} deg",
+                tests.pairs[k]
+            );
+            frames
+        }
+    };
     let p = estimate_pair(
         &planning.model,
         &planning.model_cfg,
-        &args.model,
+        model_path,
         [&paths[0], &paths[1]],
     )
     .context(flag.to_string())?;
@@ -109,19 +187,35 @@ fn end(
 pub fn run(ctx: &Context, args: PlanArgs) -> anyhow::Result<()> {
     let cfg = &ctx.config;
     let planning = load(&args.model)?;
+    let tests = match (&args.dataset, args.from_test.or(args.to_test)) {
+        (Some(dir), Some(_)) => Some(TestPoints::open(&planning, dir)?),
+        _ => None,
+    };
+    let (start_flag, goal_flag) = (
+        if args.from_test.is_some() {
+            "--from-test"
+        } else {
+            "--from-images"
+        },
+        if args.to_test.is_some() {
+            "--to-test"
+        } else {
+            "--to-images"
+        },
+    );
     let start = end(
         &planning,
-        &args,
-        &args.from_joints,
-        &args.from_images,
-        "--from-images",
+        &args.model,
+        tests.as_ref(),
+        End::of(&args.from_joints, &args.from_images, args.from_test),
+        start_flag,
     )?;
     let goal = end(
         &planning,
-        &args,
-        &args.to_joints,
-        &args.to_images,
-        "--to-images",
+        &args.model,
+        tests.as_ref(),
+        End::of(&args.to_joints, &args.to_images, args.to_test),
+        goal_flag,
     )?;
     let margin = cfg.plan.obstacle_margin_cells;
     let obstacle: Option<VisualObstacle> = match (&args.obstacle_masks, &args.obstacle_images) {
