@@ -12,7 +12,7 @@ use visroad::config::{Config, GraphKind};
 use visroad::dataset::synth::{Mode, SynthSpec, plan_angles, sample_free};
 use visroad::plan::simulated::{WORKSPACE_BOX, node_silhouettes, obstacle_silhouettes};
 use visroad::plan::{
-    ExecutionModel, Obstacles, Planner, Polling, Roadmap, VisualInput, VisualObstacle,
+    ExecutionModel, Obstacles, Planner, Polling, ReportPoints, Roadmap, VisualInput, VisualObstacle,
 };
 
 fn report_nodes(cfg: &Config) -> Vec<Vec<f64>> {
@@ -43,10 +43,26 @@ fn model(cfg: &Config) -> ExecutionModel {
 fn plan(c: &mut Criterion) {
     let cfg = Config::embedded().unwrap();
     let nodes = report_nodes(&cfg);
-    let (rm, stats) = Roadmap::build(&cfg.arm, &cfg.plan, cfg.seeds.kmeans, &nodes).unwrap();
+    let (rm, stats) = Roadmap::build(
+        &cfg.arm,
+        &cfg.plan,
+        cfg.seeds.kmeans,
+        &nodes,
+        ReportPoints::Joints,
+    )
+    .unwrap();
     eprintln!("{stats:?}");
     c.bench_function("plan_build_3645", |b| {
-        b.iter(|| Roadmap::build(&cfg.arm, &cfg.plan, cfg.seeds.kmeans, &nodes).unwrap())
+        b.iter(|| {
+            Roadmap::build(
+                &cfg.arm,
+                &cfg.plan,
+                cfg.seeds.kmeans,
+                &nodes,
+                ReportPoints::Joints,
+            )
+            .unwrap()
+        })
     });
 
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(2);

@@ -6,9 +6,9 @@ use std::path::Path;
 
 use anyhow::Context as _;
 
-use crate::config::{Config, ConfigSource};
+use crate::config::{Config, ConfigSource, ReportSpace};
 use crate::learn::{Model, Points};
-use crate::plan::{BuildStats, ROADMAP_TAG, Roadmap, RoadmapError};
+use crate::plan::{BuildStats, ROADMAP_TAG, ReportPoints, Roadmap, RoadmapError};
 
 /// A model, the configuration stored in it, and its roadmap.
 pub struct Planning {
@@ -17,10 +17,24 @@ pub struct Planning {
     pub roadmap: Roadmap,
 }
 
-/// The roadmap over a model's training configurations.
-pub fn build_roadmap(cfg: &Config, nodes: &Points) -> Result<(Roadmap, BuildStats), RoadmapError> {
+/// The roadmap over a model's training configurations `nodes`; with
+/// `plan.report_space = "image"` the report graph clusters `inputs`, the
+/// training pairs' image vectors as the model reads them (the
+/// neighbourhood's inputs, one row per node).
+pub fn build_roadmap(
+    cfg: &Config,
+    nodes: &Points,
+    inputs: &Points,
+) -> Result<(Roadmap, BuildStats), RoadmapError> {
     let rows: Vec<Vec<f64>> = nodes.rows().map(<[f64]>::to_vec).collect();
-    Roadmap::build(&cfg.arm, &cfg.plan, cfg.seeds.kmeans, &rows)
+    let report = match cfg.plan.report_space {
+        ReportSpace::Joints => ReportPoints::Joints,
+        ReportSpace::Image => ReportPoints::Image {
+            vectors: inputs.as_slice(),
+            dim: inputs.dim(),
+        },
+    };
+    Roadmap::build(&cfg.arm, &cfg.plan, cfg.seeds.kmeans, &rows, report)
 }
 
 /// A one-line account of a build.
@@ -54,8 +68,11 @@ pub fn load(path: &Path) -> anyhow::Result<Planning> {
         Some(bytes) => Roadmap::from_bytes(bytes, &model_cfg.arm.file_angle_bounds())
             .with_context(|| format!("the roadmap section of model {}", path.display()))?,
         None => {
-            let (roadmap, stats) = build_roadmap(&model_cfg, &model.nodes)
-                .with_context(|| format!("the training configurations of {}", path.display()))?;
+            let (roadmap, stats) =
+                build_roadmap(&model_cfg, &model.nodes, model.neighbourhood.inputs())
+                    .with_context(|| {
+                        format!("the training configurations of {}", path.display())
+                    })?;
             tracing::warn!(
                 "model {} has no roadmap section (trained before roadmaps were stored); built one: {}",
                 path.display(),

@@ -145,8 +145,19 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         )
         .context("calibrating σ on held-out training pairs")
     })?;
+    // What goal acceptance compares a goal's input with: the training
+    // inputs in the coordinates the method reads.
+    let neighbourhood = stages.run("neighbourhood", || {
+        Ok(Neighbourhood::new(
+            &y,
+            &target,
+            method.inputs_used().unwrap_or(y.dim()),
+        ))
+    })?;
     let (roadmap, built) = stages.run("roadmap", || {
-        build_roadmap(&cfg, &target)
+        // With plan.report_space = "image" the report graph clusters the
+        // same inputs.
+        build_roadmap(&cfg, &target, neighbourhood.inputs())
             .context("building the roadmap over the training configurations")
     })?;
     let backgrounds = ds.background_pair()?;
@@ -160,15 +171,6 @@ pub fn run(ctx: &Context, args: TrainArgs) -> anyhow::Result<()> {
         "\n# visroad train overrides: {}\n",
         overrides.join(", ")
     ));
-    // What goal acceptance compares a goal's input with: the training
-    // inputs in the coordinates the method reads.
-    let neighbourhood = stages.run("neighbourhood", || {
-        Ok(Neighbourhood::new(
-            &y,
-            &target,
-            method.inputs_used().unwrap_or(y.dim()),
-        ))
-    })?;
     let model = Model {
         config_toml,
         backgrounds,

@@ -126,3 +126,31 @@ fn steps_and_counts_that_size_work_or_memory_are_bounded() {
     refused("crs.stall_polls", 1_000_000, "1..=1000");
     refused("capture.reopen_attempts", 1_000_000, "0..=100");
 }
+
+#[test]
+fn report_space_is_joints_or_image_and_a_model_without_the_key_clusters_joints() {
+    use crate::config::ReportSpace;
+    assert_eq!(
+        Config::embedded().unwrap().plan.report_space,
+        ReportSpace::Joints
+    );
+    let image = set("plan.report_space", "image".into()).unwrap();
+    assert_eq!(image.plan.report_space, ReportSpace::Image);
+    let line = DEFAULT_TOML
+        .lines()
+        .find(|l| l.starts_with("report_space"))
+        .unwrap();
+    // Through the layers, as every command reads a file.
+    let bad = DEFAULT_TOML.replace(line, "report_space = \"pixels\"");
+    let msg = Config::from_stored_toml(&bad, ConfigSource::File("b.toml".into()))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("key `plan.report_space`") && msg.contains("expected `joints` or `image`"),
+        "{msg}"
+    );
+    // The configuration stored in a model trained before the key existed.
+    let old = DEFAULT_TOML.replace(line, "");
+    let stored = Config::from_stored_toml(&old, ConfigSource::Embedded).unwrap();
+    assert_eq!(stored.plan.report_space, ReportSpace::Joints);
+}

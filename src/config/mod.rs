@@ -40,7 +40,7 @@ pub use layers::{Layer, Layered, load_files, search_path};
 pub use learn::{LearnConfig, SigmaCalibration};
 pub use live::LiveConfig;
 pub use methods::{GplvmSettings, LengthScales, Optimizer, ReducerKind, SgplvmSettings};
-pub use plan::{GraphKind, KeepOutBox, PlanConfig};
+pub use plan::{GraphKind, KeepOutBox, PlanConfig, ReportSpace};
 /// The limits of `[plan]`'s quantities, also applied to a stored roadmap.
 pub mod plan_limits {
     pub use super::plan::{

@@ -25,6 +25,28 @@ impl GraphKind {
     }
 }
 
+/// What the report graph's k-means and rank weights measure distance on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReportSpace {
+    /// The nodes' weighted joint angles (`plan.joint_weights`).
+    #[default]
+    Joints,
+    /// The training pairs' image vectors as the model reads them (their
+    /// coordinates in the model's PCA basis): what the report's text says
+    /// it measured proximity on.
+    Image,
+}
+
+impl ReportSpace {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Joints => "joints",
+            Self::Image => "image",
+        }
+    }
+}
+
 /// Neighbours of the kNN graph and candidates of a connection: work per node.
 pub const MAX_NEIGHBOURS: usize = 1_000;
 /// Clusters of the report graph, whose edge table holds `clusters²` entries.
@@ -62,6 +84,11 @@ pub struct PlanConfig {
     pub joint_weights: Vec<f64>,
     /// k of the report graph's k-means (729 in the report).
     pub clusters: usize,
+    /// What the report graph clusters and ranks: joint angles or the
+    /// training image vectors. Read where the roadmap is built (`train`);
+    /// absent from the configuration stored in older models, hence the default.
+    #[serde(default)]
+    pub report_space: ReportSpace,
     /// Cap on Lloyd iterations; k-means stops earlier when no assignment changes.
     pub kmeans_max_iterations: usize,
     /// Largest joint step between collision-check samples along a segment.

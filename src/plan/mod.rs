@@ -33,7 +33,7 @@ pub mod visual;
 
 pub use mask::{MaskError, PackedMask};
 pub use query::{Endpoint, Obstacles, PathMetrics, Plan, PlanError, Planner, VisualInput};
-pub use roadmap::{BuildStats, Roadmap, RoadmapError};
+pub use roadmap::{BuildStats, ReportPoints, Roadmap, RoadmapError};
 pub use timing::{ExecutionModel, Polling, Waypoint};
 pub use validity::{Blocker, Sampling};
 pub use visual::{VisualObstacle, explaining_node};

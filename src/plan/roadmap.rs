@@ -4,6 +4,12 @@
 //! the model file via [`Roadmap::to_bytes`]; obstacles are applied per
 //! query, never baked in.
 //!
+//! The report graph clusters either the nodes' weighted joint angles or one
+//! vector per node given by the caller (the training image vectors,
+//! `plan.report_space = "image"`): the rank weights only need distances
+//! between centroids, so the graph's search is the same either way, and the
+//! roadmap stores which space its centroids live in.
+//!
 //! Nodes keep the index of the training configuration they came from. A
 //! node outside the joint limits or touching the floor or itself stays in
 //! the list (its index and silhouette still count as "nearest stored
@@ -20,11 +26,14 @@ use super::validity::{Sampling, StaticCheck};
 use crate::config::plan_limits::{
     CHECK_STEP_DEG, JOINT_WEIGHT, MAX_CLUSTERS, MAX_NEIGHBOURS, MAX_STEP_DEG,
 };
-use crate::config::{ArmConfig, PlanConfig};
+use crate::config::{ArmConfig, PlanConfig, ReportSpace};
 use crate::kinematics::FILE_ANGLE_MARGIN_DEG;
 
 const MAGIC: &[u8; 4] = b"VRRM";
-const VERSION: u32 = 1;
+/// Version 2 added the report graph's space; version 1 clustered joints.
+const VERSION: u32 = 2;
+/// Coordinates of an image vector the report graph accepts (`learn.basis_dims` at most).
+const MAX_REPORT_DIM: usize = 2_000;
 
 /// Configurations a roadmap cannot be built from, or bytes that are not one.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -43,8 +52,20 @@ pub enum RoadmapError {
         "none of the {n} configurations is inside the joint limits and free of floor and self contact"
     )]
     NoValidNode { n: usize },
+    #[error("the report graph's image vectors: {0}")]
+    ReportVectors(String),
     #[error("roadmap data is corrupt: {0}")]
     Corrupt(String),
+}
+
+/// What the report graph's k-means and rank weights are measured on.
+#[derive(Debug, Clone, Copy)]
+pub enum ReportPoints<'a> {
+    /// The nodes' weighted joint angles.
+    Joints,
+    /// One vector of `dim` coordinates per node, in node order: the training
+    /// image vectors in the model's basis.
+    Image { vectors: &'a [f64], dim: usize },
 }
 
 /// How long each part of a build took, and what came out.
@@ -77,6 +98,7 @@ pub struct Roadmap {
     valid: Vec<bool>,
     knn: Csr,
     report: ReportGraph,
+    report_space: ReportSpace,
     /// Weighted coordinates (`w_j * q_j`), the space every distance is taken in.
     scaled: Vec<f64>,
     tree: KdTree,
@@ -91,12 +113,14 @@ fn ms_since(t: Instant) -> f64 {
 impl Roadmap {
     /// Builds both graphs over `configs` (learned joints, degrees) with the
     /// arm's geometry and the `[plan]` settings; `kmeans_seed` seeds the
-    /// report graph's clustering.
+    /// report graph's clustering of `report` (`plan.report_space` is the
+    /// caller's to map to it: `bundle::build_roadmap` does).
     pub fn build(
         arm: &ArmConfig,
         plan: &PlanConfig,
         kmeans_seed: u64,
         configs: &[Vec<f64>],
+        report: ReportPoints,
     ) -> Result<(Self, BuildStats), RoadmapError> {
         let t0 = Instant::now();
         let dim = arm.learned.len();
@@ -115,6 +139,13 @@ impl Roadmap {
                 return Err(RoadmapError::NotFinite { index });
             }
         }
+        let (report_space, report_points, report_dim) = match report {
+            ReportPoints::Joints => (ReportSpace::Joints, None, dim),
+            ReportPoints::Image { vectors, dim: d } => {
+                check_report_vectors(vectors, d, configs.len())?;
+                (ReportSpace::Image, Some(vectors), d)
+            }
+        };
         let check = StaticCheck::new(arm);
         let valid = par_map(configs.len(), |i| check.point(&configs[i]).is_none());
         let n_valid = valid.iter().filter(|&&v| v).count();
@@ -134,8 +165,8 @@ impl Roadmap {
 
         let t2 = Instant::now();
         let (report, km) = ReportGraph::build(
-            &scaled,
-            dim,
+            report_points.unwrap_or(&scaled),
+            report_dim,
             plan.clusters,
             plan.kmeans_max_iterations,
             kmeans_seed,
@@ -152,7 +183,7 @@ impl Roadmap {
             arm_fingerprint(arm),
             valid,
             knn,
-            report,
+            (report, report_space),
         );
         let stats = BuildStats {
             common_ms: common_ms + ms_since(t3),
@@ -176,7 +207,7 @@ impl Roadmap {
         arm: u64,
         valid: Vec<bool>,
         knn: Csr,
-        report: ReportGraph,
+        (report, report_space): (ReportGraph, ReportSpace),
     ) -> Self {
         let dim = weights.len();
         let scaled = scale_all(&nodes, &weights);
@@ -191,6 +222,7 @@ impl Roadmap {
             valid,
             knn,
             report,
+            report_space,
             scaled,
             tree,
             component,
@@ -243,6 +275,11 @@ impl Roadmap {
 
     pub fn report(&self) -> &ReportGraph {
         &self.report
+    }
+
+    /// What the report graph's clusters were measured on.
+    pub fn report_space(&self) -> ReportSpace {
+        self.report_space
     }
 
     /// kNN-graph component of node `i`.
@@ -365,6 +402,11 @@ impl Roadmap {
             w.f64(wt);
         }
         w.u32(self.report.clusters() as u32);
+        w.bytes.push(match self.report_space {
+            ReportSpace::Joints => 0,
+            ReportSpace::Image => 1,
+        });
+        w.u32(self.report.dim() as u32);
         w.f64s(self.report.centroids());
         for &a in self.report.assignment() {
             w.u32(a);
@@ -479,6 +521,30 @@ fn knn_graph(
     Csr::from_edges(n, &edges)
 }
 
+/// Image vectors for the report graph: `dim` finite coordinates for each of
+/// `n` nodes.
+fn check_report_vectors(vectors: &[f64], dim: usize, n: usize) -> Result<(), RoadmapError> {
+    let bad = |m: String| Err(RoadmapError::ReportVectors(m));
+    if !(1..=MAX_REPORT_DIM).contains(&dim) {
+        return bad(format!(
+            "{dim} coordinates each, expected 1 to {MAX_REPORT_DIM}"
+        ));
+    }
+    if vectors.len() != n * dim {
+        return bad(format!(
+            "{} coordinates for {n} nodes of {dim} each",
+            vectors.len()
+        ));
+    }
+    match vectors.iter().position(|v| !v.is_finite()) {
+        Some(i) => bad(format!(
+            "vector {} has a coordinate that is not finite",
+            i / dim
+        )),
+        None => Ok(()),
+    }
+}
+
 /// `what`'s angles (`dim` per row) that lie outside `bounds`, as an error
 /// naming the first.
 fn check_angles(values: &[f64], bounds: &[[f64; 2]], what: &str) -> Result<(), String> {
@@ -511,9 +577,9 @@ fn decode(bytes: &[u8], bounds: &[[f64; 2]]) -> Result<Roadmap, String> {
         return Err("not a roadmap (bad magic)".into());
     }
     let version = r.u32("version")?;
-    if version != VERSION {
+    if !(1..=VERSION).contains(&version) {
         return Err(format!(
-            "roadmap format version {version}, this program reads {VERSION}"
+            "roadmap format version {version}, this program reads 1 to {VERSION}"
         ));
     }
     let dim = r.u32("joint count")? as usize;
@@ -589,13 +655,46 @@ fn decode(bytes: &[u8], bounds: &[[f64; 2]]) -> Result<Roadmap, String> {
             "cluster count {k} for {n} nodes (at most the nodes and {MAX_CLUSTERS}, the limit of plan.clusters)"
         ));
     }
-    let centroids = r.f64s(k * dim, "centroids")?;
-    check_angles(&centroids, bounds, "centroid")?;
+    let (space, report_dim) = if version == 1 {
+        (ReportSpace::Joints, dim)
+    } else {
+        let space = match r.take(1, "report space")?[0] {
+            0 => ReportSpace::Joints,
+            1 => ReportSpace::Image,
+            other => {
+                return Err(format!(
+                    "report space {other} is neither 0 (joints) nor 1 (image)"
+                ));
+            }
+        };
+        let d = r.u32("report graph dimension")? as usize;
+        let fits = match space {
+            ReportSpace::Joints => d == dim,
+            ReportSpace::Image => (1..=MAX_REPORT_DIM).contains(&d),
+        };
+        if !fits {
+            return Err(format!(
+                "report graph of {d} coordinates in {} space ({dim} joints; image vectors hold 1 to {MAX_REPORT_DIM})",
+                space.name()
+            ));
+        }
+        (space, d)
+    };
+    let centroids = r.f64s(k * report_dim, "centroids")?;
+    if space == ReportSpace::Joints {
+        check_angles(&centroids, bounds, "centroid")?;
+    }
     let assignment = r.u32s(n, "cluster assignment")?;
     r.finish()?;
-    let report = ReportGraph::from_parts(dim, centroids, assignment)?;
+    let report = ReportGraph::from_parts(report_dim, centroids, assignment)?;
     let knn = Csr::from_edges(n, &edges);
     Ok(Roadmap::assemble(
-        nodes, weights, sampling, arm, valid, knn, report,
+        nodes,
+        weights,
+        sampling,
+        arm,
+        valid,
+        knn,
+        (report, space),
     ))
 }

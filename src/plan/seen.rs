@@ -107,6 +107,7 @@ impl<'a> SeenRegion<'a> {
 mod tests {
     use super::*;
     use crate::config::Config;
+    use crate::plan::ReportPoints;
 
     /// Nodes every 2° along the waist from −60° to −20° and from 20° to 60°.
     fn two_stretches() -> (Config, Roadmap) {
@@ -116,7 +117,9 @@ mod tests {
             .chain(10..=30)
             .map(|k| vec![2.0 * k as f64, 10.0, -20.0])
             .collect();
-        let rm = Roadmap::build(&cfg.arm, &cfg.plan, 1, &configs).unwrap().0;
+        let rm = Roadmap::build(&cfg.arm, &cfg.plan, 1, &configs, ReportPoints::Joints)
+            .unwrap()
+            .0;
         (cfg, rm)
     }
 

@@ -317,9 +317,11 @@ fn bench_plan_prints_the_issue_keys() {
             "graph",
             "query_ms_p50",
             "query_ms_p95",
-            "query_obstacle_ms_p50"
+            "query_obstacle_ms_p50",
+            "report_space"
         ]
     );
+    assert_eq!(v["report_space"], "joints");
     assert!(v["build_ms"].as_f64().unwrap() > 0.0);
     assert!(v["query_ms_p50"].as_f64().unwrap() <= v["query_ms_p95"].as_f64().unwrap());
 }
@@ -504,4 +506,56 @@ fn plan_between_test_points_goes_to_the_estimate_of_the_goals_frames_and_names_a
     std::fs::write(other.join("joints.csv"), rows.join("\n") + "\n").unwrap();
     let err = refused("1", &other);
     assert!(err.contains("not split as the model was trained"), "{err}");
+}
+
+#[test]
+fn train_with_report_space_image_clusters_the_training_inputs_and_plans_on_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let image = tmp.path().join("image.toml");
+    let text = visroad::config::DEFAULT_TOML
+        .replace("report_space = \"joints\"", "report_space = \"image\"")
+        .replace("seen_radius_deg = 15.0", "seen_radius_deg = 10000.0");
+    assert_ne!(text, visroad::config::DEFAULT_TOML);
+    std::fs::write(&image, &text).unwrap();
+    let m = tmp.path().join("m.vrm");
+    let ds = model().0.path().join("ds");
+    ok(&visroad(&[
+        "-q",
+        "--config",
+        image.to_str().unwrap(),
+        "train",
+        "--dataset",
+        ds.to_str().unwrap(),
+        "--masks",
+        "--out",
+        m.to_str().unwrap(),
+    ]));
+    let trained = Model::load(&m).unwrap();
+    let bounds = Config::embedded().unwrap().arm.file_angle_bounds();
+    let rm = Roadmap::from_bytes(&trained.extra[&ROADMAP_TAG], &bounds).unwrap();
+    assert_eq!(rm.report_space(), visroad::config::ReportSpace::Image);
+    assert_eq!(rm.report().dim(), trained.neighbourhood.dims());
+    assert!(rm.report().dim() > 3);
+    // The joint-space model of the same pairs clusters otherwise.
+    let joints = Model::load(&model().1).unwrap();
+    let rj = Roadmap::from_bytes(&joints.extra[&ROADMAP_TAG], &bounds).unwrap();
+    assert_ne!(rm.report().assignment(), rj.report().assignment());
+    let out = ok(&visroad(&[
+        "-q",
+        "--config",
+        image.to_str().unwrap(),
+        "plan",
+        "--model",
+        m.to_str().unwrap(),
+        "--json",
+        "--graph",
+        "report",
+        "--from-joints",
+        "-30,10,-20",
+        "--to-joints",
+        "35,-10,25",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["graph"], "report");
+    assert!(!v["nodes"].as_array().unwrap().is_empty());
 }

@@ -49,7 +49,11 @@ pub fn run(ctx: &Context, args: PlanBenchArgs) -> anyhow::Result<()> {
     let planning = load(&args.model)?;
     let mut build_ms = Vec::with_capacity(BUILDS);
     for _ in 0..BUILDS {
-        let (_, stats) = build_roadmap(&planning.model_cfg, &planning.model.nodes)?;
+        let (_, stats) = build_roadmap(
+            &planning.model_cfg,
+            &planning.model.nodes,
+            planning.model.neighbourhood.inputs(),
+        )?;
         build_ms.push(
             stats.common_ms
                 + match graph {
@@ -149,16 +153,18 @@ pub fn run(ctx: &Context, args: PlanBenchArgs) -> anyhow::Result<()> {
                 "query_ms_p95": q95,
                 "query_obstacle_ms_p50": o50,
                 "graph": graph.name(),
+                "report_space": rm.report_space().name(),
             })
         );
     } else {
         println!(
-            "{} roadmap of {} ({} nodes, {} kNN edges, {} clusters)",
+            "{} roadmap of {} ({} nodes, {} kNN edges, {} clusters over {})",
             graph.name(),
             args.model.display(),
             rm.len(),
             rm.knn().edge_count(),
-            rm.report().clusters()
+            rm.report().clusters(),
+            rm.report_space().name()
         );
         println!("  build (median of {BUILDS})  {build_ms:.1} ms");
         println!("  goals drawn until {QUERIES} were seen (within {radius}° of a node): {drawn}");

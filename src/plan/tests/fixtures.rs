@@ -5,7 +5,7 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::config::Config;
 use crate::dataset::synth::sample_free;
-use crate::plan::{ExecutionModel, Polling, Roadmap};
+use crate::plan::{ExecutionModel, Polling, ReportPoints, Roadmap};
 
 /// The embedded configuration with the report's node-to-cluster ratio (5)
 /// for small roadmaps.
@@ -21,9 +21,15 @@ pub fn random_configs(cfg: &Config, n: usize, seed: u64) -> Vec<Vec<f64>> {
 }
 
 pub fn roadmap(cfg: &Config, configs: &[Vec<f64>]) -> Roadmap {
-    Roadmap::build(&cfg.arm, &cfg.plan, cfg.seeds.kmeans, configs)
-        .unwrap()
-        .0
+    Roadmap::build(
+        &cfg.arm,
+        &cfg.plan,
+        cfg.seeds.kmeans,
+        configs,
+        ReportPoints::Joints,
+    )
+    .unwrap()
+    .0
 }
 
 /// Waypoints at the driver's configured SPEED, seen done at once.

@@ -3,6 +3,7 @@
 
 mod fixtures;
 mod queries;
+mod report_space;
 mod seen_region;
 mod serial;
 mod sim_obstacle;

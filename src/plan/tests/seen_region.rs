@@ -10,7 +10,7 @@ use crate::config::{Config, GraphKind};
 use crate::dataset::synth::{Mode, SynthSpec, plan_angles};
 use crate::imageio::FileFormat;
 use crate::plan::shortcut::deviation;
-use crate::plan::{Obstacles, Plan, PlanError, Planner, Roadmap, Sampling};
+use crate::plan::{Obstacles, Plan, PlanError, Planner, ReportPoints, Roadmap, Sampling};
 
 /// Frames of the training sequence.
 const FRAMES: usize = 1500;
@@ -30,9 +30,15 @@ fn sequence() -> (Config, Vec<Vec<f64>>, usize) {
 }
 
 fn roadmap(cfg: &Config, nodes: &[Vec<f64>]) -> Roadmap {
-    Roadmap::build(&cfg.arm, &cfg.plan, cfg.seeds.kmeans, nodes)
-        .unwrap()
-        .0
+    Roadmap::build(
+        &cfg.arm,
+        &cfg.plan,
+        cfg.seeds.kmeans,
+        nodes,
+        ReportPoints::Joints,
+    )
+    .unwrap()
+    .0
 }
 
 /// Every waypoint (and the start) within the seen radius of a node.

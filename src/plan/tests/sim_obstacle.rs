@@ -8,7 +8,8 @@ use crate::config::{Config, GraphKind};
 use crate::kinematics::collision::touches_box;
 use crate::plan::simulated::{EXAMPLE_BOX as BOX, node_silhouettes, obstacle_silhouettes};
 use crate::plan::{
-    Blocker, Endpoint, Obstacles, PlanError, Planner, Roadmap, VisualInput, VisualObstacle,
+    Blocker, Endpoint, Obstacles, PlanError, Planner, ReportPoints, Roadmap, VisualInput,
+    VisualObstacle,
 };
 
 /// Dilation for the grid below (10°, 7.5°, 7.5° apart). Between nodes the
@@ -39,7 +40,14 @@ fn a_rendered_box_blocks_every_colliding_node_and_forces_a_detour() {
     let nodes = grid();
     cfg.plan.clusters = nodes.len() / 5;
     cfg.plan.obstacle_margin_cells = MARGIN_CELLS;
-    let (rm, _) = Roadmap::build(&cfg.arm, &cfg.plan, cfg.seeds.kmeans, &nodes).unwrap();
+    let (rm, _) = Roadmap::build(
+        &cfg.arm,
+        &cfg.plan,
+        cfg.seeds.kmeans,
+        &nodes,
+        ReportPoints::Joints,
+    )
+    .unwrap();
     let silhouettes = node_silhouettes(&cfg, &nodes, cfg.learn.silhouette_min_fill);
     let box_masks = obstacle_silhouettes(&cfg, &[BOX]);
     assert!(
