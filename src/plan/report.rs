@@ -1,7 +1,9 @@
-//! The report's roadmap, faithfully: every training configuration is a node
-//! of a complete directed graph, and the weight of edge i → j is the rank of
-//! j's cluster in the list of all clusters sorted by centroid distance from
-//! i's cluster (i's own cluster first, rank 1; ties by cluster index).
+//! The report's roadmap: every training configuration is a node of a
+//! complete directed graph, and the weight of edge i → j is the rank of j's
+//! cluster in the list of all clusters sorted by centroid distance from i's
+//! cluster (i's own cluster first, rank 1; ties by cluster index). The
+//! centroids live in whatever space the points were clustered in: weighted
+//! joint angles or image vectors (`plan.report_space`).
 //!
 //! The 13 M edges are never materialised. Every node of a cluster has the
 //! same outgoing weights, so a shortest node path never needs two nodes of
@@ -19,7 +21,7 @@ use super::par::par_map;
 #[derive(Debug, Clone)]
 pub struct ReportGraph {
     dim: usize,
-    /// `k * dim` centroid coordinates (weighted joint space).
+    /// `k * dim` centroid coordinates (weighted joint space or image vectors).
     centroids: Vec<f64>,
     /// Cluster of each node.
     assignment: Vec<u32>,
@@ -54,7 +56,7 @@ impl Forbidden {
 }
 
 impl ReportGraph {
-    /// k-means of `points` (weighted joint space, `dim` each) into at most
+    /// k-means of `points` (`dim` coordinates each) into at most
     /// `k` clusters, then the rank table. Returns the graph and the k-means
     /// run (iterations, convergence) for reporting.
     pub fn build(
