@@ -317,9 +317,11 @@ fn bench_plan_prints_the_issue_keys() {
             "graph",
             "query_ms_p50",
             "query_ms_p95",
-            "query_obstacle_ms_p50"
+            "query_obstacle_ms_p50",
+            "report_space"
         ]
     );
+    assert_eq!(v["report_space"], "joints");
     assert!(v["build_ms"].as_f64().unwrap() > 0.0);
     assert!(v["query_ms_p50"].as_f64().unwrap() <= v["query_ms_p95"].as_f64().unwrap());
 }
@@ -378,4 +380,182 @@ fn an_unseen_goal_is_refused_unless_asked_for_and_sigma_is_reported() {
     assert!(v["max_node_distance_deg"].as_f64().unwrap() <= radius);
     let sigma = v["max_sigma_deg"].as_f64().unwrap();
     assert!(sigma > 0.0 && sigma.is_finite(), "{sigma}");
+}
+
+/// The `estimate --json` angles of a frame pair.
+fn estimated(frames: &[PathBuf; 2]) -> Vec<f64> {
+    let out = ok(&visroad(&[
+        "-q",
+        "estimate",
+        "--model",
+        model_path(),
+        "--images",
+        frames[0].to_str().unwrap(),
+        frames[1].to_str().unwrap(),
+        "--json",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    v["angles_deg"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn plan_between_test_points_goes_to_the_estimate_of_the_goals_frames_and_names_a_bad_index() {
+    let ds = model().0.path().join("ds");
+    let ds_s = ds.to_str().unwrap();
+    let m = Model::load(&model().1).unwrap();
+    let cfg = visroad::config::Config::from_stored_toml(
+        &m.config_toml,
+        visroad::config::ConfigSource::Embedded,
+    )
+    .unwrap();
+    let dataset = visroad::dataset::Dataset::open(&ds, &cfg).unwrap();
+    let tests = visroad::experiment::model_test_pairs(&cfg, &dataset, &m.nodes).unwrap();
+    // 300 pairs split 84/16, as `train` did.
+    assert_eq!(tests.len(), 48);
+    let frames = |k: usize| [0, 1].map(|cam| dataset.frame_file(cam, tests[k]));
+    let (start, goal) = (estimated(&frames(1)), estimated(&frames(40)));
+    assert_ne!(start, goal);
+    let tmp = tempfile::tempdir().unwrap();
+    let plots = tmp.path().join("plots");
+    let v = plan_json(&[
+        "--from-test",
+        "1",
+        "--to-test",
+        "40",
+        "--dataset",
+        ds_s,
+        "--plots",
+        plots.to_str().unwrap(),
+    ]);
+    let straight: f64 = start
+        .iter()
+        .zip(&goal)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        (v["straight_deg"].as_f64().unwrap() - straight).abs() < 1e-6,
+        "{v}"
+    );
+    let last: Vec<f64> = v["waypoints"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_f64().unwrap())
+        .collect();
+    for (a, b) in last.iter().zip(&goal) {
+        assert!((a - b).abs() < 1e-6, "{last:?} against {goal:?}");
+    }
+    assert!(plots.join("roadmap.png").is_file());
+
+    // `plan` between test points 0 and `goal` of `dataset`: its stderr, failing.
+    let refused = |goal: &str, dataset: &Path| {
+        fails(&visroad(&[
+            "plan",
+            "--model",
+            model_path(),
+            "--from-test",
+            "0",
+            "--to-test",
+            goal,
+            "--dataset",
+            dataset.to_str().unwrap(),
+        ]))
+    };
+    let err = refused("48", &ds);
+    assert!(
+        err.contains("--to-test 48") && err.contains("has 48 test points (0 to 47)"),
+        "{err}"
+    );
+    let err = fails(&visroad(&[
+        "plan",
+        "--model",
+        model_path(),
+        "--from-test",
+        "0",
+        "--to-joints",
+        "0,0,0",
+    ]));
+    assert!(err.contains("--dataset"), "{err}");
+
+    // Another labelling of the same frames (one training angle moved by a
+    // hundredth of a degree) is refused, not answered with other pairs.
+    let other = tmp.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    for entry in std::fs::read_dir(&ds).unwrap() {
+        let entry = entry.unwrap();
+        if entry.file_name() != "joints.csv" {
+            std::os::unix::fs::symlink(entry.path(), other.join(entry.file_name())).unwrap();
+        }
+    }
+    let trained = (0..dataset.len()).find(|k| !tests.contains(k)).unwrap();
+    let csv = std::fs::read_to_string(ds.join("joints.csv")).unwrap();
+    let mut rows: Vec<String> = csv.lines().map(str::to_string).collect();
+    let mut cells: Vec<String> = rows[trained + 1].split(',').map(str::to_string).collect();
+    cells[1] = format!("{}", cells[1].parse::<f64>().unwrap() + 0.01);
+    rows[trained + 1] = cells.join(",");
+    std::fs::write(other.join("joints.csv"), rows.join("\n") + "\n").unwrap();
+    let err = refused("1", &other);
+    assert!(err.contains("not split as the model was trained"), "{err}");
+}
+
+#[test]
+fn train_with_report_space_image_clusters_the_training_inputs_and_plans_on_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let image = tmp.path().join("image.toml");
+    let text = visroad::config::DEFAULT_TOML
+        .replace("report_space = \"joints\"", "report_space = \"image\"")
+        .replace("seen_radius_deg = 15.0", "seen_radius_deg = 10000.0");
+    assert_ne!(text, visroad::config::DEFAULT_TOML);
+    std::fs::write(&image, &text).unwrap();
+    let m = tmp.path().join("m.vrm");
+    let ds = model().0.path().join("ds");
+    ok(&visroad(&[
+        "-q",
+        "--config",
+        image.to_str().unwrap(),
+        "train",
+        "--dataset",
+        ds.to_str().unwrap(),
+        "--masks",
+        "--out",
+        m.to_str().unwrap(),
+    ]));
+    let trained = Model::load(&m).unwrap();
+    let bounds = Config::embedded().unwrap().arm.file_angle_bounds();
+    let rm = Roadmap::from_bytes(&trained.extra[&ROADMAP_TAG], &bounds).unwrap();
+    assert_eq!(rm.report_space(), visroad::config::ReportSpace::Image);
+    assert_eq!(rm.report().dim(), trained.neighbourhood.dims());
+    assert!(rm.report().dim() > 3);
+    // The joint-space model of the same pairs clusters otherwise.
+    let joints = Model::load(&model().1).unwrap();
+    let rj = Roadmap::from_bytes(&joints.extra[&ROADMAP_TAG], &bounds).unwrap();
+    assert_ne!(rm.report().assignment(), rj.report().assignment());
+    let out = ok(&visroad(&[
+        "-q",
+        "--config",
+        image.to_str().unwrap(),
+        "plan",
+        "--model",
+        m.to_str().unwrap(),
+        "--json",
+        "--graph",
+        "report",
+        "--from-joints",
+        "-30,10,-20",
+        "--to-joints",
+        "35,-10,25",
+    ]));
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["graph"], "report");
+    assert!(!v["nodes"].as_array().unwrap().is_empty());
 }
