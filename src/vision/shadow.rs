@@ -40,7 +40,7 @@ impl ShadowTest {
         for sx in 0..=MAX_SUM {
             let mut pass = (0..=MAX_SUM as u16).filter(|&sb| test.in_band(sx as f32, sb as f32));
             if let Some(lo) = pass.next() {
-                test.band[sx] = [lo, pass.last().unwrap_or(lo)];
+                test.band[sx] = [lo, pass.next_back().unwrap_or(lo)];
             }
         }
         test
