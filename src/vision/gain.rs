@@ -19,10 +19,6 @@ const STEP: usize = 13;
 /// Ratio histogram: BINS bins of 1/RESOLUTION over [0, BINS/RESOLUTION).
 const RESOLUTION: f32 = 256.0;
 const BINS: usize = 1024;
-/// Counts kept in this many interleaved copies of the histogram, added up
-/// for the median: ratios cluster in one bin, and one counter incremented
-/// back to back stalls each sample on the last one's store.
-const LANES: usize = 4;
 /// Fewer usable samples than this and the frame is left as it is.
 const MIN_SAMPLES: u32 = 500;
 /// References darker than this (sum over channels per channel) say little
@@ -42,7 +38,7 @@ impl GainCompensator {
     pub fn new(cfg: &GainConfig) -> Self {
         Self {
             cfg: *cfg,
-            hist: vec![0; BINS * LANES],
+            hist: vec![0; BINS],
             references: Vec::new(),
             last: 1.0,
         }
@@ -92,15 +88,15 @@ impl GainCompensator {
                 continue;
             }
             let bin = (x as f32 / b as f32 * RESOLUTION) as usize;
-            self.hist[bin.min(BINS - 1) * LANES + used as usize % LANES] += 1;
+            self.hist[bin.min(BINS - 1)] += 1;
             used += 1;
         }
         if used < MIN_SAMPLES {
             return 1.0;
         }
         let mut seen = 0;
-        for (bin, lanes) in self.hist.chunks_exact(LANES).enumerate() {
-            seen += lanes.iter().sum::<u32>();
+        for (bin, &n) in self.hist.iter().enumerate() {
+            seen += n;
             if 2 * seen >= used {
                 return ((bin as f32 + 0.5) / RESOLUTION).clamp(0.25, 3.99);
             }
