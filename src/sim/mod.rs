@@ -12,5 +12,6 @@ mod noise;
 pub mod pinhole;
 mod render;
 pub mod scene;
+mod shadow_tiles;
 
 pub use render::{RenderedPair, Renderer, Scratch};

@@ -18,6 +18,7 @@ use super::lab;
 use super::noise::{NoiseTable, drift_gain};
 use super::pinhole::Pinhole;
 use super::scene::{StaticView, render_static};
+use super::shadow_tiles::{self, Caster, Tile};
 use crate::config::{ArmConfig, Config, ScenePreset, SimConfig};
 use crate::kinematics::{Capsule, forward};
 
@@ -43,6 +44,8 @@ struct View {
     scene: StaticView,
     /// The point light relative to the camera (lab).
     light: [f32; 3],
+    /// The lit pixels in tiles, for culling the shadow test (lab; else empty).
+    shadow_tiles: Vec<Tile>,
 }
 
 /// Renders the configured scene from the configured cameras.
@@ -65,7 +68,7 @@ fn sensor(g: f32, gain: f32, noise: f32) -> u8 {
 }
 
 /// Reusable per-view buffers, so rendering a sequence allocates nothing per frame.
-#[derive(Default)]
+#[derive(Default, Clone)]
 pub struct Scratch {
     depth: Vec<f32>,
     shade: Vec<f32>,
@@ -97,11 +100,23 @@ impl Renderer {
             let scene = render_static(&cam, &cfg.sim);
             let l = Point3::from(lab::LIGHT_POS) - cam.origin;
             let light = [l.x as f32, l.y as f32, l.z as f32];
+            let shadow_tiles = if cfg.sim.scene == ScenePreset::Lab {
+                shadow_tiles::tiles(
+                    cam.width as usize,
+                    cam.height as usize,
+                    light,
+                    |i| casts_onto(&scene, i),
+                    |i| surface_point(&rays, &scene, i),
+                )
+            } else {
+                Vec::new()
+            };
             View {
                 cam,
                 rays,
                 scene,
                 light,
+                shadow_tiles,
             }
         });
         let l = Vector3::from(cfg.sim.light_dir).normalize();
@@ -309,23 +324,44 @@ impl Renderer {
             .iter()
             .map(|cap| Occluder::new(rel(&cap.a), rel(&cap.b), cap.radius as f32))
             .collect();
+        let casters: Vec<Caster> = occluders.iter().map(|oc| oc.caster(view.light)).collect();
         let nc = self.noise_channels();
         let scene = &view.scene;
-        for (i, ray) in view.rays.iter().enumerate() {
-            let t = scene.depth[i];
-            if !t.is_finite() || scene.direct[i] == [0.0; 3] {
+        let w = view.cam.width as usize;
+        let mut near = Vec::with_capacity(occluders.len());
+        for tile in &view.shadow_tiles {
+            // An occluder the tile's cone misses hides nothing from any of
+            // its pixels: the per-pixel test would give 0 for each.
+            near.clear();
+            near.extend(
+                occluders
+                    .iter()
+                    .zip(&casters)
+                    .filter(|(_, c)| tile.may_be_shaded_by(c))
+                    .map(|(oc, _)| oc),
+            );
+            if near.is_empty() {
                 continue;
             }
-            let p = [ray[0] * t, ray[1] * t, ray[2] * t];
-            let occ = occluders
-                .iter()
-                .map(|oc| oc.occlusion(p, view.light))
-                .fold(0.0f32, f32::max);
-            if occ > 0.0 {
-                let (a, d) = (scene.ambient[i], scene.direct[i]);
-                for ch in 0..3 {
-                    let e = scratch.noise[i * nc + ch % nc];
-                    scratch.plate[3 * i + ch] = sensor(a[ch] + d[ch] * (1.0 - occ), gain, e);
+            let (u0, u1, v0, v1) = tile.bounds;
+            for v in v0..v1 {
+                for i in v * w + u0..v * w + u1 {
+                    if !casts_onto(scene, i) {
+                        continue;
+                    }
+                    let p = surface_point(&view.rays, scene, i);
+                    let occ = near
+                        .iter()
+                        .map(|oc| oc.occlusion(p, view.light))
+                        .fold(0.0f32, f32::max);
+                    if occ > 0.0 {
+                        let (a, d) = (scene.ambient[i], scene.direct[i]);
+                        for ch in 0..3 {
+                            let e = scratch.noise[i * nc + ch % nc];
+                            scratch.plate[3 * i + ch] =
+                                sensor(a[ch] + d[ch] * (1.0 - occ), gain, e);
+                        }
+                    }
                 }
             }
         }
@@ -595,6 +631,19 @@ fn point_light(p: [f32; 3], normal: [f32; 3], light: [f32; 3]) -> f32 {
     lambert * (reach * reach).min(1.5)
 }
 
+/// Whether pixel `i` shows a surface the point light reaches, where the arm's shadow can fall.
+#[inline]
+fn casts_onto(scene: &StaticView, i: usize) -> bool {
+    scene.depth[i].is_finite() && scene.direct[i] != [0.0; 3]
+}
+
+/// Pixel `i`'s surface point, camera-relative.
+#[inline]
+fn surface_point(rays: &[[f32; 3]], scene: &StaticView, i: usize) -> [f32; 3] {
+    let (r, t) = (rays[i], scene.depth[i]);
+    [r[0] * t, r[1] * t, r[2] * t]
+}
+
 /// One capsule as a shadow caster (camera-relative coordinates).
 struct Occluder {
     a: [f32; 3],
@@ -621,6 +670,11 @@ impl Occluder {
             centre,
             reach2: reach * reach,
         }
+    }
+
+    /// Its bounding sphere as the shadow tiles see it from `light`.
+    fn caster(&self, light: [f32; 3]) -> Caster {
+        Caster::new(self.centre, self.reach2.sqrt(), light)
     }
 
     /// Share of the light's disc hidden from surface point `p` (0..1).
@@ -694,6 +748,9 @@ fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 
 #[cfg(test)]
 mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
     use super::*;
 
     #[test]
@@ -773,6 +830,57 @@ mod tests {
         let cover = |m: &GrayImage| m.nonzero_fraction();
         assert!(cover(&blocked.masks[0]) < cover(&free.masks[0]) * 0.9);
         assert_ne!(blocked.frames[0], free.frames[0]);
+    }
+
+    #[test]
+    fn the_culled_shadow_is_the_shadow_of_every_pixel_against_every_link() {
+        let cfg = lab();
+        let r = Renderer::new(&cfg);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        for k in 0..12 {
+            let learned: Vec<f64> = (0..3).map(|_| rng.random_range(-60.0..60.0)).collect();
+            let q = cfg.arm.full_joints(&learned);
+            let caps = forward(&cfg.arm, &q).capsules(&cfg.arm.radii_m);
+            for c in 0..2 {
+                let view = &r.views[c];
+                let gain = r.gain(c, k);
+                let mut culled = Scratch::default();
+                r.prepare_view(c, k, &mut culled);
+                let mut all = culled.clone();
+                r.cast_shadows(view, &caps, gain, &mut culled);
+                let occluders: Vec<Occluder> = caps
+                    .iter()
+                    .map(|cap| {
+                        let rel = |p: &Point3<f64>| {
+                            let d = p - view.cam.origin;
+                            [d.x as f32, d.y as f32, d.z as f32]
+                        };
+                        Occluder::new(rel(&cap.a), rel(&cap.b), cap.radius as f32)
+                    })
+                    .collect();
+                let mut shaded = 0;
+                for i in 0..view.rays.len() {
+                    if !casts_onto(&view.scene, i) {
+                        continue;
+                    }
+                    let p = surface_point(&view.rays, &view.scene, i);
+                    let occ = occluders
+                        .iter()
+                        .map(|oc| oc.occlusion(p, view.light))
+                        .fold(0.0f32, f32::max);
+                    if occ > 0.0 {
+                        shaded += 1;
+                        let (a, d) = (view.scene.ambient[i], view.scene.direct[i]);
+                        for ch in 0..3 {
+                            let e = all.noise[i * 3 + ch];
+                            all.plate[3 * i + ch] = sensor(a[ch] + d[ch] * (1.0 - occ), gain, e);
+                        }
+                    }
+                }
+                assert!(shaded > 0, "pose {k} camera {c} casts a shadow");
+                assert!(culled.plate == all.plate, "pose {k} camera {c}");
+            }
+        }
     }
 
     fn lab() -> Config {
