@@ -13,9 +13,17 @@ use super::planes::Planes;
 use super::subtractor::Subtractor;
 use crate::config::GainConfig;
 
-/// Every STEP-th pixel is sampled (a prime, so the samples do not line up
-/// with rows or texture periods): about 24 000 of a 640x480 frame.
+/// Along a sampled row every STEP-th pixel is sampled (a prime, so the
+/// samples do not line up with texture periods), from an offset that moves
+/// by ROW_SHIFT from one sampled row to the next; rows are left out so that
+/// about SAMPLES remain (every 4th row of a 640x480 frame, all rows of a
+/// small one). The estimate's cost is memory traffic (a sample reads the
+/// frame's and the model's planes and the last mask): a sample every 13
+/// pixels of every row read every cache line of them, while a row left out
+/// is lines never read.
 const STEP: usize = 13;
+const ROW_SHIFT: usize = 5;
+const SAMPLES: usize = 5000;
 /// Ratio histogram: BINS bins of 1/RESOLUTION over [0, BINS/RESOLUTION).
 const RESOLUTION: f32 = 256.0;
 const BINS: usize = 1024;
@@ -30,6 +38,9 @@ const BRIGHT: u32 = 250;
 pub struct GainCompensator {
     cfg: GainConfig,
     hist: Vec<u32>,
+    /// The sampled pixels of a `size` frame, and their references.
+    pixels: Vec<u32>,
+    size: (u32, u32),
     references: Vec<u32>,
     last: f32,
 }
@@ -39,6 +50,8 @@ impl GainCompensator {
         Self {
             cfg: *cfg,
             hist: vec![0; BINS],
+            pixels: Vec::new(),
+            size: (0, 0),
             references: Vec::new(),
             last: 1.0,
         }
@@ -78,8 +91,14 @@ impl GainCompensator {
         self.hist.fill(0);
         let ch = frame.channels() as u32;
         let mut used = 0u32;
-        model.references(STEP, &mut self.references);
-        for (i, &b) in (0..frame.len()).step_by(STEP).zip(&self.references) {
+        let size = (frame.width(), frame.height());
+        if self.size != size {
+            self.pixels = sampled_pixels(size.0 as usize, size.1 as usize);
+            self.size = size;
+        }
+        model.references(&self.pixels, &mut self.references);
+        for (&i, &b) in self.pixels.iter().zip(&self.references) {
+            let i = i as usize;
             if previous.is_some_and(|m| m.pixels()[i] != 0) {
                 continue;
             }
@@ -103,6 +122,20 @@ impl GainCompensator {
         }
         1.0
     }
+}
+
+/// The pixels the estimate samples in a `width × height` frame, increasing.
+fn sampled_pixels(width: usize, height: usize) -> Vec<u32> {
+    let row_step = (width * height / STEP / SAMPLES).max(1);
+    (0..height)
+        .step_by(row_step)
+        .enumerate()
+        .flat_map(|(k, y)| {
+            (k * ROW_SHIFT % STEP..width)
+                .step_by(STEP)
+                .map(move |x| (y * width + x) as u32)
+        })
+        .collect()
 }
 
 /// Every byte divided by `gain`, rounded, clipped to 255 (fixed point, so
@@ -153,6 +186,19 @@ mod tests {
     fn model(bg: &Planes) -> RunningGaussian {
         let params = crate::config::Config::embedded().unwrap().vision.gaussian;
         RunningGaussian::new(&params, &ShadowConfig::default(), bg)
+    }
+
+    #[test]
+    fn samples_spread_over_the_frame_and_skip_rows_only_where_there_are_plenty() {
+        let big = sampled_pixels(640, 480);
+        assert!(big.windows(2).all(|p| p[0] < p[1]) && *big.last().unwrap() < 640 * 480);
+        assert!((5000..7000).contains(&big.len()), "{} samples", big.len());
+        assert!(big.iter().all(|&i| (i / 640) % 4 == 0));
+        // Every column residue is sampled somewhere, not one texture phase.
+        let phases: std::collections::HashSet<u32> = big.iter().map(|&i| i % 640 % 13).collect();
+        assert_eq!(phases.len(), 13);
+        let small = sampled_pixels(160, 120);
+        assert!(small.len() > 1400 && small.iter().any(|&i| i / 160 == 1));
     }
 
     #[test]

@@ -101,12 +101,12 @@ impl Subtractor for RunningGaussian {
         Ok(())
     }
 
-    fn references(&self, step: usize, out: &mut Vec<u32>) {
+    fn references(&self, pixels: &[u32], out: &mut Vec<u32>) {
         let n = self.var.len();
         out.clear();
-        out.extend((0..n).step_by(step).map(|pixel| {
+        out.extend(pixels.iter().map(|&pixel| {
             (0..self.channels)
-                .map(|c| self.mean[c * n + pixel] as u32)
+                .map(|c| self.mean[c * n + pixel as usize] as u32)
                 .sum::<u32>()
         }));
     }

@@ -27,10 +27,10 @@ pub trait Subtractor: Send {
     /// (only where it is 0). Apart from classifying, so that the update can
     /// wait until the frame's estimate is out.
     fn learn(&mut self, frame: &Planes, mask: &GrayImage) -> Result<(), VisionError>;
-    /// Sum over the channels of a background value of every `step`-th
-    /// pixel, from pixel 0, into `out` (the gain compensation's
+    /// Sum over the channels of a background value of each of `pixels`
+    /// (increasing indices), into `out` (the gain compensation's
     /// references; one call, so the model's layout is walked once).
-    fn references(&self, step: usize, out: &mut Vec<u32>);
+    fn references(&self, pixels: &[u32], out: &mut Vec<u32>);
     /// Both steps.
     fn apply(&mut self, frame: &Planes, mask: &mut GrayImage) -> Result<(), VisionError> {
         self.classify(frame, mask)?;

@@ -553,11 +553,11 @@ impl Subtractor for Vibe {
     }
 
     /// Each pixel's first sample: a background value it has seen.
-    fn references(&self, step: usize, out: &mut Vec<u32>) {
+    fn references(&self, pixels: &[u32], out: &mut Vec<u32>) {
         out.clear();
-        out.extend((0..self.width * self.height).step_by(step).map(|pixel| {
+        out.extend(pixels.iter().map(|&pixel| {
             (0..self.channels)
-                .map(|c| self.model[self.index(0, c, pixel)] as u32)
+                .map(|c| self.model[self.index(0, c, pixel as usize)] as u32)
                 .sum::<u32>()
         }));
     }
