@@ -68,6 +68,19 @@ pub struct GplvmSettings {
     pub refine_neighbors: usize,
 }
 
+/// Where the shared GPLVM's latents start (`[learn.sgplvm] init`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SgplvmInit {
+    /// Shared columns: PCA of the two views side by side; private ones:
+    /// PCA of each view's residual.
+    Pca,
+    /// Shared columns: the mean canonical variates of CCA; private ones:
+    /// NCCA, each view's variance orthogonal to its canonical directions
+    /// (the report's start, after Ek et al. 2008).
+    Cca,
+}
+
 /// How the shared GPLVM is fitted (`[learn.sgplvm]`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -80,6 +93,8 @@ pub struct SgplvmSettings {
     pub private_angles: usize,
     /// Leading basis coordinates forming the image view.
     pub image_dims: usize,
+    /// How the latents start.
+    pub init: SgplvmInit,
     pub optimizer: Optimizer,
     pub max_iters: usize,
     /// Relative objective change that ends the optimisation.

@@ -39,7 +39,9 @@ pub use dataset::{DatasetConfig, Tour};
 pub use layers::{Layer, Layered, load_files, search_path};
 pub use learn::{LearnConfig, SigmaCalibration};
 pub use live::LiveConfig;
-pub use methods::{GplvmSettings, LengthScales, Optimizer, ReducerKind, SgplvmSettings};
+pub use methods::{
+    GplvmSettings, LengthScales, Optimizer, ReducerKind, SgplvmInit, SgplvmSettings,
+};
 pub use plan::{GraphKind, KeepOutBox, PlanConfig, ReportSpace};
 /// The limits of `[plan]`'s quantities, also applied to a stored roadmap.
 pub mod plan_limits {

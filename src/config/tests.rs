@@ -194,6 +194,11 @@ fn sgplvm_keys_are_checked() {
     .unwrap_err()
     .to_string();
     assert!(msg.contains("learn.sgplvm.bc_width"), "{msg}");
+    let cfg = with("init = \"pca\"", "init = \"cca\"").unwrap();
+    assert_eq!(cfg.learn.sgplvm.init, SgplvmInit::Cca);
+    let err = with("init = \"pca\"", "init = \"kcca\"").unwrap_err();
+    assert!(matches!(err, ConfigError::Parse { .. }));
+    assert!(err.to_string().contains("init"), "{err}");
 }
 
 #[test]

@@ -43,7 +43,7 @@ pub mod synthetic;
 pub use basis::Basis;
 pub use error::LearnError;
 pub use gp::{Gp, GpFitReport, GpGroup, GpSettings, Prediction};
-pub use gplvm::shared::{Sgplvm, SgplvmSettings};
+pub use gplvm::shared::{Sgplvm, SgplvmInit, SgplvmSettings};
 pub use gplvm::{Gplvm, GplvmSettings, Optimizer};
 pub use hyper::{HyperFit, HyperSettings, fit_kernel};
 pub use isomap::Isomap;

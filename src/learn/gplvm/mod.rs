@@ -18,6 +18,7 @@
 //! image features and the joint angles, through the same objectives.
 
 pub mod backconstraint;
+pub mod cca;
 pub mod exact;
 pub mod kernel;
 pub mod posterior;

@@ -9,9 +9,11 @@
 //! coordinates), `predict_latent(x*)` the angle view's GP posterior
 //! ([`ViewPosterior`]) at x*, mean ± σ in degrees.
 //!
-//! Start: the shared columns are PCA of the two views side by side (each
-//! scaled to unit total variance), each private block PCA of its view's
-//! residual after the shared columns; columns standardised. Sparse bound
+//! Start (`init`), on the two views each scaled to unit total variance:
+//! `pca`, the shared columns PCA of the two views side by side, each
+//! private block PCA of its view's residual after the shared columns; or
+//! `cca`, the report's CCA/NCCA start ([`cca`](super::cca)); columns
+//! standardised. Sparse bound
 //! (M inducing inputs per view, started at a seeded subset of the start
 //! latents) above `exact_max` training points.
 
@@ -22,11 +24,12 @@ use rand::seq::index::sample;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::backconstraint::{BackConstraint, BcGram};
+use super::cca;
 use super::kernel::ArdBias;
 use super::posterior::ViewPosterior;
 use super::shared_objective::{Layout, SharedProblem, hcat};
 use super::{Targets, initial_kernel, optimise};
-pub use crate::config::SgplvmSettings;
+pub use crate::config::{SgplvmInit, SgplvmSettings};
 use crate::learn::error::{LearnError, check_dim};
 use crate::learn::gp::Prediction;
 use crate::learn::method::Method;
@@ -63,7 +66,7 @@ pub struct Sgplvm {
 }
 
 /// PCA of `v` to `k` columns, refusing fewer.
-fn pca_columns(v: &Points, k: usize, what: &str) -> Result<Points, LearnError> {
+pub(super) fn pca_columns(v: &Points, k: usize, what: &str) -> Result<Points, LearnError> {
     if k == 0 {
         return Ok(Points::zeros(v.len(), 0));
     }
@@ -78,19 +81,14 @@ fn pca_columns(v: &Points, k: usize, what: &str) -> Result<Points, LearnError> {
     pca.project_all(v)
 }
 
-/// The standardised start latents for the two views' centred targets.
-fn initial_latent(views: [&Targets; 2], l: Layout) -> Result<Points, LearnError> {
-    let n = views[0].factor.nrows();
-    let scaled = views.map(|t| {
-        let s = (t.sq_norm / n as f64).sqrt().max(1e-300);
-        Points::from_mat((&t.factor * faer::Scale(1.0 / s)).as_ref())
-    });
-    let shared = pca_columns(&hcat(&scaled[0], &scaled[1]), l.shared, "shared")?;
+/// The PCA start (unstandardised) of the scaled views.
+fn pca_start(scaled: [&Points; 2], l: Layout) -> Result<Points, LearnError> {
+    let shared = pca_columns(&hcat(scaled[0], scaled[1]), l.shared, "shared")?;
     let q = Qr::new(shared.as_mat()).compute_thin_Q();
     let mut x = shared;
     for (view, k, what) in [
-        (&scaled[0], l.private_image, "image-private"),
-        (&scaled[1], l.private_angles, "angle-private"),
+        (scaled[0], l.private_image, "image-private"),
+        (scaled[1], l.private_angles, "angle-private"),
     ] {
         let v = view.as_mat();
         let resid: Mat<f64> = v - &q * (q.transpose() * v);
@@ -99,6 +97,21 @@ fn initial_latent(views: [&Targets; 2], l: Layout) -> Result<Points, LearnError>
             &pca_columns(&Points::from_mat(resid.as_ref()), k, what)?,
         );
     }
+    Ok(x)
+}
+
+/// The standardised start latents for the two views' centred targets.
+fn initial_latent(views: [&Targets; 2], l: Layout, init: SgplvmInit) -> Result<Points, LearnError> {
+    let n = views[0].factor.nrows();
+    let scaled = views.map(|t| {
+        let s = (t.sq_norm / n as f64).sqrt().max(1e-300);
+        Points::from_mat((&t.factor * faer::Scale(1.0 / s)).as_ref())
+    });
+    let scaled = [&scaled[0], &scaled[1]];
+    let x = match init {
+        SgplvmInit::Pca => pca_start(scaled, l)?,
+        SgplvmInit::Cca => cca::start(scaled, l)?,
+    };
     Ok(Standardiser::fit(&x).apply_all(&x))
 }
 
@@ -162,7 +175,7 @@ impl Method for Sgplvm {
         let t_image = Targets::new(&y.leading(s.image_dims), s.image_dims);
         let t_angles = Targets::new(&angle_std.apply_all(angles), angles.dim());
         let views = [&t_image, &t_angles];
-        let x0 = initial_latent(views, l)?;
+        let x0 = initial_latent(views, l, s.init)?;
         let mapped: Vec<usize> = (0..l.mapped()).collect();
         let bc = BcGram::new(y, s.bc_dims, s.bc_width)?;
         let (a0, b0) = bc.fit_weights(&x0.columns(&mapped), s.bc_ridge)?;

@@ -12,7 +12,8 @@
 //! Sections: `CONF` the configuration's TOML text (front-end parameters and
 //! seeds included), `BKG0`/`BKG1` a background frame per camera (optional,
 //! together), `BASE` the PCA basis, `METH` the method (a kind byte, 0
-//! reducer + GP pipeline or 1 shared GPLVM, then its parts), `NODE`
+//! reducer + GP pipeline, 1 shared GPLVM started by PCA, or 2 shared GPLVM
+//! followed by its start, then its parts), `NODE`
 //! the training joint configurations (degrees), `SILH` their bit-packed
 //! downscaled silhouettes, `HOOD` (version 3) the training inputs in the
 //! method's input space and their median nearest-neighbour distance, which

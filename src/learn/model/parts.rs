@@ -14,7 +14,7 @@ use crate::learn::gplvm::refine::Refinement;
 use crate::learn::{
     AnyMethod, AnyReducer, Basis, Gp, GpGroup, GpSettings, Gplvm, GplvmSettings, HyperSettings,
     Isomap, LbfgsSettings, LengthScales, Lle, Optimizer, Pca, PcaReducer, Pipeline, Points,
-    ReducerKind, SeKernel, Sgplvm, SgplvmSettings, Silhouettes, Standardiser,
+    ReducerKind, SeKernel, Sgplvm, SgplvmInit, SgplvmSettings, Silhouettes, Standardiser,
 };
 
 fn check(ok: bool, what: &str) -> ReadResult<()> {
@@ -364,6 +364,7 @@ fn get_sgplvm(r: &mut Reader<'_>) -> ReadResult<Sgplvm> {
         private_image: u[1],
         private_angles: u[2],
         image_dims: u[3],
+        init: SgplvmInit::Pca,
         max_iters: u[4],
         exact_max: u[5],
         inducing: u[6],
@@ -525,9 +526,20 @@ pub fn put_method(w: &mut Writer, m: &AnyMethod) {
             w.u8(0);
             put_pipeline(w, p);
         }
-        AnyMethod::Shared(s) => {
+        // Kind 1 is the shared GPLVM as files before `init` hold it (the
+        // PCA start), so those files load and PCA-started models are
+        // written as they were; kind 2 adds the start after it.
+        AnyMethod::Shared(s) if s.settings.init == SgplvmInit::Pca => {
             w.u8(1);
             put_sgplvm(w, s);
+        }
+        AnyMethod::Shared(s) => {
+            w.u8(2);
+            put_sgplvm(w, s);
+            w.u8(match s.settings.init {
+                SgplvmInit::Pca => 0,
+                SgplvmInit::Cca => 1,
+            });
         }
     }
 }
@@ -537,6 +549,15 @@ pub fn get_method(r: &mut Reader<'_>) -> ReadResult<AnyMethod> {
     match r.u8("method kind")? {
         0 => Ok(AnyMethod::Pipeline(get_pipeline(r)?)),
         1 => Ok(AnyMethod::Shared(get_sgplvm(r)?)),
+        2 => {
+            let mut s = get_sgplvm(r)?;
+            s.settings.init = match r.u8("shared GPLVM start")? {
+                0 => SgplvmInit::Pca,
+                1 => SgplvmInit::Cca,
+                k => return Err(format!("shared GPLVM start: unknown start {k}")),
+            };
+            Ok(AnyMethod::Shared(s))
+        }
         k => Err(format!("unknown method kind {k}")),
     }
 }

@@ -1,8 +1,8 @@
 //! The shared GPLVM: analytic gradients of the two-view objective (back
 //! constraint, free angle-private latents, inducing inputs of both views,
 //! both kernels) against central differences, exact and sparse; angles
-//! predicted on a toy problem far better than the training mean; the model
-//! file.
+//! predicted on a toy problem far better than the training mean, from
+//! either start; the model file.
 
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -12,7 +12,7 @@ use super::model::{assert_model_round_trip, small_model_with};
 use super::{assert_gradient, random_points};
 use crate::learn::gplvm::Targets;
 use crate::learn::gplvm::backconstraint::BcGram;
-use crate::learn::gplvm::shared::{Sgplvm, SgplvmSettings};
+use crate::learn::gplvm::shared::{Sgplvm, SgplvmInit, SgplvmSettings};
 use crate::learn::gplvm::shared_objective::{Layout, SharedProblem};
 use crate::learn::{AnyMethod, Method, Optimizer, Pca, Points};
 
@@ -52,6 +52,7 @@ fn settings(exact_max: usize) -> SgplvmSettings {
         private_image: 1,
         private_angles: 1,
         image_dims: 10,
+        init: SgplvmInit::Pca,
         optimizer: Optimizer::Scg,
         max_iters: 150,
         f_tol: 1e-8,
@@ -117,17 +118,62 @@ fn shared_gplvm_predicts_toy_angles_better_than_the_mean() {
 }
 
 #[test]
-fn a_shared_gplvm_model_round_trips() {
-    let s = Sgplvm::new(
+fn a_shared_gplvm_model_round_trips_with_either_start() {
+    for init in [SgplvmInit::Pca, SgplvmInit::Cca] {
+        let s = Sgplvm::new(
+            SgplvmSettings {
+                image_dims: 6,
+                bc_dims: 6,
+                max_iters: 30,
+                init,
+                ..settings(1000)
+            },
+            1,
+        );
+        let model = small_model_with(AnyMethod::Shared(s));
+        assert_eq!(model.pipeline.name(), "sgplvm");
+        assert_model_round_trip(&model);
+    }
+}
+
+#[test]
+fn a_cca_started_shared_gplvm_predicts_toy_angles_better_than_the_mean() {
+    let (feats, angles) = toy(160, 33);
+    let pca = Pca::fit_exact(&feats, 20).unwrap();
+    let y = pca.project_all(&feats).unwrap();
+    let train: Vec<usize> = (0..120).collect();
+    // Two angles: CCA has two pairs and NCCA nothing left for the angle view.
+    let mut s = Sgplvm::new(
         SgplvmSettings {
-            image_dims: 6,
-            bc_dims: 6,
-            max_iters: 30,
+            init: SgplvmInit::Cca,
+            private_angles: 0,
             ..settings(1000)
         },
-        1,
+        5,
     );
-    let model = small_model_with(AnyMethod::Shared(s));
-    assert_eq!(model.pipeline.name(), "sgplvm");
-    assert_model_round_trip(&model);
+    s.fit(&y.select(&train), &angles.select(&train)).unwrap();
+    assert!(s.objective.1 < s.objective.0, "{:?}", s.objective);
+    let (mut err, mut base) = (0.0, 0.0);
+    let atr = angles.select(&train);
+    for i in 120..160 {
+        let p = s.predict(y.row(i)).unwrap();
+        for (c, (p, t)) in p.mean.iter().zip(angles.row(i)).enumerate() {
+            let mean = atr.column(c).iter().sum::<f64>() / 120.0;
+            err += (p - t).abs();
+            base += (mean - t).abs();
+        }
+    }
+    assert!(
+        err < 0.1 * base,
+        "error {err:.1} vs the training mean's {base:.1}"
+    );
+    let mut s = Sgplvm::new(
+        SgplvmSettings {
+            init: SgplvmInit::Cca,
+            ..settings(1000)
+        },
+        5,
+    );
+    let msg = s.fit(&y.select(&train), &atr).unwrap_err().to_string();
+    assert!(msg.contains("learn.sgplvm.private_angles"), "{msg}");
 }
