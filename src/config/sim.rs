@@ -102,6 +102,11 @@ pub struct BoxObstacle {
     pub max_m: [f64; 3],
     /// Grey level of the box's faces under full light.
     pub albedo: f64,
+    /// The box enters the scene this many seconds after the simulated
+    /// cameras started (by frame count, frame / `sim.fps`), as if dropped
+    /// there; absent: it is there from the start.
+    #[serde(default)]
+    pub appear_s: Option<f64>,
 }
 
 impl BoxObstacle {

@@ -430,6 +430,12 @@ impl Config {
             if !(v > 0.0 && v <= 1.0) {
                 return fail(key, format!("must be within (0, 1], got {v}"));
             }
+            if b.appear_s.is_some_and(|t| !(0.0..=86_400.0).contains(&t)) {
+                return fail(
+                    format!("sim.obstacles[{i}].appear_s"),
+                    format!("must be within 0..86400 s, got {:?}", b.appear_s),
+                );
+            }
         }
         count_within(
             "dataset.cover_candidates",

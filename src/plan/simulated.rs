@@ -19,6 +19,7 @@ pub const EXAMPLE_BOX: BoxObstacle = BoxObstacle {
     min_m: [0.35, 0.2, 0.0],
     max_m: [0.6, 0.42, 0.55],
     albedo: 90.0,
+    appear_s: None,
 };
 
 /// A box in front of the arm at mid height, inside the learned workspace:
@@ -28,6 +29,7 @@ pub const WORKSPACE_BOX: BoxObstacle = BoxObstacle {
     min_m: [0.3, -0.1, 0.5],
     max_m: [0.5, 0.1, 0.8],
     albedo: 90.0,
+    appear_s: None,
 };
 
 fn downscaler(cfg: &Config) -> Downscaler {
@@ -96,7 +98,11 @@ pub fn node_silhouettes(cfg: &Config, nodes: &[Vec<f64>], min_fill: f32) -> Silh
 /// without them (same frame number, so the same sensor noise).
 pub fn obstacle_silhouettes(cfg: &Config, boxes: &[BoxObstacle]) -> [PackedMask; 2] {
     let mut with = cfg.clone();
-    with.sim.obstacles.extend_from_slice(boxes);
+    // Each box as it stands once there, whenever it appears in a live run.
+    with.sim.obstacles.extend(boxes.iter().map(|b| BoxObstacle {
+        appear_s: None,
+        ..*b
+    }));
     let (plain, boxed) = (Renderer::new(cfg), Renderer::new(&with));
     let masks = [0, 1].map(|c| {
         let (a, b) = (plain.background(c, 0), boxed.background(c, 0));

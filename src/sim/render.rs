@@ -40,7 +40,9 @@ struct View {
     cam: Pinhole,
     /// Unit ray per pixel, camera-origin relative, row-major.
     rays: Vec<[f32; 3]>,
-    scene: StaticView,
+    /// The static scene from each time on (seconds, frame / `sim.fps`):
+    /// the first from the start, one more per `appear_s` of a box.
+    scenes: Vec<(f64, StaticView)>,
     /// The point light relative to the camera (lab).
     light: [f32; 3],
 }
@@ -54,6 +56,22 @@ pub struct Renderer {
     noise_seed: u64,
     light: [f32; 3],
     lab: bool,
+}
+
+/// The static scene of `cam` from the start (the boxes without an
+/// `appear_s`) and from each time a box appears, earliest first.
+fn staged_scenes(cam: &Pinhole, sim: &SimConfig) -> Vec<(f64, StaticView)> {
+    let mut times: Vec<f64> = sim.obstacles.iter().filter_map(|b| b.appear_s).collect();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let at = |t: f64| {
+        let mut s = sim.clone();
+        s.obstacles.retain(|b| b.appear_s.is_none_or(|a| a <= t));
+        render_static(cam, &s)
+    };
+    std::iter::once((f64::NEG_INFINITY, at(f64::NEG_INFINITY)))
+        .chain(times.into_iter().map(|t| (t, at(t))))
+        .collect()
 }
 
 /// A grey level as the sensor reports it: radiance `g` times the drift
@@ -80,6 +98,8 @@ pub struct Scratch {
     touched: Option<(usize, usize, usize, usize)>,
     /// (camera, frame) the buffers were prepared for by [`Renderer::prepare_view`].
     prepared: Option<(usize, u64)>,
+    /// Which of the view's static scenes that frame shows.
+    stage: usize,
 }
 
 impl Renderer {
@@ -94,13 +114,13 @@ impl Renderer {
                     rays.push([r.x as f32, r.y as f32, r.z as f32]);
                 }
             }
-            let scene = render_static(&cam, &cfg.sim);
+            let scenes = staged_scenes(&cam, &cfg.sim);
             let l = Point3::from(lab::LIGHT_POS) - cam.origin;
             let light = [l.x as f32, l.y as f32, l.z as f32];
             View {
                 cam,
                 rays,
-                scene,
+                scenes,
                 light,
             }
         });
@@ -191,7 +211,9 @@ impl Renderer {
             )
             .fill(&mut scratch.noise);
         let gain = self.gain(c, frame);
-        expose(&view.scene, gain, &scratch.noise, nc, &mut scratch.plate);
+        scratch.stage = self.stage(frame);
+        let scene = &view.scenes[scratch.stage].1;
+        expose(scene, gain, &scratch.noise, nc, &mut scratch.plate);
         scratch.prepared = Some((c, frame));
     }
 
@@ -207,7 +229,8 @@ impl Renderer {
             .stream(self.noise_seed, u64::MAX - c as u64, c as u64, sigma)
             .fill(&mut noise);
         let mut px = Vec::new();
-        expose(&view.scene, self.gain(c, 0), &noise, nc, &mut px);
+        let scene = &view.scenes[self.stage(0)].1;
+        expose(scene, self.gain(c, 0), &noise, nc, &mut px);
         RgbImage::from_vec(view.cam.width, view.cam.height, px).expect("3 bytes per pixel")
     }
 
@@ -217,6 +240,16 @@ impl Renderer {
     pub fn disturb(&self, c: usize, t_s: f64, frame: u64, rgb: &mut [u8]) {
         let width = self.views[c].cam.width as usize;
         super::disturb::apply(&self.sim.disturb, c, t_s, frame, width, rgb);
+    }
+
+    /// Which static scene frame `frame` shows: the last whose time has come.
+    fn stage(&self, frame: u64) -> usize {
+        let t_s = frame as f64 / self.sim.fps;
+        self.views[0]
+            .scenes
+            .iter()
+            .rposition(|(from, _)| *from <= t_s)
+            .unwrap_or(0)
     }
 
     /// Noise samples per pixel: one in studio (gray frames as before), one
@@ -310,7 +343,7 @@ impl Renderer {
             .map(|cap| Occluder::new(rel(&cap.a), rel(&cap.b), cap.radius as f32))
             .collect();
         let nc = self.noise_channels();
-        let scene = &view.scene;
+        let scene = &view.scenes[scratch.stage].1;
         for (i, ray) in view.rays.iter().enumerate() {
             let t = scene.depth[i];
             if !t.is_finite() || scene.direct[i] == [0.0; 3] {
@@ -350,7 +383,7 @@ impl Renderer {
         let nc = self.noise_channels();
         for v in v0..v1 {
             for i in v * w + u0..v * w + u1 {
-                let hit = scratch.depth[i] < view.scene.depth[i];
+                let hit = scratch.depth[i] < view.scenes[scratch.stage].1.depth[i];
                 if hit {
                     on_arm(i);
                 }
@@ -448,7 +481,7 @@ impl Renderer {
                                 // nothing of the arm or the scene is nearer.
                                 if cover.0 > 0.0
                                     && scratch.depth[i].is_infinite()
-                                    && cover.1 < view.scene.depth[i]
+                                    && cover.1 < view.scenes[scratch.stage].1.depth[i]
                                     && cover.0 > scratch.cover[i]
                                 {
                                     scratch.cover[i] = cover.0;
@@ -768,11 +801,41 @@ mod tests {
             min_m: [0.6, -0.3, 0.0],
             max_m: [0.9, 0.3, 0.4],
             albedo: 90.0,
+            appear_s: None,
         });
         let blocked = Renderer::new(&cfg).render(&q, 0);
         let cover = |m: &GrayImage| m.nonzero_fraction();
         assert!(cover(&blocked.masks[0]) < cover(&free.masks[0]) * 0.9);
         assert_ne!(blocked.frames[0], free.frames[0]);
+    }
+
+    #[test]
+    fn a_box_with_appear_s_is_in_both_views_from_then_on() {
+        let mut cfg = Config::embedded().unwrap();
+        let q = cfg.arm.full_joints(&[0.0, 0.0, 0.0]);
+        let free = Renderer::new(&cfg);
+        cfg.sim.obstacles.push(crate::config::BoxObstacle {
+            min_m: [0.6, -0.3, 0.0],
+            max_m: [0.9, 0.3, 0.4],
+            albedo: 90.0,
+            appear_s: Some(0.5),
+        });
+        let dropped = Renderer::new(&cfg);
+        let at = (0.5 * cfg.sim.fps).ceil() as u64;
+        for frame in [0, at - 1] {
+            assert_eq!(
+                dropped.render(&q, frame),
+                free.render(&q, frame),
+                "frame {frame}"
+            );
+        }
+        assert_eq!(dropped.plate(0), free.plate(0), "plates show the start");
+        let later = [at, at + 3].map(|f| (dropped.render(&q, f), free.render(&q, f)));
+        for (with, without) in &later {
+            for c in 0..2 {
+                assert_ne!(with.frames[c], without.frames[c], "camera {c}");
+            }
+        }
     }
 
     fn lab() -> Config {

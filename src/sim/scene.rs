@@ -230,6 +230,7 @@ mod tests {
             min_m: [1.0, -0.5, -0.5],
             max_m: [2.0, 0.5, 0.5],
             albedo: 100.0,
+            appear_s: None,
         };
         let (t, n) = ray_box(&Point3::origin(), &Vector3::x(), &b).unwrap();
         assert!((t - 1.0).abs() < 1e-12);
