@@ -44,6 +44,58 @@ pub struct DaemonConfig {
     /// A lost link (or lost cameras) for this long ends the process with a
     /// non-zero exit, so that systemd restarts it.
     pub fault_exit_s: f64,
+    /// Turn what both cameras see beyond the arm into obstacles
+    /// (`plan::live`): block the roadmap nodes they overlap, halt a motion
+    /// they come to lie on.
+    #[serde(default = "live_obstacles")]
+    pub live_obstacles: bool,
+    /// Foreground the arm does not explain must persist this long to count…
+    #[serde(default = "obstacle_persist_s")]
+    pub obstacle_persist_s: f64,
+    /// …and counts this long after it was last seen.
+    #[serde(default = "obstacle_keep_s")]
+    pub obstacle_keep_s: f64,
+    /// Fewer persisting cells than this in either view are noise.
+    #[serde(default = "obstacle_min_cells")]
+    pub obstacle_min_cells: usize,
+    /// The arm's own silhouette is the union of the stored silhouettes of
+    /// the nodes within this weighted joint distance of its pose…
+    #[serde(default = "obstacle_arm_radius_deg")]
+    pub obstacle_arm_radius_deg: f64,
+    /// …at most this many, nearest first (the nearest always counts)…
+    #[serde(default = "obstacle_arm_nodes")]
+    pub obstacle_arm_nodes: usize,
+    /// …dilated by this many downscaled cells.
+    #[serde(default = "obstacle_arm_margin_cells")]
+    pub obstacle_arm_margin_cells: u32,
+}
+
+fn live_obstacles() -> bool {
+    true
+}
+
+fn obstacle_persist_s() -> f64 {
+    0.3
+}
+
+fn obstacle_keep_s() -> f64 {
+    3.0
+}
+
+fn obstacle_min_cells() -> usize {
+    12
+}
+
+fn obstacle_arm_radius_deg() -> f64 {
+    8.0
+}
+
+fn obstacle_arm_nodes() -> usize {
+    6
+}
+
+fn obstacle_arm_margin_cells() -> u32 {
+    3
 }
 
 fn goal_neighbours() -> usize {

@@ -65,6 +65,12 @@ pub const VIEW_HOLD: SecondsLimit = SecondsLimit {
     min_s: 0.001,
     max_s: 3_600.0,
 };
+/// How long live obstacles must persist and are kept
+/// (`daemon.obstacle_persist_s`, `daemon.obstacle_keep_s`); zero: at once.
+pub const OBSTACLE: SecondsLimit = SecondsLimit {
+    min_s: 0.0,
+    max_s: 3_600.0,
+};
 /// How long `visroad goal` lets the daemon be silent (`--timeout-s`). The
 /// daemon's status comes every 0.25 s, so a limit under a second would call
 /// a live but busy daemon hung.

@@ -220,3 +220,54 @@ fn gplvm_refinement_keys_are_checked_when_on() {
         .to_string();
     assert!(msg.contains("learn.gplvm.refine_neighbors"), "{msg}");
 }
+
+#[test]
+fn live_obstacle_keys_are_read_and_checked_naming_the_key() {
+    let cfg = Config::embedded().unwrap();
+    assert!(cfg.daemon.live_obstacles);
+    assert_eq!(cfg.daemon.obstacle_arm_nodes, 6);
+    for (line, bad, key) in [
+        (
+            "obstacle_persist_s = 0.3",
+            "obstacle_persist_s = -1.0",
+            "daemon.obstacle_persist_s",
+        ),
+        (
+            "obstacle_keep_s = 3.0",
+            "obstacle_keep_s = nan",
+            "daemon.obstacle_keep_s",
+        ),
+        (
+            "obstacle_min_cells = 12",
+            "obstacle_min_cells = 0",
+            "daemon.obstacle_min_cells",
+        ),
+        (
+            "obstacle_arm_radius_deg = 8.0",
+            "obstacle_arm_radius_deg = 0.0",
+            "daemon.obstacle_arm_radius_deg",
+        ),
+        (
+            "obstacle_arm_nodes = 6",
+            "obstacle_arm_nodes = 65",
+            "daemon.obstacle_arm_nodes",
+        ),
+        (
+            "obstacle_arm_margin_cells = 3",
+            "obstacle_arm_margin_cells = 65",
+            "daemon.obstacle_arm_margin_cells",
+        ),
+    ] {
+        let err = with(line, bad).unwrap_err();
+        assert!(err.to_string().contains(key), "{bad}: {err}");
+    }
+    let err = with(
+        "[dataset]",
+        "[[sim.obstacles]]\nmin_m = [0.4, 0.0, 0.0]\nmax_m = [0.5, 0.2, 0.2]\nalbedo = 90.0\nappear_s = -2.0\n\n[dataset]",
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string().contains("sim.obstacles[0].appear_s"),
+        "{err}"
+    );
+}

@@ -130,7 +130,7 @@ impl Config {
 
     /// Every key that gives seconds, with its limit. A test checks that no
     /// `*_s` key of the embedded configuration is missing here.
-    pub(super) fn seconds_keys(&self) -> [(&'static str, f64, SecondsLimit); 17] {
+    pub(super) fn seconds_keys(&self) -> [(&'static str, f64, SecondsLimit); 19] {
         let (c, d) = (&self.crs, &self.daemon);
         [
             (
@@ -185,6 +185,16 @@ impl Config {
                 seconds::SUPERVISION,
             ),
             ("daemon.fault_exit_s", d.fault_exit_s, seconds::SUPERVISION),
+            (
+                "daemon.obstacle_persist_s",
+                d.obstacle_persist_s,
+                seconds::OBSTACLE,
+            ),
+            (
+                "daemon.obstacle_keep_s",
+                d.obstacle_keep_s,
+                seconds::OBSTACLE,
+            ),
             ("dataset.dwell_s", self.dataset.dwell_s, seconds::DWELL),
             (
                 "sim.drift_period_s",
@@ -232,7 +242,27 @@ impl Config {
         }
         positive("daemon.max_goal_spread_deg", d.max_goal_spread_deg)?;
         positive("daemon.max_goal_novelty", d.max_goal_novelty)?;
-        positive("daemon.divergence_deg", d.divergence_deg)
+        positive("daemon.divergence_deg", d.divergence_deg)?;
+        positive("daemon.obstacle_arm_radius_deg", d.obstacle_arm_radius_deg)?;
+        if !(1..=64).contains(&d.obstacle_arm_nodes) {
+            return fail(
+                "daemon.obstacle_arm_nodes",
+                format!("must be within 1..=64, got {}", d.obstacle_arm_nodes),
+            );
+        }
+        if d.obstacle_arm_margin_cells > 64 {
+            return fail(
+                "daemon.obstacle_arm_margin_cells",
+                format!("must be at most 64, got {}", d.obstacle_arm_margin_cells),
+            );
+        }
+        if !(1..=36_300).contains(&d.obstacle_min_cells) {
+            return fail(
+                "daemon.obstacle_min_cells",
+                format!("must be within 1..=36300, got {}", d.obstacle_min_cells),
+            );
+        }
+        Ok(())
     }
 
     fn validate_arm(&self) -> Result<(), Violation> {
@@ -412,6 +442,12 @@ impl Config {
                     "must be a grey level 0..255",
                 );
             }
+            if b.appear_s.is_some_and(|t| !(0.0..=86_400.0).contains(&t)) {
+                return fail(
+                    format!("sim.obstacles[{i}].appear_s"),
+                    format!("must be within 0..86400 s, got {:?}", b.appear_s),
+                );
+            }
         }
         Ok(())
     }
@@ -429,12 +465,6 @@ impl Config {
         ] {
             if !(v > 0.0 && v <= 1.0) {
                 return fail(key, format!("must be within (0, 1], got {v}"));
-            }
-            if b.appear_s.is_some_and(|t| !(0.0..=86_400.0).contains(&t)) {
-                return fail(
-                    format!("sim.obstacles[{i}].appear_s"),
-                    format!("must be within 0..86400 s, got {:?}", b.appear_s),
-                );
             }
         }
         count_within(

@@ -18,6 +18,7 @@ mod codec;
 pub mod graph;
 pub mod kdtree;
 pub mod kmeans;
+pub mod live;
 mod mask;
 mod par;
 pub mod plots;

@@ -294,6 +294,23 @@ impl Roadmap {
             .0
     }
 
+    /// Up to `k` nodes nearest to `q` (learned joints, degrees), valid or
+    /// not, within `radius_deg` (weighted degrees), nearest first; always at
+    /// least the nearest one.
+    pub fn nodes_near(&self, q: &[f64], radius_deg: f64, k: usize) -> Vec<u32> {
+        let mut s = [0.0; crate::kinematics::MAX_JOINTS];
+        self.scale_into(q, &mut s);
+        let mut out = Vec::with_capacity(k.max(1));
+        let r2 = radius_deg * radius_deg;
+        self.tree
+            .knn_into(&s[..self.dim], k.max(1), |_, _| true, &mut out);
+        out.iter()
+            .enumerate()
+            .filter(|&(rank, &(d2, _))| rank == 0 || d2 <= r2)
+            .map(|(_, &(_, id))| id)
+            .collect()
+    }
+
     /// `q` (learned joints, degrees) in the weighted coordinates, in which
     /// the Euclidean distance is the planner's metric.
     pub(super) fn scaled_point(&self, q: &[f64]) -> Vec<f64> {

@@ -10,7 +10,7 @@ use crate::cli::exit::BadInput;
 use visroad::bundle::Planning;
 use visroad::config::Config;
 use visroad::imageio;
-use visroad::learn::Silhouettes;
+use visroad::plan::live::{foreground_cells, nodes_silhouette, unexplained};
 use visroad::plan::{PackedMask, VisualObstacle, explaining_node};
 use visroad::vision::Downscaler;
 
@@ -28,9 +28,7 @@ fn cells(
     for (m, f) in masks.iter().zip(&mut fills) {
         down.apply(m, f)?;
     }
-    let mut sil = Silhouettes::new(w, h);
-    sil.push([&fills[0], &fills[1]], min_fill);
-    Ok([0, 1].map(|c| PackedMask::from_words(w, h, sil.image(0, c).to_vec()).expect("one pair")))
+    Ok(foreground_cells([&fills[0], &fills[1]], w, h, min_fill))
 }
 
 /// Obstacle silhouettes from two PNG masks (non-zero = obstacle), either at
@@ -107,10 +105,6 @@ pub fn obstacle_from_images(
         "--obstacle-images: the arm is taken at node {node} {:?}",
         planning.roadmap.node(node as u32)
     );
-    let obstacle = [0, 1].map(|c| {
-        let arm = PackedMask::from_words(sil.width, sil.height, sil.image(node, c).to_vec())
-            .expect("stored silhouettes");
-        foreground[c].minus(&arm.dilate(margin))
-    });
-    Ok(VisualObstacle::new(obstacle, margin))
+    let arm = nodes_silhouette(sil, &[node as u32], margin);
+    Ok(VisualObstacle::new(unexplained(&foreground, &arm), margin))
 }
