@@ -26,9 +26,10 @@ GOAL_IMAGES, GOAL_JOINTS = 1, 2
 GRAY8, RGB8 = 1, 2
 EVENTS = {1: "Accepted", 2: "Rejected", 3: "Progress", 4: "Done", 5: "Aborted"}
 REJECT = {1: "BadRequest", 2: "Uncertain", 3: "OutOfLimits", 4: "NoPath", 5: "Busy",
-          6: "Unavailable", 7: "DriverFault", 8: "ViewDisturbed", 9: "Ambiguous", 10: "Unseen"}
+          6: "Unavailable", 7: "DriverFault", 8: "ViewDisturbed", 9: "Ambiguous", 10: "Unseen",
+          11: "Blocked"}
 ABORT = {1: "Halted", 2: "Diverged", 3: "CameraLost", 4: "DriverFault", 5: "Preempted",
-         6: "ViewDisturbed"}
+         6: "ViewDisturbed", 7: "Blocked"}
 
 
 class ImageDesc(ctypes.Structure):

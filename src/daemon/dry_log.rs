@@ -11,10 +11,10 @@ use serde_json::{Value, json};
 use visroad_ipc::{AbortReason, GoalEvent, GoalResponse, RejectReason, WireCode};
 
 use super::control_core::{ArmOut, Effect, GoalPlanner};
-use super::goal_input::{Refusal, plan_goal};
+use super::goal_input::{Refusal, arm_at, blocked_on, plan_goal};
 use crate::bundle::Planning;
 use crate::config::Config;
-use crate::plan::ExecutionModel;
+use crate::plan::{ExecutionModel, PackedMask, VisualObstacle};
 
 /// A plan and the start (learned joints) it was made from.
 #[derive(Debug, Clone)]
@@ -47,13 +47,26 @@ impl<'a> Planned<'a> {
 }
 
 impl GoalPlanner for Planned<'_> {
-    fn plan(&self, start: &[f64], goal: &[f64]) -> Result<crate::plan::Plan, Refusal> {
-        let plan = plan_goal(self.cfg, self.planning, &self.exec, start, goal)?;
+    fn plan(
+        &self,
+        start: &[f64],
+        goal: &[f64],
+        obstacle: Option<&VisualObstacle>,
+    ) -> Result<crate::plan::Plan, Refusal> {
+        let plan = plan_goal(self.cfg, self.planning, &self.exec, start, goal, obstacle)?;
         *self.last.borrow_mut() = Some(LastPlan {
             start: start.to_vec(),
             plan: plan.clone(),
         });
         Ok(plan)
+    }
+
+    fn arm_silhouette(&self, pose: &[f64]) -> Option<[PackedMask; 2]> {
+        arm_at(self.cfg, self.planning, pose)
+    }
+
+    fn path_blocked(&self, obstacle: &VisualObstacle, path: &[Vec<f64>]) -> Option<usize> {
+        blocked_on(self.cfg, self.planning, obstacle, path)
     }
 }
 

@@ -22,6 +22,8 @@ use super::taps::Taps;
 use crate::config::Config;
 use crate::learn::Model;
 use crate::learn::gating::{Reason, Rule};
+use crate::plan::PackedMask;
+use crate::plan::live::foreground_cells;
 use crate::vision::{DisturbanceReason, Frontend, ViewHealth};
 
 /// One estimate of the learned joints.
@@ -39,6 +41,10 @@ pub struct Estimate {
     /// (`None`: it would). Supervision takes a refused estimate as no
     /// evidence either way, as it takes an uncertain one.
     pub refused: Option<Reason>,
+    /// Both views' foreground cells on the model's silhouette grid, for the
+    /// live obstacle test (`None` when `daemon.live_obstacles` is off or
+    /// the model stores no silhouettes).
+    pub foreground: Option<Arc<[PackedMask; 2]>>,
 }
 
 impl Estimate {
@@ -69,6 +75,9 @@ pub struct Estimator {
     frontend: Frontend,
     /// The daemon's goal acceptance rule, judged on every estimate.
     rule: Rule,
+    /// The silhouette grid and fill threshold of the model's node
+    /// silhouettes, when live obstacles are on and the model stores them.
+    cells: Option<(u32, u32, f32)>,
     seq: u64,
 }
 
@@ -81,10 +90,17 @@ impl Estimator {
         let mut fe_cfg = model_cfg.clone();
         fe_cfg.vision.parallel_cameras = cfg.vision.parallel_cameras;
         let frontend = front_end(&model, &fe_cfg)?;
+        let sil = &model.silhouettes;
+        let cells = (cfg.daemon.live_obstacles && !sil.is_empty()).then_some((
+            sil.width,
+            sil.height,
+            model_cfg.learn.silhouette_min_fill,
+        ));
         Ok(Self {
             model,
             frontend,
             rule: Rule::from_config(cfg),
+            cells,
             seq: 0,
         })
     }
@@ -124,7 +140,14 @@ impl Estimator {
             total_us = (monotonic_ns() - started) / 1000,
             "pair estimated"
         );
+        let foreground = self.cells.and_then(|(w, h, min_fill)| {
+            let [f0, f1] = self.frontend.last_downscaled();
+            // A front end on another grid than the silhouettes' cannot be compared.
+            (f0.len() == (w * h) as usize && f1.len() == f0.len())
+                .then(|| Arc::new(foreground_cells([f0, f1], w, h, min_fill)))
+        });
         let e = Estimate {
+            foreground,
             seq: self.seq,
             mean: p.mean,
             sigma: p.sigma,

@@ -12,7 +12,11 @@ use crate::bundle::Planning;
 use crate::config::Config;
 use crate::learn::Model;
 use crate::learn::gating::{Reason, Rule};
-use crate::plan::{ExecutionModel, Obstacles, Plan, PlanError, Planner};
+use crate::plan::live::{LiveSettings, arm_silhouette, path_blocked};
+use crate::plan::{
+    ExecutionModel, Obstacles, PackedMask, Plan, PlanError, Planner, Sampling, VisualInput,
+    VisualObstacle,
+};
 
 /// The goal the daemon will plan to.
 #[derive(Debug, Clone, PartialEq)]
@@ -119,7 +123,8 @@ pub fn goal_angles(
 }
 
 /// The plan from `start` to `goal` (learned joints) through the model's
-/// roadmap, around the configured keep-out boxes and inside the seen
+/// roadmap, around the configured keep-out boxes and the obstacle seen
+/// live (tested against the model's node silhouettes), and inside the seen
 /// region (an unseen goal is refused `Unseen`: a goal request has no flag
 /// to ask for one).
 pub fn plan_goal(
@@ -128,10 +133,15 @@ pub fn plan_goal(
     exec: &ExecutionModel,
     start: &[f64],
     goal: &[f64],
+    obstacle: Option<&VisualObstacle>,
 ) -> Result<Plan, Refusal> {
+    let silhouettes = &planning.model.silhouettes;
     let obstacles = Obstacles {
         keep_out: &cfg.plan.keep_out,
-        visual: None,
+        visual: obstacle.map(|obstacle| VisualInput {
+            obstacle,
+            silhouettes,
+        }),
     };
     let planner = Planner::new(
         &planning.roadmap,
@@ -161,7 +171,50 @@ pub struct RoadmapPlanner {
 }
 
 impl super::control_core::GoalPlanner for RoadmapPlanner {
-    fn plan(&self, start: &[f64], goal: &[f64]) -> Result<Plan, Refusal> {
-        plan_goal(&self.cfg, &self.planning, &self.exec, start, goal)
+    fn plan(
+        &self,
+        start: &[f64],
+        goal: &[f64],
+        obstacle: Option<&VisualObstacle>,
+    ) -> Result<Plan, Refusal> {
+        plan_goal(&self.cfg, &self.planning, &self.exec, start, goal, obstacle)
     }
+
+    fn arm_silhouette(&self, pose: &[f64]) -> Option<[PackedMask; 2]> {
+        arm_at(&self.cfg, &self.planning, pose)
+    }
+
+    fn path_blocked(&self, obstacle: &VisualObstacle, path: &[Vec<f64>]) -> Option<usize> {
+        blocked_on(&self.cfg, &self.planning, obstacle, path)
+    }
+}
+
+/// The arm's silhouette at `pose` from the model's node silhouettes, when
+/// it stores one per roadmap node.
+pub fn arm_at(cfg: &Config, planning: &Planning, pose: &[f64]) -> Option<[PackedMask; 2]> {
+    let sil = &planning.model.silhouettes;
+    (sil.len() == planning.roadmap.len() && !sil.is_empty()).then(|| {
+        arm_silhouette(
+            &planning.roadmap,
+            sil,
+            pose,
+            &LiveSettings::from_config(cfg),
+        )
+    })
+}
+
+/// The first segment of `path` the obstacle blocks, sampled as the planner samples.
+pub fn blocked_on(
+    cfg: &Config,
+    planning: &Planning,
+    obstacle: &VisualObstacle,
+    path: &[Vec<f64>],
+) -> Option<usize> {
+    path_blocked(
+        &planning.roadmap,
+        &planning.model.silhouettes,
+        obstacle,
+        path,
+        &Sampling::from_config(&cfg.plan),
+    )
 }

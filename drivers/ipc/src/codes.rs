@@ -82,6 +82,8 @@ wire_enum! {
         Ambiguous = 9,
         /// The goal lies where the cameras never filmed the arm: far from every training input or roadmap node.
         Unseen = 10,
+        /// An obstacle the cameras see blocks every way to the goal.
+        Blocked = 11,
     }
 }
 
@@ -95,6 +97,8 @@ wire_enum! {
         Preempted = 5,
         /// A camera's view became disturbed during the motion.
         ViewDisturbed = 6,
+        /// An obstacle the cameras see came to lie on the path, and no way around it was found.
+        Blocked = 7,
     }
 }
 

@@ -15,6 +15,14 @@
 //! estimate and controller disagree too long, whose estimates stop, or
 //! whose cameras are lost or disturbed. A link (or the cameras) lost for
 //! longer than `daemon.fault_exit_s` ends the process non-zero.
+//!
+//! Live obstacles ([`crate::plan::live`], with `daemon.live_obstacles`):
+//! each estimate's foreground, less the arm's own silhouette at the
+//! controller's position at the pair's capture time, feeds an
+//! [`ObstacleWatch`]. Goals are planned around the obstacle it holds; when
+//! it changes while the arm moves and blocks the rest of the path, the arm
+//! is halted (through the gate, like every halt) and the goal planned again
+//! from a fresh reading, or aborted `Blocked` when no way is left.
 
 mod readings;
 mod refuse;
@@ -35,7 +43,8 @@ use super::goal_input::{GoalAngles, Refusal};
 use super::ipc_server::{Ticket, rejection};
 use super::serial::{ArmEvent, Reading};
 use crate::config::{ArmConfig, Config};
-use crate::plan::Plan;
+use crate::plan::live::{Change, LiveSettings, ObstacleWatch, unexplained};
+use crate::plan::{PackedMask, Plan, VisualObstacle};
 use readings::Readings;
 pub use refuse::ExitReason;
 
@@ -60,6 +69,8 @@ pub struct ControlSettings {
     pub heartbeat_max_age: Duration,
     /// A lost link or lost cameras for this long ends the process.
     pub fault_exit: Duration,
+    /// Live obstacles (`None`: off).
+    pub obstacles: Option<LiveSettings>,
 }
 
 impl ControlSettings {
@@ -75,13 +86,28 @@ impl ControlSettings {
             position_fresh: crate::config::seconds::from_validated(d.position_fresh_s),
             heartbeat_max_age: crate::config::seconds::from_validated(d.heartbeat_max_age_s),
             fault_exit: crate::config::seconds::from_validated(d.fault_exit_s),
+            obstacles: d.live_obstacles.then(|| LiveSettings::from_config(cfg)),
         }
     }
 }
 
-/// Plans a goal from a start, both in learned joints (degrees).
+/// Plans a goal from a start, both in learned joints (degrees), and knows
+/// the arm's look for the live obstacle test.
 pub trait GoalPlanner {
-    fn plan(&self, start: &[f64], goal: &[f64]) -> Result<Plan, Refusal>;
+    /// Plans around `obstacle` (seen live) as well, when given.
+    fn plan(
+        &self,
+        start: &[f64],
+        goal: &[f64],
+        obstacle: Option<&VisualObstacle>,
+    ) -> Result<Plan, Refusal>;
+
+    /// The arm's own silhouette in both views at `pose` (learned joints);
+    /// `None` when the planner keeps no silhouettes to tell.
+    fn arm_silhouette(&self, pose: &[f64]) -> Option<[PackedMask; 2]>;
+
+    /// The first segment of `path` (learned joints) that `obstacle` blocks.
+    fn path_blocked(&self, obstacle: &VisualObstacle, path: &[Vec<f64>]) -> Option<usize>;
 }
 
 /// A goal whose angles are known (an image goal was estimated off the
@@ -176,6 +202,8 @@ struct Active {
     abort: Option<(AbortReason, u64)>,
     /// The abort's reason in words, where the code alone says too little.
     abort_detail: Option<String>,
+    /// The planned waypoints (learned joints), for the live obstacle test.
+    path: Vec<Vec<f64>>,
 }
 
 /// The link to the controller as the serial thread reported it.
@@ -225,10 +253,16 @@ pub struct ControlCore<P> {
     shutdown_halted: bool,
     stopped: bool,
     exited: bool,
+    /// Live obstacles seen (with `daemon.live_obstacles`).
+    watch: Option<ObstacleWatch>,
+    /// Goals halted for an obstacle on their path, to plan again by
+    /// ticket: the goal's first plan id, so its responses stay one stream.
+    replan: Option<u64>,
 }
 
 impl<P: GoalPlanner> ControlCore<P> {
     pub fn new(s: ControlSettings, arm: ArmConfig, planner: P) -> Self {
+        let watch = s.obstacles.clone().map(ObstacleWatch::new);
         Self {
             s,
             arm,
@@ -256,6 +290,8 @@ impl<P: GoalPlanner> ControlCore<P> {
             shutdown_halted: false,
             stopped: false,
             exited: false,
+            watch,
+            replan: None,
         }
     }
 
@@ -425,9 +461,22 @@ impl<P: GoalPlanner> ControlCore<P> {
             );
             return self.reject(g.ticket, g.request_id, &r);
         };
-        let plan = match self.planner.plan(&start, &g.angles.mean) {
+        let obstacle = self.watch.as_ref().and_then(|w| w.obstacle());
+        let replanned = self.replan.take() == Some(g.ticket);
+        let plan = match self.planner.plan(&start, &g.angles.mean, obstacle) {
             Ok(p) => p,
-            Err(r) => return self.reject(g.ticket, g.request_id, &r),
+            Err(mut r) => {
+                if obstacle.is_some() && r.reason == RejectReason::NoPath {
+                    r = Refusal::new(
+                        RejectReason::Blocked,
+                        format!("an obstacle the cameras see blocks the way: {}", r.message),
+                    );
+                }
+                if replanned {
+                    return self.abort_replan(g, r, now_ns);
+                }
+                return self.reject(g.ticket, g.request_id, &r);
+            }
         };
         let plan_id = self.next_plan;
         self.next_plan += 1;
@@ -445,6 +494,11 @@ impl<P: GoalPlanner> ControlCore<P> {
             reached: 0,
             abort: None,
             abort_detail: None,
+            path: plan
+                .waypoints
+                .iter()
+                .map(|w| w.joints_deg.clone())
+                .collect(),
         };
         tracing::info!(
             plan_id,
@@ -465,6 +519,91 @@ impl<P: GoalPlanner> ControlCore<P> {
         // Staleness counts from the start, not from an estimate long gone.
         self.last_estimate_ns = self.last_estimate_ns.map(|t| t.max(now_ns));
         self.active = Some(a);
+    }
+
+    /// A goal halted for an obstacle could not be planned again: it ends
+    /// `Aborted(Blocked)`, with why in the reply and in the status.
+    fn abort_replan(&mut self, g: Goal, r: Refusal, now_ns: u64) {
+        let why = format!(
+            "halted for an obstacle on the path; no new plan: {}",
+            r.message
+        );
+        tracing::warn!(request_id = g.request_id, %why, "goal aborted");
+        self.last_error = format!("Blocked: {why}");
+        let a = Active {
+            ticket: g.ticket,
+            request_id: g.request_id,
+            plan_id: 0,
+            goal: g.angles,
+            total: 0,
+            reached: 0,
+            abort: Some((AbortReason::Blocked, now_ns)),
+            abort_detail: Some(why),
+            path: Vec::new(),
+        };
+        self.respond(a.ticket, self.response(GoalEvent::Aborted, &a), true);
+    }
+
+    /// Feeds the pair's foreground, less the arm at the controller's
+    /// position then, to the watch; halts a motion whose remaining path the
+    /// changed obstacle blocks.
+    fn watch_obstacles(&mut self, e: &Estimate, now_ns: u64) {
+        let (Some(watch), Some(fg)) = (self.watch.as_mut(), e.foreground.as_ref()) else {
+            return;
+        };
+        // The controller's position at the capture, else its latest while
+        // fresh: the arm moved little since, and what it moved does not persist.
+        let fresh = self.s.position_fresh.as_nanos() as u64;
+        let Some(q) = self.readings.at(e.t_ns()).or_else(|| {
+            self.readings
+                .latest()
+                .filter(|r| e.t_ns().abs_diff(r.t_ns) <= fresh)
+                .map(|r| r.joints_deg.clone())
+        }) else {
+            return;
+        };
+        let pose: Vec<f64> = self
+            .arm
+            .learned
+            .iter()
+            .map(|&i| q.get(i).copied().unwrap_or(f64::NAN))
+            .collect();
+        let Some(arm) = self.planner.arm_silhouette(&pose) else {
+            return;
+        };
+        let change = watch.observe(e.t_ns(), unexplained(fg, &arm));
+        if change == Change::Same {
+            return;
+        }
+        let cells = watch.held_cells();
+        tracing::info!(?change, ?cells, "live obstacle");
+        let Some(obstacle) = watch.obstacle() else {
+            return;
+        };
+        let Some(a) = self.active.as_ref().filter(|a| a.abort.is_none()) else {
+            return;
+        };
+        let mut rest = vec![pose];
+        rest.extend(
+            a.path[(a.reached as usize).min(a.path.len())..]
+                .iter()
+                .cloned(),
+        );
+        let Some(segment) = self.planner.path_blocked(obstacle, &rest) else {
+            return;
+        };
+        let why = format!(
+            "an obstacle seen in both views ({} and {} cells) blocks the path {} waypoint(s) ahead",
+            cells[0],
+            cells[1],
+            segment + 1
+        );
+        self.last_error = format!("Blocked: {why}");
+        if self.stop(AbortReason::Blocked, now_ns).is_some()
+            && let Some(a) = self.active.as_mut()
+        {
+            a.abort_detail = Some(why);
+        }
     }
 
     fn on_halt(&mut self, ticket: Ticket, request_id: u64, now_ns: u64) {
@@ -505,6 +644,7 @@ impl<P: GoalPlanner> ControlCore<P> {
         self.cameras_lost_ns = None;
         self.last_estimate_ns = Some(now_ns);
         self.supervise(e, now_ns);
+        self.watch_obstacles(e, now_ns);
         if !self.ready {
             self.ready = true;
             self.out.push(Effect::Ready);
@@ -530,6 +670,10 @@ impl<P: GoalPlanner> ControlCore<P> {
             return tracing::info!(camera, "view healthy again");
         };
         tracing::warn!(camera, %why, "view disturbed");
+        // A moved or covered view makes old cells meaningless.
+        if let Some(w) = self.watch.as_mut() {
+            w.reset();
+        }
         self.last_error = format!("camera {camera}'s view is disturbed: {why}");
         self.refuse_next(RejectReason::ViewDisturbed, &self.last_error.clone());
         // Not a matter of `supervise`: a dry run's recorded frames are what
@@ -654,9 +798,22 @@ impl<P: GoalPlanner> ControlCore<P> {
                         ArmState::Fault
                     };
                 }
-                tracing::warn!(plan_id, reason = reason.name(), error = %e, "goal aborted");
                 a.abort = Some((reason, now_ns));
-                self.respond(a.ticket, self.response(GoalEvent::Aborted, &a), true);
+                // Halted for an obstacle: plan again from a fresh reading,
+                // unless a newer goal, a halt or the shutdown came since.
+                if reason == AbortReason::Blocked && self.next.is_none() && self.stopping.is_none()
+                {
+                    tracing::info!(plan_id, "halted for an obstacle: planning the goal again");
+                    self.replan = Some(a.ticket);
+                    self.next = Some(Goal {
+                        ticket: a.ticket,
+                        request_id: a.request_id,
+                        angles: a.goal,
+                    });
+                } else {
+                    tracing::warn!(plan_id, reason = reason.name(), error = %e, "goal aborted");
+                    self.respond(a.ticket, self.response(GoalEvent::Aborted, &a), true);
+                }
             }
         }
         self.advance(now_ns);

@@ -10,12 +10,23 @@ use crate::plan::Waypoint as PlanWaypoint;
 const MS: u64 = 1_000_000;
 
 /// Two waypoints, the midpoint and the goal; no path beyond 100° on joint 0.
+/// For the live obstacle tests: the arm explains none of the foreground, an
+/// obstacle blocks every path it is asked about, and walls off goals with
+/// joint 2 below zero.
 struct Line;
 
 impl GoalPlanner for Line {
-    fn plan(&self, start: &[f64], goal: &[f64]) -> Result<Plan, Refusal> {
+    fn plan(
+        &self,
+        start: &[f64],
+        goal: &[f64],
+        obstacle: Option<&VisualObstacle>,
+    ) -> Result<Plan, Refusal> {
         if goal[0] > 100.0 {
             return Err(Refusal::new(RejectReason::NoPath, "nothing out there"));
+        }
+        if obstacle.is_some() && goal[2] < 0.0 {
+            return Err(Refusal::new(RejectReason::NoPath, "walled off"));
         }
         let mid: Vec<f64> = start.iter().zip(goal).map(|(a, b)| (a + b) / 2.0).collect();
         Ok(Plan {
@@ -36,6 +47,14 @@ impl GoalPlanner for Line {
             duration_s: 1.0,
         })
     }
+
+    fn arm_silhouette(&self, _pose: &[f64]) -> Option<[PackedMask; 2]> {
+        Some([0, 1].map(|_| PackedMask::empty(40, 30).unwrap()))
+    }
+
+    fn path_blocked(&self, _obstacle: &VisualObstacle, _path: &[Vec<f64>]) -> Option<usize> {
+        Some(0)
+    }
 }
 
 fn settings() -> ControlSettings {
@@ -49,6 +68,7 @@ fn settings() -> ControlSettings {
         position_fresh: Duration::from_millis(500),
         heartbeat_max_age: Duration::from_secs(2),
         fault_exit: Duration::from_secs(10),
+        obstacles: None,
     }
 }
 
@@ -102,6 +122,7 @@ impl T {
             t_cam_ns: [t_ns; 2],
             latency_ns: 0,
             refused: None,
+            foreground: None,
         }
     }
 
@@ -671,4 +692,109 @@ fn control_a_disturbed_view_halts_the_motion() {
         1200 * MS,
     );
     assert!(fx.is_empty());
+}
+
+/// A core with live obstacles on: 100 ms to persist, 1 s kept.
+fn watching() -> T {
+    let arm = Config::embedded().unwrap().arm;
+    let mut s = settings();
+    s.obstacles = Some(crate::plan::live::LiveSettings {
+        persist: Duration::from_millis(100),
+        keep: Duration::from_secs(1),
+        min_cells: 4,
+        arm_radius_deg: 5.0,
+        arm_nodes: 4,
+        arm_margin_cells: 1,
+        obstacle_margin_cells: 1,
+    });
+    let mut t = T {
+        core: ControlCore::new(s, arm.clone(), Line),
+        arm,
+        seq: 0,
+    };
+    let e = t.estimate([0.0; 3], 1000 * MS);
+    t.on(Input::Estimate(e), 1000 * MS);
+    t
+}
+
+/// An estimate at `t_ns` whose views show a 3x3 box (or nothing).
+fn seen(t: &mut T, t_ns: u64, with_box: bool) -> Input {
+    let mut e = t.estimate([0.0; 3], t_ns);
+    let m = PackedMask::from_fn(40, 30, |x, y| with_box && x < 3 && y < 3).unwrap();
+    e.foreground = Some(std::sync::Arc::new([m.clone(), m]));
+    Input::Estimate(e)
+}
+
+/// The effects of `n` frames showing the box, 30 ms apart from `from`,
+/// each after a reading.
+fn box_frames(t: &mut T, from: u64, n: u64) -> Vec<Effect> {
+    let mut all = Vec::new();
+    for k in 0..n {
+        let at = from + k * 30 * MS;
+        // Readings come between frames, never at a halt's instant.
+        t.on(t.position([1.0, 0.5, -0.5], at - MS), at - MS);
+        let i = seen(t, at, true);
+        all.extend(t.on(i, at));
+    }
+    all
+}
+
+#[test]
+fn a_box_seen_mid_move_halts_and_aborts_blocked_when_no_way_is_left() {
+    let mut t = watching();
+    let plan = t.moving(1, 1100 * MS);
+    // A frame without the box, then the box for less than the persist time: nothing.
+    let i = seen(&mut t, 1110 * MS, false);
+    assert!(halts(&t.on(i, 1110 * MS)).is_empty());
+    assert!(halts(&box_frames(&mut t, 1140 * MS, 3)).is_empty());
+    // Persisted: the halt, through the gate like every halt.
+    let fx = box_frames(&mut t, 1230 * MS, 2);
+    assert_eq!(halts(&fx), vec![(Some(plan), "Blocked", 1)], "{fx:?}");
+    // The stream ends halted: no answer yet, a fresh reading is asked for.
+    let fx = t.on(finished(plan, Err(ArmError::HaltRequested)), 1400 * MS);
+    assert!(answers(&fx).is_empty(), "{fx:?}");
+    assert!(fx.contains(&Effect::Arm(ArmOut::Read)), "{fx:?}");
+    // Read after the halt, the goal is planned again; the box walls it off.
+    let r = t.reading([2.0, 1.0, -1.0], 1450 * MS);
+    let fx = t.on(Input::Arm(ArmEvent::Read(Ok(r))), 1450 * MS);
+    assert_eq!(
+        answers(&fx),
+        vec![(1, GoalEvent::Aborted, AbortReason::Blocked as u32, true)],
+        "{fx:?}"
+    );
+    assert!(detail(&fx).unwrap().contains("walled off"), "{fx:?}");
+    assert!(executed(&fx).is_none());
+    let fx = t.on(Input::Tick, 1500 * MS);
+    let status = fx.iter().find_map(|e| match e {
+        Effect::Status(s) => Some(s.clone()),
+        _ => None,
+    });
+    assert!(status.unwrap().last_error().unwrap().starts_with("Blocked"));
+    // A new goal while the box is held: refused Blocked at once.
+    t.on(t.position([2.0, 1.0, -1.0], 1500 * MS), 1500 * MS);
+    let fx = t.on(t.goal(2, [10.0, 5.0, -5.0]), 1500 * MS);
+    assert_eq!(rejected(&fx, 2), RejectReason::Blocked);
+}
+
+#[test]
+fn a_box_seen_mid_move_is_planned_around_from_a_fresh_reading() {
+    let mut t = watching();
+    t.on(t.position([0.0; 3], 1100 * MS), 1100 * MS);
+    let fx = t.on(t.goal(1, [10.0, 5.0, 5.0]), 1100 * MS);
+    let plan = executed(&fx).unwrap();
+    let fx = box_frames(&mut t, 1110 * MS, 6);
+    assert_eq!(halts(&fx), vec![(Some(plan), "Blocked", 1)], "{fx:?}");
+    t.on(finished(plan, Err(ArmError::HaltRequested)), 1400 * MS);
+    // The reading after the halt: planned again, around the box.
+    let r = t.reading([2.0, 1.0, 1.0], 1450 * MS);
+    let fx = t.on(Input::Arm(ArmEvent::Read(Ok(r))), 1450 * MS);
+    assert_eq!(
+        answers(&fx),
+        vec![(1, GoalEvent::Accepted, 0, false)],
+        "{fx:?}"
+    );
+    let again = executed(&fx).expect("the new plan goes out");
+    assert!(again > plan);
+    let fx = t.on(finished(again, Ok(())), 2500 * MS);
+    assert_eq!(answers(&fx), vec![(1, GoalEvent::Done, 0, true)]);
 }
