@@ -4,6 +4,7 @@
 
 mod daemon;
 mod model;
+mod obstacles;
 mod plan;
 mod plan_seen;
 mod sim;
@@ -23,6 +24,8 @@ pub enum BenchCommand {
     Model(model::ModelBenchArgs),
     /// Roadmap planning: graph build time, query p50/p95 without and with a visual obstacle.
     Plan(plan::PlanBenchArgs),
+    /// The daemon's live obstacle update: cost per frame pair with the model's silhouettes.
+    Obstacles(obstacles::ObstacleBenchArgs),
     /// The seen-region test: roadmap-node distance against the model's σ as predictors of estimate error.
     Seen(plan_seen::SeenBenchArgs),
     /// The daemon in sim mode: estimate latency, goal-to-first-command latency, peak RSS.
@@ -35,6 +38,7 @@ pub fn run(ctx: &Context, cmd: BenchCommand) -> anyhow::Result<()> {
         BenchCommand::Vision(args) => vision::run(ctx, args),
         BenchCommand::Model(args) => model::run(ctx, args),
         BenchCommand::Plan(args) => plan::run(ctx, args),
+        BenchCommand::Obstacles(args) => obstacles::run(ctx, args),
         BenchCommand::Seen(args) => plan_seen::run(ctx, args),
         BenchCommand::Daemon(args) => daemon::run(ctx, args),
     }
