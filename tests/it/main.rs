@@ -19,6 +19,7 @@ mod daemon_gating;
 mod daemon_halts;
 mod daemon_ipc;
 mod daemon_live;
+mod daemon_obstacle;
 mod daemon_ros2;
 mod daemon_sim;
 mod daemon_view;

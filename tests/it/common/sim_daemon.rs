@@ -125,9 +125,17 @@ impl SimDaemon {
     /// Starts a daemon with `edits` to the configuration; returns once its
     /// cameras stream (it refuses goals before that).
     pub fn start(tag: &str, edits: &[(&str, &str)]) -> Self {
+        Self::start_timed(tag, edits).0
+    }
+
+    /// [`SimDaemon::start`], and the instant just before the daemon was
+    /// started (after the wait for the one-daemon lock and the model's
+    /// load): its simulated cameras' frame clock starts after it.
+    pub fn start_timed(tag: &str, edits: &[(&str, &str)]) -> (Self, Instant) {
         let one = one_at_a_time();
         let (cfg, text) = config(tag, edits);
         let planning = load_model(&model().1).unwrap();
+        let started = Instant::now();
         let daemon = Daemon::start(
             &cfg,
             planning,
@@ -139,13 +147,14 @@ impl SimDaemon {
         .unwrap();
         wait_streaming(&cfg);
         let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
-        Self {
+        let d = Self {
             cfg,
             text,
             daemon,
             client,
             _one: one,
-        }
+        };
+        (d, started)
     }
 
     pub fn sim(&self) -> SimHandle {
