@@ -70,8 +70,11 @@ pub struct DaemonConfig {
     pub obstacle_arm_margin_cells: u32,
 }
 
+/// Off: on the shared simulated model the arm's own silhouette is not yet
+/// explained well enough everywhere (spurious `Blocked` halts, see
+/// docs/results/obstacles.md); the obstacle tests turn it on.
 fn live_obstacles() -> bool {
-    true
+    false
 }
 
 fn obstacle_persist_s() -> f64 {
