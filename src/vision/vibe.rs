@@ -374,20 +374,42 @@ impl Vibe {
         }
         let x: [[f32; GROUP]; 3] =
             std::array::from_fn(|c| std::array::from_fn(|p| f[c][at + p] as f32));
+        // Each pixel's brightness and the range of sample brightness whose
+        // ratio to it is in the band.
+        let (mut lo, mut hi) = ([0u16; GROUP], [0u16; GROUP]);
+        for p in 0..GROUP {
+            let sx = f[0][at + p] as u16 + f[1][at + p] as u16 + f[2][at + p] as u16;
+            [lo[p], hi[p]] = test.band_range(sx);
+        }
+        let fg: [bool; GROUP] = std::array::from_fn(|p| m[p] == FOREGROUND);
         let min = self.min_matches;
         let mut found = [0u8; GROUP];
         for k in 0..self.samples {
             let b: [&[u8; GROUP]; 3] = std::array::from_fn(|c| self.group(k, c, start + at));
+            // Most of the arm's pixels are brighter than the wall behind
+            // them or far darker: a sample outside the band of every pixel
+            // still open explains none, and the integer band test costs a
+            // fraction of the full one. (Plain loops and a fold over an
+            // array: a fold over a range with this closure was not inlined
+            // into the AVX2 build.)
+            let mut open = [0u8; GROUP];
+            for p in 0..GROUP {
+                let sb = b[0][p] as u16 + b[1][p] as u16 + b[2][p] as u16;
+                open[p] = (fg[p] & (found[p] < min) & (sb >= lo[p]) & (sb <= hi[p])) as u8;
+            }
+            if open.iter().fold(0, |any, &o| any | o) == 0 {
+                continue;
+            }
             for p in 0..GROUP {
                 let bg = [b[0][p] as f32, b[1][p] as f32, b[2][p] as f32];
                 found[p] += test.explains_f32([x[0][p], x[1][p], x[2][p]], bg) as u8;
             }
-            if (0..GROUP).all(|p| m[p] != FOREGROUND || found[p] >= min) {
+            if (0..GROUP).all(|p| !fg[p] | (found[p] >= min)) {
                 break;
             }
         }
         for p in 0..GROUP {
-            if m[p] == FOREGROUND && found[p] >= min {
+            if fg[p] && found[p] >= min {
                 m[p] = SHADOW;
             }
         }
@@ -417,14 +439,21 @@ impl Vibe {
     }
 
     /// One stream of update events, into the pixel's own model or into a
-    /// neighbour's. The writes land on random planes, mostly outside the
-    /// cache, so targets are found a batch ahead and prefetched, and a
-    /// batch is written while the next one's lines are on their way.
-    /// Writes still happen in event order: the result is the sequential one.
+    /// neighbour's. The sample to replace is drawn once per row of the
+    /// source pixels rather than per event: each pixel still replaces a
+    /// uniformly chosen sample of its own with probability 1/φ (its
+    /// process is the paper's; only pixels of one row now share the
+    /// choice), and a row's writes land in one plane, in address order,
+    /// where drawn per event they missed the cache one by one (the model
+    /// is 18 MB in colour). Targets are still found a batch ahead and
+    /// prefetched, and a batch is written while the next one's lines are
+    /// on their way; writes happen in event order.
     fn update_pass<const NEIGHBOUR: bool>(&mut self, frame: &Planes, mask: &[u8]) {
         let (n, w, h, ch) = (frame.len(), self.width, self.height, self.channels);
         let data = frame.data();
         let (mut pos, mut x, mut y) = (0usize, 0usize, 0usize);
+        // The sample this row's events replace, and the row it was drawn for.
+        let (mut k, mut k_row) = (0usize, usize::MAX);
         // (first model byte to write, source pixel)
         let mut ready = [(0usize, 0usize); UPDATE_BATCH];
         let mut ready_len = 0;
@@ -435,17 +464,19 @@ impl Vibe {
                 let bits = self.rng.next_u64();
                 let skip = self.gap(bits) - 1;
                 pos += skip;
-                if NEIGHBOUR {
-                    x += skip;
-                    while x >= w {
-                        x -= w;
-                        y += 1;
-                    }
+                x += skip;
+                while x >= w {
+                    x -= w;
+                    y += 1;
                 }
                 if pos >= n {
                     break;
                 }
                 if mask[pos] == 0 {
+                    if y != k_row {
+                        let draw = self.rng.next_u64();
+                        (k, k_row) = (self.sample_index(draw), y);
+                    }
                     let target = if NEIGHBOUR {
                         let (dx, dy) = NEIGHBOURS[(bits >> 48) as usize & 7];
                         // Off-image neighbours clamp to the nearest edge pixel.
@@ -455,7 +486,7 @@ impl Vibe {
                     } else {
                         pos
                     };
-                    let at = self.index(self.sample_index(bits), 0, target);
+                    let at = self.index(k, 0, target);
                     // The first channel's line and the last's (the same or the next).
                     prefetch(&self.model[at]);
                     prefetch(&self.model[at + (ch - 1) * GROUP]);
@@ -463,12 +494,10 @@ impl Vibe {
                     next_len += 1;
                 }
                 pos += 1;
-                if NEIGHBOUR {
-                    x += 1;
-                    if x == w {
-                        x = 0;
-                        y += 1;
-                    }
+                x += 1;
+                if x == w {
+                    x = 0;
+                    y += 1;
                 }
             }
             self.write(&ready[..ready_len], data, n);
@@ -947,7 +976,7 @@ mod tests {
     /// samples within the L1 radius, else shadow where #min samples
     /// explain the pixel as themselves in shadow, else foreground.
     fn reference_colour(v: &Vibe, frame: &Planes) -> Vec<u8> {
-        let test = v.shadow.expect("the shadow test is on");
+        let test = v.shadow.as_ref().expect("the shadow test is on");
         (0..frame.len())
             .map(|p| {
                 let x: [u8; 3] = std::array::from_fn(|c| frame.plane(c)[p]);
