@@ -197,6 +197,7 @@ pub fn arm_at(cfg: &Config, planning: &Planning, pose: &[f64]) -> Option<[Packed
         arm_silhouette(
             &planning.roadmap,
             sil,
+            &planning.model_cfg,
             pose,
             &LiveSettings::from_config(cfg),
         )

@@ -4,11 +4,18 @@
 //!
 //! The arm's silhouette at a pose is the union of the stored silhouettes of
 //! the roadmap nodes nearest to it (the model keeps every node's pair),
-//! dilated by a margin ([`arm_silhouette`]): no renderer and no CAD model,
-//! so it works on a real rig. What the foreground has beyond it is noise,
-//! the arm's edges in motion (its pose is the controller's reading
-//! interpolated to the capture time, and the nearest nodes only approximate
-//! it), or an obstacle. [`ObstacleWatch`] tells them apart by time: a cell
+//! dilated ([`arm_silhouette`]): no renderer and no CAD model, so it works
+//! on a real rig. A node lies up to several degrees from the pose (more
+//! where the roadmap is sparse or the arm stands between filmed
+//! configurations), and the arm's image there is shifted against the
+//! node's by as much as its joints' images moved between the two: a fixed
+//! margin left that shift's far side unexplained, a sliver along the arm
+//! that persisted while the arm stood still and blocked its own position.
+//! So the dilation is a fixed margin (segmentation noise) plus that shift,
+//! projected with the model's cameras ([`image_shift_cells`]). What the
+//! foreground has beyond it is noise, the arm's edges in motion (its pose
+//! is the controller's reading interpolated to the capture time), or an
+//! obstacle. [`ObstacleWatch`] tells them apart by time: a cell
 //! counts once it stayed unexplained in every pair for `persist`, and the
 //! obstacle is every cell that counted within the last `keep`, so a box
 //! the arm hides for a moment is not forgotten at once.
@@ -25,7 +32,9 @@ use super::roadmap::Roadmap;
 use super::validity::{Sampling, lerp_into};
 use super::visual::VisualObstacle;
 use crate::config::Config;
+use crate::kinematics::forward;
 use crate::learn::Silhouettes;
+use crate::sim::pinhole::Pinhole;
 
 /// Thresholds of the live obstacle test (`[daemon]` `obstacle_*`, and
 /// `plan.obstacle_margin_cells` for the obstacle's own dilation).
@@ -78,8 +87,13 @@ pub fn foreground_cells(
         .map(|c| PackedMask::from_words(width, height, sil.image(0, c).to_vec()).expect("one pair"))
 }
 
-/// The union of the stored silhouettes of `nodes`, dilated by `margin` cells.
-pub fn nodes_silhouette(silhouettes: &Silhouettes, nodes: &[u32], margin: u32) -> [PackedMask; 2] {
+/// The union of the stored silhouettes of `nodes`, dilated by `margin[c]`
+/// cells in view `c`.
+pub fn nodes_silhouette(
+    silhouettes: &Silhouettes,
+    nodes: &[u32],
+    margin: [u32; 2],
+) -> [PackedMask; 2] {
     [0, 1].map(|c| {
         let mut words = vec![0u64; silhouettes.words_per_image()];
         for &k in nodes {
@@ -89,20 +103,63 @@ pub fn nodes_silhouette(silhouettes: &Silhouettes, nodes: &[u32], margin: u32) -
         }
         PackedMask::from_words(silhouettes.width, silhouettes.height, words)
             .expect("stored silhouettes")
-            .dilate(margin)
+            .dilate(margin[c])
+    })
+}
+
+/// How many silhouette cells (Chebyshev, as [`PackedMask::dilate`]) the
+/// arm's image at `a` lies from its image at `b` (learned joints) in each
+/// of `cfg`'s cameras, rounded up: the largest image shift of its joints
+/// and tool tip. A point of a rigid link moves by a blend of its ends'
+/// moves, so the link's axis moves no further than its ends; what a link's
+/// own rotation moves its surface by beyond that (its radius times the
+/// angle, a few millimetres) is left to the fixed margin.
+pub fn image_shift_cells(cfg: &Config, a: &[f64], b: &[f64]) -> [u32; 2] {
+    let [pa, pb] = [a, b].map(|q| forward(&cfg.arm, &cfg.arm.full_joints(q)));
+    let points = |p: &crate::kinematics::ArmPose| [p.shoulder, p.elbow, p.wrist, p.tip];
+    let [gw, gh] = cfg.vision.downscale;
+    [0, 1].map(|c| {
+        let cam = Pinhole::new(&cfg.cameras[c]);
+        let cell = [cam.width as f64 / gw as f64, cam.height as f64 / gh as f64];
+        let shift = points(&pa)
+            .iter()
+            .zip(points(&pb).iter())
+            .map(|(p, q)| {
+                let ((u0, v0, _), (u1, v1, _)) = (cam.project(p), cam.project(q));
+                ((u0 - u1).abs() / cell[0]).max((v0 - v1).abs() / cell[1])
+            })
+            .fold(0.0, f64::max);
+        // A point behind the camera projects to nonsense; such a rig sees nothing.
+        if shift.is_finite() {
+            shift.ceil() as u32
+        } else {
+            0
+        }
     })
 }
 
 /// The arm's silhouette at `pose` (learned joints, degrees): the nodes of
-/// `roadmap` near it ([`Roadmap::nodes_near`]) through [`nodes_silhouette`].
+/// `roadmap` near it ([`Roadmap::nodes_near`]) through [`nodes_silhouette`],
+/// dilated per view by the fixed margin and the smallest image shift
+/// between the pose and one of them ([`image_shift_cells`] with `cfg`, the
+/// model's configuration): the arm lies within that shift of that node's
+/// silhouette, which the union contains.
 pub fn arm_silhouette(
     roadmap: &Roadmap,
     silhouettes: &Silhouettes,
+    cfg: &Config,
     pose: &[f64],
     s: &LiveSettings,
 ) -> [PackedMask; 2] {
     let near = roadmap.nodes_near(pose, s.arm_radius_deg, s.arm_nodes);
-    nodes_silhouette(silhouettes, &near, s.arm_margin_cells)
+    let shift = near.iter().fold([u32::MAX; 2], |acc, &k| {
+        let d = image_shift_cells(cfg, pose, roadmap.node(k));
+        [acc[0].min(d[0]), acc[1].min(d[1])]
+    });
+    // Far from every node the widened arm hides obstacles near it: where
+    // the model never filmed the arm, the cameras cannot tell it apart.
+    let margin = shift.map(|d| s.arm_margin_cells.saturating_add(d));
+    nodes_silhouette(silhouettes, &near, margin)
 }
 
 /// The foreground the arm does not explain, per view.
@@ -378,7 +435,7 @@ mod tests {
     #[test]
     fn the_arm_is_the_union_of_its_nodes_and_explains_its_own_foreground() {
         let sil = silhouettes(&[both(square(0, 0, 2)), both(square(10, 0, 2))]);
-        let arm = nodes_silhouette(&sil, &[0, 1], 1);
+        let arm = nodes_silhouette(&sil, &[0, 1], [1, 1]);
         assert_eq!(arm[0].count(), 9 + 12);
         assert!(arm[1].get(12, 2) && arm[1].get(2, 0) && !arm[1].get(5, 0));
         let fg = both(
@@ -392,5 +449,53 @@ mod tests {
         let cells = foreground_cells([&[0.0, 0.6, 0.2, 1.0], &[0.0; 4]], 2, 2, 0.5);
         assert_eq!(cells[0].count(), 2);
         assert!(cells[0].get(1, 0) && cells[0].get(1, 1) && cells[1].count() == 0);
+    }
+
+    #[test]
+    fn the_image_shift_is_zero_at_the_node_and_grows_with_the_move() {
+        let cfg = Config::embedded().unwrap();
+        // Reaching out, so that the waist swings the tool far.
+        let q = [10.0, 40.0, 40.0];
+        assert_eq!(image_shift_cells(&cfg, &q, &q), [0, 0]);
+        let shift = |dq: [f64; 3]| {
+            let b: Vec<f64> = q.iter().zip(dq).map(|(a, d)| a + d).collect();
+            image_shift_cells(&cfg, &q, &b)
+        };
+        let (small, large) = (shift([2.0, 0.0, 0.0]), shift([8.0, 0.0, 0.0]));
+        for c in 0..2 {
+            assert!(
+                small[c] >= 1 && large[c] > 2 * small[c],
+                "{small:?} {large:?}"
+            );
+        }
+        // The elbow moves less of the arm than the waist does.
+        let elbow = shift([0.0, 0.0, 8.0]);
+        assert!((0..2).any(|c| elbow[c] < large[c]), "{elbow:?} {large:?}");
+    }
+
+    #[test]
+    fn a_node_widened_by_its_image_shift_covers_the_arm_beside_it() {
+        let cfg = Config::embedded().unwrap();
+        let node = vec![-20.0, 35.0, 45.0];
+        for dq in [[6.0, 0.0, 0.0], [0.0, -7.0, 5.0], [-5.0, 5.0, -8.0]] {
+            let pose: Vec<f64> = node.iter().zip(dq).map(|(a, d)| a + d).collect();
+            let sil =
+                crate::plan::simulated::node_silhouettes(&cfg, &[node.clone(), pose.clone()], 0.5);
+            let shift = image_shift_cells(&cfg, &pose, &node);
+            // One cell for the area downscale's rounding.
+            let widened = nodes_silhouette(&sil, &[0], shift.map(|d| d + 1));
+            let mut beyond_fixed = 0;
+            for c in 0..2 {
+                let at = PackedMask::from_words(sil.width, sil.height, sil.image(1, c).to_vec())
+                    .unwrap();
+                let left = at.minus(&widened[c]).count();
+                beyond_fixed += at.minus(&nodes_silhouette(&sil, &[0], [1, 1])[c]).count();
+                assert_eq!(left, 0, "view {c}, {dq:?}: shift {shift:?}");
+            }
+            assert!(
+                beyond_fixed > 0,
+                "{dq:?}: a move a 1-cell margin covers tests nothing"
+            );
+        }
     }
 }

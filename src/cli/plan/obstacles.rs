@@ -105,6 +105,6 @@ pub fn obstacle_from_images(
         "--obstacle-images: the arm is taken at node {node} {:?}",
         planning.roadmap.node(node as u32)
     );
-    let arm = nodes_silhouette(sil, &[node as u32], margin);
+    let arm = nodes_silhouette(sil, &[node as u32], [margin; 2]);
     Ok(VisualObstacle::new(unexplained(&foreground, &arm), margin))
 }
