@@ -58,23 +58,26 @@ pub struct DaemonConfig {
     /// Fewer persisting cells than this in either view are noise.
     #[serde(default = "obstacle_min_cells")]
     pub obstacle_min_cells: usize,
-    /// The arm's own silhouette is the union of the stored silhouettes of
-    /// the nodes within this weighted joint distance of its pose…
+    /// The arm's own silhouette is the intersection of the stored
+    /// silhouettes of the nodes within this weighted joint distance of its
+    /// pose…
     #[serde(default = "obstacle_arm_radius_deg")]
     pub obstacle_arm_radius_deg: f64,
-    /// …at most this many, nearest first (the nearest always counts)…
+    /// …at most this many, nearest first (the nearest always counts; each
+    /// costs a dilation per pair)…
     #[serde(default = "obstacle_arm_nodes")]
     pub obstacle_arm_nodes: usize,
-    /// …dilated by this many downscaled cells.
+    /// …each dilated by this many downscaled cells and by its image shift
+    /// from the pose (`plan::live::arm_silhouette`).
     #[serde(default = "obstacle_arm_margin_cells")]
     pub obstacle_arm_margin_cells: u32,
 }
 
-/// Off: on the shared simulated model the arm's own silhouette is not yet
-/// explained well enough everywhere (spurious `Blocked` halts, see
-/// docs/results/obstacles.md); the obstacle tests turn it on.
+/// On: with the arm's silhouette widened by its image shift from the
+/// nodes (`plan::live::arm_silhouette`), no daemon test without a box sees
+/// one (docs/results/obstacles.md).
 fn live_obstacles() -> bool {
-    false
+    true
 }
 
 fn obstacle_persist_s() -> f64 {
@@ -94,7 +97,7 @@ fn obstacle_arm_radius_deg() -> f64 {
 }
 
 fn obstacle_arm_nodes() -> usize {
-    6
+    2
 }
 
 fn obstacle_arm_margin_cells() -> u32 {

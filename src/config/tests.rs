@@ -224,8 +224,8 @@ fn gplvm_refinement_keys_are_checked_when_on() {
 #[test]
 fn live_obstacle_keys_are_read_and_checked_naming_the_key() {
     let cfg = Config::embedded().unwrap();
-    assert!(!cfg.daemon.live_obstacles, "opt-in for now");
-    assert_eq!(cfg.daemon.obstacle_arm_nodes, 6);
+    assert!(cfg.daemon.live_obstacles, "on by default");
+    assert_eq!(cfg.daemon.obstacle_arm_nodes, 2);
     for (line, bad, key) in [
         (
             "obstacle_persist_s = 0.3",
@@ -248,7 +248,7 @@ fn live_obstacle_keys_are_read_and_checked_naming_the_key() {
             "daemon.obstacle_arm_radius_deg",
         ),
         (
-            "obstacle_arm_nodes = 6",
+            "obstacle_arm_nodes = 2",
             "obstacle_arm_nodes = 65",
             "daemon.obstacle_arm_nodes",
         ),

@@ -2,17 +2,18 @@
 //! silhouette does not explain, held over time, as a [`VisualObstacle`] the
 //! planner tests the roadmap's node silhouettes against (see [`super::visual`]).
 //!
-//! The arm's silhouette at a pose is the union of the stored silhouettes of
-//! the roadmap nodes nearest to it (the model keeps every node's pair),
-//! dilated ([`arm_silhouette`]): no renderer and no CAD model, so it works
-//! on a real rig. A node lies up to several degrees from the pose (more
-//! where the roadmap is sparse or the arm stands between filmed
-//! configurations), and the arm's image there is shifted against the
-//! node's by as much as its joints' images moved between the two: a fixed
-//! margin left that shift's far side unexplained, a sliver along the arm
-//! that persisted while the arm stood still and blocked its own position.
-//! So the dilation is a fixed margin (segmentation noise) plus that shift,
-//! projected with the model's cameras ([`image_shift_cells`]). What the
+//! The arm's silhouette at a pose comes from the stored silhouettes of the
+//! roadmap nodes nearest to it (the model keeps every node's pair)
+//! ([`arm_silhouette`]): no renderer, so it works on a real rig. A node
+//! lies up to several degrees from the pose (more where the roadmap is
+//! sparse or the arm stands between filmed configurations), and the arm's
+//! image there is shifted against the node's by as much as its joints'
+//! images moved between the two: a fixed margin left that shift's far side
+//! unexplained, a sliver along the arm that persisted while the arm stood
+//! still and blocked its own position. So each node's silhouette is dilated
+//! by a fixed margin (segmentation noise) plus that shift, projected with
+//! the model's cameras ([`image_shift_cells`]), and the arm is where all of
+//! them agree. What the
 //! foreground has beyond it is noise, the arm's edges in motion (its pose
 //! is the controller's reading interpolated to the capture time), or an
 //! obstacle. [`ObstacleWatch`] tells them apart by time: a cell
@@ -138,12 +139,14 @@ pub fn image_shift_cells(cfg: &Config, a: &[f64], b: &[f64]) -> [u32; 2] {
     })
 }
 
-/// The arm's silhouette at `pose` (learned joints, degrees): the nodes of
-/// `roadmap` near it ([`Roadmap::nodes_near`]) through [`nodes_silhouette`],
-/// dilated per view by the fixed margin and the smallest image shift
-/// between the pose and one of them ([`image_shift_cells`] with `cfg`, the
-/// model's configuration): the arm lies within that shift of that node's
-/// silhouette, which the union contains.
+/// The arm's silhouette at `pose` (learned joints, degrees): the
+/// intersection, over the nodes of `roadmap` near it
+/// ([`Roadmap::nodes_near`]), of each node's stored silhouette dilated per
+/// view by the fixed margin and its image shift from the pose
+/// ([`image_shift_cells`] with `cfg`, the model's configuration). Each of
+/// them covers the arm, so their intersection does, and it is tighter than
+/// any one: nodes on either side of the pose bound the arm from both
+/// sides, and an obstacle beside the arm is hidden no more than it must be.
 pub fn arm_silhouette(
     roadmap: &Roadmap,
     silhouettes: &Silhouettes,
@@ -152,14 +155,19 @@ pub fn arm_silhouette(
     s: &LiveSettings,
 ) -> [PackedMask; 2] {
     let near = roadmap.nodes_near(pose, s.arm_radius_deg, s.arm_nodes);
-    let shift = near.iter().fold([u32::MAX; 2], |acc, &k| {
-        let d = image_shift_cells(cfg, pose, roadmap.node(k));
-        [acc[0].min(d[0]), acc[1].min(d[1])]
+    let covers = near.iter().map(|&k| {
+        // Far from every node the widened arm hides obstacles near it: where
+        // the model never filmed the arm, the cameras cannot tell it apart.
+        let shift = image_shift_cells(cfg, pose, roadmap.node(k));
+        nodes_silhouette(
+            silhouettes,
+            &[k],
+            shift.map(|d| s.arm_margin_cells.saturating_add(d)),
+        )
     });
-    // Far from every node the widened arm hides obstacles near it: where
-    // the model never filmed the arm, the cameras cannot tell it apart.
-    let margin = shift.map(|d| s.arm_margin_cells.saturating_add(d));
-    nodes_silhouette(silhouettes, &near, margin)
+    covers
+        .reduce(|a, b| [0, 1].map(|c| a[c].minus(&a[c].minus(&b[c]))))
+        .expect("nodes_near returns the nearest node at least")
 }
 
 /// The foreground the arm does not explain, per view.
