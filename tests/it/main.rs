@@ -25,6 +25,7 @@ mod daemon_sim;
 mod daemon_view;
 mod frame_sources;
 mod hardening;
+mod live_obstacles;
 mod motion_timing;
 mod python_client;
 mod sim_coverage;
