@@ -492,13 +492,17 @@ mod tests {
             let shift = image_shift_cells(&cfg, &pose, &node);
             // One cell for the area downscale's rounding.
             let widened = nodes_silhouette(&sil, &[0], shift.map(|d| d + 1));
+            let fixed = nodes_silhouette(&sil, &[0], [1, 1]);
             let mut beyond_fixed = 0;
-            for c in 0..2 {
+            for (c, (wide, narrow)) in widened.iter().zip(&fixed).enumerate() {
                 let at = PackedMask::from_words(sil.width, sil.height, sil.image(1, c).to_vec())
                     .unwrap();
-                let left = at.minus(&widened[c]).count();
-                beyond_fixed += at.minus(&nodes_silhouette(&sil, &[0], [1, 1])[c]).count();
-                assert_eq!(left, 0, "view {c}, {dq:?}: shift {shift:?}");
+                beyond_fixed += at.minus(narrow).count();
+                assert_eq!(
+                    at.minus(wide).count(),
+                    0,
+                    "view {c}, {dq:?}: shift {shift:?}"
+                );
             }
             assert!(
                 beyond_fixed > 0,
