@@ -18,6 +18,7 @@ use super::lab;
 use super::noise::{NoiseTable, drift_gain};
 use super::pinhole::Pinhole;
 use super::scene::{StaticView, render_static};
+use super::shadow_tiles::{self, Caster, Tile};
 use crate::config::{ArmConfig, Config, ScenePreset, SimConfig};
 use crate::kinematics::{Capsule, forward};
 
@@ -40,11 +41,21 @@ struct View {
     cam: Pinhole,
     /// Unit ray per pixel, camera-origin relative, row-major.
     rays: Vec<[f32; 3]>,
-    /// The static scene from each time on (seconds, frame / `sim.fps`):
-    /// the first from the start, one more per `appear_s` of a box.
-    scenes: Vec<(f64, StaticView)>,
+    /// The static scene from each time on: the first from the start, one
+    /// more per `appear_s` of a box.
+    stages: Vec<Stage>,
     /// The point light relative to the camera (lab).
     light: [f32; 3],
+}
+
+/// One static scene of a view and when it starts.
+struct Stage {
+    /// Seconds (frame / `sim.fps`) from which the scene is shown.
+    from_s: f64,
+    scene: StaticView,
+    /// Its lit pixels in tiles, for culling the shadow test (lab; else empty):
+    /// a box that appears casts and receives light, so each scene has its own.
+    shadow_tiles: Vec<Tile>,
 }
 
 /// Renders the configured scene from the configured cameras.
@@ -83,7 +94,7 @@ fn sensor(g: f32, gain: f32, noise: f32) -> u8 {
 }
 
 /// Reusable per-view buffers, so rendering a sequence allocates nothing per frame.
-#[derive(Default)]
+#[derive(Default, Clone)]
 pub struct Scratch {
     depth: Vec<f32>,
     shade: Vec<f32>,
@@ -114,13 +125,33 @@ impl Renderer {
                     rays.push([r.x as f32, r.y as f32, r.z as f32]);
                 }
             }
-            let scenes = staged_scenes(&cam, &cfg.sim);
             let l = Point3::from(lab::LIGHT_POS) - cam.origin;
             let light = [l.x as f32, l.y as f32, l.z as f32];
+            let stages = staged_scenes(&cam, &cfg.sim)
+                .into_iter()
+                .map(|(from_s, scene)| {
+                    let shadow_tiles = if cfg.sim.scene == ScenePreset::Lab {
+                        shadow_tiles::tiles(
+                            cam.width as usize,
+                            cam.height as usize,
+                            light,
+                            |i| casts_onto(&scene, i),
+                            |i| surface_point(&rays, &scene, i),
+                        )
+                    } else {
+                        Vec::new()
+                    };
+                    Stage {
+                        from_s,
+                        scene,
+                        shadow_tiles,
+                    }
+                })
+                .collect();
             View {
                 cam,
                 rays,
-                scenes,
+                stages,
                 light,
             }
         });
@@ -212,7 +243,7 @@ impl Renderer {
             .fill(&mut scratch.noise);
         let gain = self.gain(c, frame);
         scratch.stage = self.stage(frame);
-        let scene = &view.scenes[scratch.stage].1;
+        let scene = &view.stages[scratch.stage].scene;
         expose(scene, gain, &scratch.noise, nc, &mut scratch.plate);
         scratch.prepared = Some((c, frame));
     }
@@ -229,7 +260,7 @@ impl Renderer {
             .stream(self.noise_seed, u64::MAX - c as u64, c as u64, sigma)
             .fill(&mut noise);
         let mut px = Vec::new();
-        let scene = &view.scenes[self.stage(0)].1;
+        let scene = &view.stages[self.stage(0)].scene;
         expose(scene, self.gain(c, 0), &noise, nc, &mut px);
         RgbImage::from_vec(view.cam.width, view.cam.height, px).expect("3 bytes per pixel")
     }
@@ -246,9 +277,9 @@ impl Renderer {
     fn stage(&self, frame: u64) -> usize {
         let t_s = frame as f64 / self.sim.fps;
         self.views[0]
-            .scenes
+            .stages
             .iter()
-            .rposition(|(from, _)| *from <= t_s)
+            .rposition(|st| st.from_s <= t_s)
             .unwrap_or(0)
     }
 
@@ -342,23 +373,45 @@ impl Renderer {
             .iter()
             .map(|cap| Occluder::new(rel(&cap.a), rel(&cap.b), cap.radius as f32))
             .collect();
+        let casters: Vec<Caster> = occluders.iter().map(|oc| oc.caster(view.light)).collect();
         let nc = self.noise_channels();
-        let scene = &view.scenes[scratch.stage].1;
-        for (i, ray) in view.rays.iter().enumerate() {
-            let t = scene.depth[i];
-            if !t.is_finite() || scene.direct[i] == [0.0; 3] {
+        let stage = &view.stages[scratch.stage];
+        let scene = &stage.scene;
+        let w = view.cam.width as usize;
+        let mut near = Vec::with_capacity(occluders.len());
+        for tile in &stage.shadow_tiles {
+            // An occluder the tile's cone misses hides nothing from any of
+            // its pixels: the per-pixel test would give 0 for each.
+            near.clear();
+            near.extend(
+                occluders
+                    .iter()
+                    .zip(&casters)
+                    .filter(|(_, c)| tile.may_be_shaded_by(c))
+                    .map(|(oc, _)| oc),
+            );
+            if near.is_empty() {
                 continue;
             }
-            let p = [ray[0] * t, ray[1] * t, ray[2] * t];
-            let occ = occluders
-                .iter()
-                .map(|oc| oc.occlusion(p, view.light))
-                .fold(0.0f32, f32::max);
-            if occ > 0.0 {
-                let (a, d) = (scene.ambient[i], scene.direct[i]);
-                for ch in 0..3 {
-                    let e = scratch.noise[i * nc + ch % nc];
-                    scratch.plate[3 * i + ch] = sensor(a[ch] + d[ch] * (1.0 - occ), gain, e);
+            let (u0, u1, v0, v1) = tile.bounds;
+            for v in v0..v1 {
+                for i in v * w + u0..v * w + u1 {
+                    if !casts_onto(scene, i) {
+                        continue;
+                    }
+                    let p = surface_point(&view.rays, scene, i);
+                    let occ = near
+                        .iter()
+                        .map(|oc| oc.occlusion(p, view.light))
+                        .fold(0.0f32, f32::max);
+                    if occ > 0.0 {
+                        let (a, d) = (scene.ambient[i], scene.direct[i]);
+                        for ch in 0..3 {
+                            let e = scratch.noise[i * nc + ch % nc];
+                            scratch.plate[3 * i + ch] =
+                                sensor(a[ch] + d[ch] * (1.0 - occ), gain, e);
+                        }
+                    }
                 }
             }
         }
@@ -383,7 +436,7 @@ impl Renderer {
         let nc = self.noise_channels();
         for v in v0..v1 {
             for i in v * w + u0..v * w + u1 {
-                let hit = scratch.depth[i] < view.scenes[scratch.stage].1.depth[i];
+                let hit = scratch.depth[i] < view.stages[scratch.stage].scene.depth[i];
                 if hit {
                     on_arm(i);
                 }
@@ -481,7 +534,7 @@ impl Renderer {
                                 // nothing of the arm or the scene is nearer.
                                 if cover.0 > 0.0
                                     && scratch.depth[i].is_infinite()
-                                    && cover.1 < view.scenes[scratch.stage].1.depth[i]
+                                    && cover.1 < view.stages[scratch.stage].scene.depth[i]
                                     && cover.0 > scratch.cover[i]
                                 {
                                     scratch.cover[i] = cover.0;
@@ -628,6 +681,19 @@ fn point_light(p: [f32; 3], normal: [f32; 3], light: [f32; 3]) -> f32 {
     lambert * (reach * reach).min(1.5)
 }
 
+/// Whether pixel `i` shows a surface the point light reaches, where the arm's shadow can fall.
+#[inline]
+fn casts_onto(scene: &StaticView, i: usize) -> bool {
+    scene.depth[i].is_finite() && scene.direct[i] != [0.0; 3]
+}
+
+/// Pixel `i`'s surface point, camera-relative.
+#[inline]
+fn surface_point(rays: &[[f32; 3]], scene: &StaticView, i: usize) -> [f32; 3] {
+    let (r, t) = (rays[i], scene.depth[i]);
+    [r[0] * t, r[1] * t, r[2] * t]
+}
+
 /// One capsule as a shadow caster (camera-relative coordinates).
 struct Occluder {
     a: [f32; 3],
@@ -654,6 +720,11 @@ impl Occluder {
             centre,
             reach2: reach * reach,
         }
+    }
+
+    /// Its bounding sphere as the shadow tiles see it from `light`.
+    fn caster(&self, light: [f32; 3]) -> Caster {
+        Caster::new(self.centre, self.reach2.sqrt(), light)
     }
 
     /// Share of the light's disc hidden from surface point `p` (0..1).
@@ -727,6 +798,9 @@ fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 
 #[cfg(test)]
 mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
     use super::*;
 
     #[test]
@@ -836,6 +910,67 @@ mod tests {
                 assert_ne!(with.frames[c], without.frames[c], "camera {c}");
             }
         }
+    }
+
+    #[test]
+    fn the_culled_shadow_is_the_shadow_of_every_pixel_against_every_link() {
+        // A box that appears halfway: the later frames' scene has its own tiles.
+        let mut cfg = lab();
+        cfg.sim.obstacles.push(crate::config::BoxObstacle {
+            min_m: [0.6, -0.3, 0.0],
+            max_m: [0.9, 0.3, 0.4],
+            albedo: 90.0,
+            appear_s: Some(6.0 / cfg.sim.fps),
+        });
+        let r = Renderer::new(&cfg);
+        assert_eq!((r.stage(0), r.stage(11)), (0, 1));
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        // Shaded pixels per scene: the box may hide a pose's shadow, but not all of them.
+        let mut shaded = [0usize; 2];
+        for k in 0..12 {
+            let learned: Vec<f64> = (0..3).map(|_| rng.random_range(-60.0..60.0)).collect();
+            let q = cfg.arm.full_joints(&learned);
+            let caps = forward(&cfg.arm, &q).capsules(&cfg.arm.radii_m);
+            for c in 0..2 {
+                let view = &r.views[c];
+                let scene = &view.stages[r.stage(k)].scene;
+                let gain = r.gain(c, k);
+                let mut culled = Scratch::default();
+                r.prepare_view(c, k, &mut culled);
+                let mut all = culled.clone();
+                r.cast_shadows(view, &caps, gain, &mut culled);
+                let occluders: Vec<Occluder> = caps
+                    .iter()
+                    .map(|cap| {
+                        let rel = |p: &Point3<f64>| {
+                            let d = p - view.cam.origin;
+                            [d.x as f32, d.y as f32, d.z as f32]
+                        };
+                        Occluder::new(rel(&cap.a), rel(&cap.b), cap.radius as f32)
+                    })
+                    .collect();
+                for i in 0..view.rays.len() {
+                    if !casts_onto(scene, i) {
+                        continue;
+                    }
+                    let p = surface_point(&view.rays, scene, i);
+                    let occ = occluders
+                        .iter()
+                        .map(|oc| oc.occlusion(p, view.light))
+                        .fold(0.0f32, f32::max);
+                    if occ > 0.0 {
+                        shaded[r.stage(k)] += 1;
+                        let (a, d) = (scene.ambient[i], scene.direct[i]);
+                        for ch in 0..3 {
+                            let e = all.noise[i * 3 + ch];
+                            all.plate[3 * i + ch] = sensor(a[ch] + d[ch] * (1.0 - occ), gain, e);
+                        }
+                    }
+                }
+                assert!(culled.plate == all.plate, "pose {k} camera {c}");
+            }
+        }
+        assert!(shaded.iter().all(|&n| n > 0), "shadows in each scene: {shaded:?}");
     }
 
     fn lab() -> Config {
