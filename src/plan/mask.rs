@@ -149,37 +149,105 @@ impl PackedMask {
             return self.clone();
         }
         let (w, h) = (self.width as usize, self.height as usize);
-        let r = radius as usize;
-        let cells: Vec<bool> = (0..w * h)
-            .map(|i| self.words[i / 64] >> (i % 64) & 1 == 1)
-            .collect();
-        // Separable: a running count of set cells in the window, along rows then columns.
-        let mut rows = vec![false; w * h];
+        let (r, rw) = (radius as usize, w.div_ceil(64));
+        // Rows unpacked to whole words (a row straddles words in the packed
+        // layout), each dilated along x with word shifts, then each output
+        // row the OR of its window of rows: the live obstacle test dilates
+        // several masks per frame pair, and cell by cell that cost more
+        // than the rest of it together.
+        let mut rows = vec![0u64; h * rw];
+        let mut spread = vec![0u64; rw];
+        for (y, row) in rows.chunks_exact_mut(rw).enumerate() {
+            for (k, word) in row.iter_mut().enumerate() {
+                let n = (w - 64 * k).min(64);
+                *word = bits_at(&self.words, y * w + 64 * k, n);
+            }
+            dilate_row(row, r, w, &mut spread);
+        }
+        let mut words = vec![0u64; self.words.len()];
+        let mut out = vec![0u64; rw];
         for y in 0..h {
-            dilate_line(|x| cells[y * w + x], |x, v| rows[y * w + x] = v, w, r);
+            out.fill(0);
+            for src in rows[y.saturating_sub(r) * rw..(y + r + 1).min(h) * rw].chunks_exact(rw) {
+                for (o, s) in out.iter_mut().zip(src) {
+                    *o |= s;
+                }
+            }
+            for (k, &word) in out.iter().enumerate() {
+                or_bits(&mut words, y * w + 64 * k, word);
+            }
         }
-        let mut out = vec![false; w * h];
-        for x in 0..w {
-            dilate_line(|y| rows[y * w + x], |y, v| out[y * w + x] = v, h, r);
+        PackedMask {
+            width: self.width,
+            height: self.height,
+            words,
         }
-        PackedMask::from_fn(self.width, self.height, |x, y| {
-            out[y as usize * w + x as usize]
-        })
-        .expect("size taken from a valid mask")
     }
 }
 
-/// 1-D dilation of `n` cells by `r` with a sliding window count.
-fn dilate_line(get: impl Fn(usize) -> bool, mut set: impl FnMut(usize, bool), n: usize, r: usize) {
-    let mut count = (0..r.min(n)).filter(|&i| get(i)).count();
-    for i in 0..n {
-        if i + r < n && get(i + r) {
-            count += 1;
+/// Bits `start..start + n` (`n` ≤ 64, within `words`) of a packed stream, the first lowest.
+fn bits_at(words: &[u64], start: usize, n: usize) -> u64 {
+    let (i, s) = (start / 64, start % 64);
+    let mut v = words[i] >> s;
+    if s != 0 && s + n > 64 {
+        v |= words[i + 1] << (64 - s);
+    }
+    if n < 64 { v & ((1 << n) - 1) } else { v }
+}
+
+/// ORs `v` into the packed stream from bit `start` on; `v` has no bits past the stream's end.
+fn or_bits(words: &mut [u64], start: usize, v: u64) {
+    let (i, s) = (start / 64, start % 64);
+    words[i] |= v << s;
+    if s != 0 && v >> (64 - s) != 0 {
+        words[i + 1] |= v >> (64 - s);
+    }
+}
+
+/// Dilates one row of `w` cells (bit x of word x / 64) by `r` along x, in
+/// place; `tmp` is scratch of the row's length. Spreading by 0..=d toward
+/// both sides, d doubling, takes log2(r) shifts rather than r.
+fn dilate_row(row: &mut [u64], r: usize, w: usize, tmp: &mut [u64]) {
+    let mut reach = 0;
+    while reach < r {
+        let step = (reach + 1).min(r - reach);
+        tmp.copy_from_slice(row);
+        shift_or(row, tmp, step);
+        reach += step;
+    }
+    if w % 64 != 0 {
+        let last = row.len() - 1;
+        row[last] &= (1 << (w % 64)) - 1;
+    }
+}
+
+/// `row |= src << s | src >> s` across words (`s` < 64·len; bits past the row's end are cleared by the caller).
+fn shift_or(row: &mut [u64], src: &[u64], s: usize) {
+    let (q, b) = (s / 64, s % 64);
+    let n = src.len();
+    let at = |i: isize| {
+        if (0..n as isize).contains(&i) {
+            src[i as usize]
+        } else {
+            0
         }
-        if i > r && get(i - r - 1) {
-            count -= 1;
-        }
-        set(i, count > 0);
+    };
+    for (k, word) in row.iter_mut().enumerate() {
+        let k = k as isize;
+        let (q, b) = (q as isize, b as u32);
+        // Toward higher x: bit x of src lands on x + s.
+        let up = if b == 0 {
+            at(k - q)
+        } else {
+            at(k - q) << b | at(k - q - 1) >> (64 - b)
+        };
+        // Toward lower x.
+        let down = if b == 0 {
+            at(k + q)
+        } else {
+            at(k + q) >> b | at(k + q + 1) << (64 - b)
+        };
+        *word |= up | down;
     }
 }
 
@@ -234,5 +302,32 @@ mod tests {
         let corner = PackedMask::from_fn(220, 165, |x, y| (x, y) == (219, 0)).unwrap();
         assert_eq!(corner.dilate(2).count(), 9);
         assert_eq!(dot.dilate(0), dot);
+    }
+
+    #[test]
+    fn dilation_is_every_cell_within_the_radius_of_a_set_cell() {
+        // Widths below, at and across word boundaries, radii beyond a word.
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        for (w, h) in [(220, 165), (1, 7), (63, 5), (64, 9), (65, 4), (130, 3)] {
+            for r in [1, 2, 3, 7, 31, 64, 70] {
+                let m = PackedMask::from_fn(w, h, |_, _| {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    seed % 97 == 0
+                })
+                .unwrap();
+                let d = m.dilate(r);
+                for y in 0..h {
+                    for x in 0..w {
+                        let near = (y.saturating_sub(r)..(y + r + 1).min(h)).any(|yy| {
+                            (x.saturating_sub(r)..(x + r + 1).min(w)).any(|xx| m.get(xx, yy))
+                        });
+                        assert_eq!(d.get(x, y), near, "{w}x{h} r {r} at ({x}, {y})");
+                    }
+                }
+                assert!(PackedMask::from_words(w, h, d.words().to_vec()).is_ok());
+            }
+        }
     }
 }
