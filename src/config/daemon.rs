@@ -73,12 +73,11 @@ pub struct DaemonConfig {
     pub obstacle_arm_margin_cells: u32,
 }
 
-/// Off: with it on, no daemon test saw an obstacle where none was, but
-/// three ran short of estimates (4.6 Hz) on the loaded 2-core machine:
-/// the per-pair cost is over budget (docs/results/obstacles.md); the
-/// obstacle tests turn it on.
+/// On: with the arm's silhouette widened by its image shift from the
+/// nodes (`plan::live::arm_silhouette`), no daemon test without a box sees
+/// one (docs/results/obstacles.md).
 fn live_obstacles() -> bool {
-    false
+    true
 }
 
 fn obstacle_persist_s() -> f64 {

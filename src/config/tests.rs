@@ -224,7 +224,7 @@ fn gplvm_refinement_keys_are_checked_when_on() {
 #[test]
 fn live_obstacle_keys_are_read_and_checked_naming_the_key() {
     let cfg = Config::embedded().unwrap();
-    assert!(!cfg.daemon.live_obstacles, "opt-in until it costs less");
+    assert!(cfg.daemon.live_obstacles, "on by default");
     assert_eq!(cfg.daemon.obstacle_arm_nodes, 2);
     for (line, bad, key) in [
         (

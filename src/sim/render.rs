@@ -970,7 +970,10 @@ mod tests {
                 assert!(culled.plate == all.plate, "pose {k} camera {c}");
             }
         }
-        assert!(shaded.iter().all(|&n| n > 0), "shadows in each scene: {shaded:?}");
+        assert!(
+            shaded.iter().all(|&n| n > 0),
+            "shadows in each scene: {shaded:?}"
+        );
     }
 
     fn lab() -> Config {

@@ -175,21 +175,12 @@ impl Sampler {
 /// shared model's first pose).
 fn daemon(tag: &str, bx: &BoxObstacle) -> (SimDaemon, Instant) {
     let with_box = format!("\n{}[dataset]", box_toml(bx));
-    SimDaemon::start_timed(
-        tag,
-        &[
-            ("\n[dataset]", with_box.as_str()),
-            ("live_obstacles = false", "live_obstacles = true"),
-        ],
-    )
+    SimDaemon::start_timed(tag, &[("\n[dataset]", with_box.as_str())])
 }
 
 #[test]
 fn a_box_between_two_configurations_is_routed_around() {
-    let (cfg, _) = config(
-        "obstacle_route",
-        &[("live_obstacles = false", "live_obstacles = true")],
-    );
+    let (cfg, _) = config("obstacle_route", &[]);
     let s = scenario(&cfg, 0.5, (0.2, 0.8));
     let (d, _) = daemon("obstacle_route", &s.bx);
     // The box needs `obstacle_persist_s` of frames before it counts.
@@ -237,10 +228,7 @@ fn a_box_between_two_configurations_is_routed_around() {
 
 #[test]
 fn a_box_dropped_onto_the_path_halts_the_arm_before_contact() {
-    let (cfg, _) = config(
-        "obstacle_drop",
-        &[("live_obstacles = false", "live_obstacles = true")],
-    );
+    let (cfg, _) = config("obstacle_drop", &[]);
     let s = scenario(&cfg, 0.75, (0.6, 0.9));
     // The box appears this long after the cameras start (frame clock),
     // which is somewhere between the daemon's start and its streaming: the
