@@ -41,10 +41,20 @@ struct View {
     cam: Pinhole,
     /// Unit ray per pixel, camera-origin relative, row-major.
     rays: Vec<[f32; 3]>,
-    scene: StaticView,
+    /// The static scene from each time on: the first from the start, one
+    /// more per `appear_s` of a box.
+    stages: Vec<Stage>,
     /// The point light relative to the camera (lab).
     light: [f32; 3],
-    /// The lit pixels in tiles, for culling the shadow test (lab; else empty).
+}
+
+/// One static scene of a view and when it starts.
+struct Stage {
+    /// Seconds (frame / `sim.fps`) from which the scene is shown.
+    from_s: f64,
+    scene: StaticView,
+    /// Its lit pixels in tiles, for culling the shadow test (lab; else empty):
+    /// a box that appears casts and receives light, so each scene has its own.
     shadow_tiles: Vec<Tile>,
 }
 
@@ -57,6 +67,22 @@ pub struct Renderer {
     noise_seed: u64,
     light: [f32; 3],
     lab: bool,
+}
+
+/// The static scene of `cam` from the start (the boxes without an
+/// `appear_s`) and from each time a box appears, earliest first.
+fn staged_scenes(cam: &Pinhole, sim: &SimConfig) -> Vec<(f64, StaticView)> {
+    let mut times: Vec<f64> = sim.obstacles.iter().filter_map(|b| b.appear_s).collect();
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let at = |t: f64| {
+        let mut s = sim.clone();
+        s.obstacles.retain(|b| b.appear_s.is_none_or(|a| a <= t));
+        render_static(cam, &s)
+    };
+    std::iter::once((f64::NEG_INFINITY, at(f64::NEG_INFINITY)))
+        .chain(times.into_iter().map(|t| (t, at(t))))
+        .collect()
 }
 
 /// A grey level as the sensor reports it: radiance `g` times the drift
@@ -83,6 +109,8 @@ pub struct Scratch {
     touched: Option<(usize, usize, usize, usize)>,
     /// (camera, frame) the buffers were prepared for by [`Renderer::prepare_view`].
     prepared: Option<(usize, u64)>,
+    /// Which of the view's static scenes that frame shows.
+    stage: usize,
 }
 
 impl Renderer {
@@ -97,26 +125,34 @@ impl Renderer {
                     rays.push([r.x as f32, r.y as f32, r.z as f32]);
                 }
             }
-            let scene = render_static(&cam, &cfg.sim);
             let l = Point3::from(lab::LIGHT_POS) - cam.origin;
             let light = [l.x as f32, l.y as f32, l.z as f32];
-            let shadow_tiles = if cfg.sim.scene == ScenePreset::Lab {
-                shadow_tiles::tiles(
-                    cam.width as usize,
-                    cam.height as usize,
-                    light,
-                    |i| casts_onto(&scene, i),
-                    |i| surface_point(&rays, &scene, i),
-                )
-            } else {
-                Vec::new()
-            };
+            let stages = staged_scenes(&cam, &cfg.sim)
+                .into_iter()
+                .map(|(from_s, scene)| {
+                    let shadow_tiles = if cfg.sim.scene == ScenePreset::Lab {
+                        shadow_tiles::tiles(
+                            cam.width as usize,
+                            cam.height as usize,
+                            light,
+                            |i| casts_onto(&scene, i),
+                            |i| surface_point(&rays, &scene, i),
+                        )
+                    } else {
+                        Vec::new()
+                    };
+                    Stage {
+                        from_s,
+                        scene,
+                        shadow_tiles,
+                    }
+                })
+                .collect();
             View {
                 cam,
                 rays,
-                scene,
+                stages,
                 light,
-                shadow_tiles,
             }
         });
         let l = Vector3::from(cfg.sim.light_dir).normalize();
@@ -206,7 +242,9 @@ impl Renderer {
             )
             .fill(&mut scratch.noise);
         let gain = self.gain(c, frame);
-        expose(&view.scene, gain, &scratch.noise, nc, &mut scratch.plate);
+        scratch.stage = self.stage(frame);
+        let scene = &view.stages[scratch.stage].scene;
+        expose(scene, gain, &scratch.noise, nc, &mut scratch.plate);
         scratch.prepared = Some((c, frame));
     }
 
@@ -222,7 +260,8 @@ impl Renderer {
             .stream(self.noise_seed, u64::MAX - c as u64, c as u64, sigma)
             .fill(&mut noise);
         let mut px = Vec::new();
-        expose(&view.scene, self.gain(c, 0), &noise, nc, &mut px);
+        let scene = &view.stages[self.stage(0)].scene;
+        expose(scene, self.gain(c, 0), &noise, nc, &mut px);
         RgbImage::from_vec(view.cam.width, view.cam.height, px).expect("3 bytes per pixel")
     }
 
@@ -232,6 +271,16 @@ impl Renderer {
     pub fn disturb(&self, c: usize, t_s: f64, frame: u64, rgb: &mut [u8]) {
         let width = self.views[c].cam.width as usize;
         super::disturb::apply(&self.sim.disturb, c, t_s, frame, width, rgb);
+    }
+
+    /// Which static scene frame `frame` shows: the last whose time has come.
+    fn stage(&self, frame: u64) -> usize {
+        let t_s = frame as f64 / self.sim.fps;
+        self.views[0]
+            .stages
+            .iter()
+            .rposition(|st| st.from_s <= t_s)
+            .unwrap_or(0)
     }
 
     /// Noise samples per pixel: one in studio (gray frames as before), one
@@ -326,10 +375,11 @@ impl Renderer {
             .collect();
         let casters: Vec<Caster> = occluders.iter().map(|oc| oc.caster(view.light)).collect();
         let nc = self.noise_channels();
-        let scene = &view.scene;
+        let stage = &view.stages[scratch.stage];
+        let scene = &stage.scene;
         let w = view.cam.width as usize;
         let mut near = Vec::with_capacity(occluders.len());
-        for tile in &view.shadow_tiles {
+        for tile in &stage.shadow_tiles {
             // An occluder the tile's cone misses hides nothing from any of
             // its pixels: the per-pixel test would give 0 for each.
             near.clear();
@@ -386,7 +436,7 @@ impl Renderer {
         let nc = self.noise_channels();
         for v in v0..v1 {
             for i in v * w + u0..v * w + u1 {
-                let hit = scratch.depth[i] < view.scene.depth[i];
+                let hit = scratch.depth[i] < view.stages[scratch.stage].scene.depth[i];
                 if hit {
                     on_arm(i);
                 }
@@ -484,7 +534,7 @@ impl Renderer {
                                 // nothing of the arm or the scene is nearer.
                                 if cover.0 > 0.0
                                     && scratch.depth[i].is_infinite()
-                                    && cover.1 < view.scene.depth[i]
+                                    && cover.1 < view.stages[scratch.stage].scene.depth[i]
                                     && cover.0 > scratch.cover[i]
                                 {
                                     scratch.cover[i] = cover.0;
@@ -825,6 +875,7 @@ mod tests {
             min_m: [0.6, -0.3, 0.0],
             max_m: [0.9, 0.3, 0.4],
             albedo: 90.0,
+            appear_s: None,
         });
         let blocked = Renderer::new(&cfg).render(&q, 0);
         let cover = |m: &GrayImage| m.nonzero_fraction();
@@ -833,16 +884,56 @@ mod tests {
     }
 
     #[test]
+    fn a_box_with_appear_s_is_in_both_views_from_then_on() {
+        let mut cfg = Config::embedded().unwrap();
+        let q = cfg.arm.full_joints(&[0.0, 0.0, 0.0]);
+        let free = Renderer::new(&cfg);
+        cfg.sim.obstacles.push(crate::config::BoxObstacle {
+            min_m: [0.6, -0.3, 0.0],
+            max_m: [0.9, 0.3, 0.4],
+            albedo: 90.0,
+            appear_s: Some(0.5),
+        });
+        let dropped = Renderer::new(&cfg);
+        let at = (0.5 * cfg.sim.fps).ceil() as u64;
+        for frame in [0, at - 1] {
+            assert_eq!(
+                dropped.render(&q, frame),
+                free.render(&q, frame),
+                "frame {frame}"
+            );
+        }
+        assert_eq!(dropped.plate(0), free.plate(0), "plates show the start");
+        let later = [at, at + 3].map(|f| (dropped.render(&q, f), free.render(&q, f)));
+        for (with, without) in &later {
+            for c in 0..2 {
+                assert_ne!(with.frames[c], without.frames[c], "camera {c}");
+            }
+        }
+    }
+
+    #[test]
     fn the_culled_shadow_is_the_shadow_of_every_pixel_against_every_link() {
-        let cfg = lab();
+        // A box that appears halfway: the later frames' scene has its own tiles.
+        let mut cfg = lab();
+        cfg.sim.obstacles.push(crate::config::BoxObstacle {
+            min_m: [0.6, -0.3, 0.0],
+            max_m: [0.9, 0.3, 0.4],
+            albedo: 90.0,
+            appear_s: Some(6.0 / cfg.sim.fps),
+        });
         let r = Renderer::new(&cfg);
+        assert_eq!((r.stage(0), r.stage(11)), (0, 1));
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+        // Shaded pixels per scene: the box may hide a pose's shadow, but not all of them.
+        let mut shaded = [0usize; 2];
         for k in 0..12 {
             let learned: Vec<f64> = (0..3).map(|_| rng.random_range(-60.0..60.0)).collect();
             let q = cfg.arm.full_joints(&learned);
             let caps = forward(&cfg.arm, &q).capsules(&cfg.arm.radii_m);
             for c in 0..2 {
                 let view = &r.views[c];
+                let scene = &view.stages[r.stage(k)].scene;
                 let gain = r.gain(c, k);
                 let mut culled = Scratch::default();
                 r.prepare_view(c, k, &mut culled);
@@ -858,29 +949,31 @@ mod tests {
                         Occluder::new(rel(&cap.a), rel(&cap.b), cap.radius as f32)
                     })
                     .collect();
-                let mut shaded = 0;
                 for i in 0..view.rays.len() {
-                    if !casts_onto(&view.scene, i) {
+                    if !casts_onto(scene, i) {
                         continue;
                     }
-                    let p = surface_point(&view.rays, &view.scene, i);
+                    let p = surface_point(&view.rays, scene, i);
                     let occ = occluders
                         .iter()
                         .map(|oc| oc.occlusion(p, view.light))
                         .fold(0.0f32, f32::max);
                     if occ > 0.0 {
-                        shaded += 1;
-                        let (a, d) = (view.scene.ambient[i], view.scene.direct[i]);
+                        shaded[r.stage(k)] += 1;
+                        let (a, d) = (scene.ambient[i], scene.direct[i]);
                         for ch in 0..3 {
                             let e = all.noise[i * 3 + ch];
                             all.plate[3 * i + ch] = sensor(a[ch] + d[ch] * (1.0 - occ), gain, e);
                         }
                     }
                 }
-                assert!(shaded > 0, "pose {k} camera {c} casts a shadow");
                 assert!(culled.plate == all.plate, "pose {k} camera {c}");
             }
         }
+        assert!(
+            shaded.iter().all(|&n| n > 0),
+            "shadows in each scene: {shaded:?}"
+        );
     }
 
     fn lab() -> Config {
