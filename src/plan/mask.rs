@@ -215,7 +215,7 @@ fn dilate_row(row: &mut [u64], r: usize, w: usize, tmp: &mut [u64]) {
         shift_or(row, tmp, step);
         reach += step;
     }
-    if w % 64 != 0 {
+    if !w.is_multiple_of(64) {
         let last = row.len() - 1;
         row[last] &= (1 << (w % 64)) - 1;
     }
@@ -314,7 +314,7 @@ mod tests {
                     seed ^= seed << 13;
                     seed ^= seed >> 7;
                     seed ^= seed << 17;
-                    seed % 97 == 0
+                    seed.is_multiple_of(97)
                 })
                 .unwrap();
                 let d = m.dilate(r);
