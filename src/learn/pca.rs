@@ -30,7 +30,8 @@ pub struct Randomized {
     pub seed: u64,
 }
 
-fn centred(y: &Points) -> (Vec<f64>, Mat<f64>) {
+/// `y`'s column means, and `y` less them.
+pub(crate) fn centred(y: &Points) -> (Vec<f64>, Mat<f64>) {
     let n = y.len();
     let mut mean = vec![0.0; y.dim()];
     for r in y.rows() {

@@ -22,6 +22,7 @@ use super::shared::pca_columns;
 use super::shared_objective::{Layout, hcat};
 use crate::learn::error::{LearnError, check_dim};
 use crate::learn::linalg::sym_eigen;
+use crate::learn::pca::centred;
 use crate::learn::points::Points;
 
 /// Ridge added to each view's covariance before whitening, relative to its
@@ -37,15 +38,6 @@ pub struct Cca {
     /// Per view, the canonical variates (N × k): the centred view times its
     /// canonical directions, unit variance up to the ridge.
     pub variates: [Mat<f64>; 2],
-}
-
-/// `v` less its column means.
-fn centred(v: &Points) -> Mat<f64> {
-    let n = v.len().max(1) as f64;
-    let mean: Vec<f64> = (0..v.dim())
-        .map(|c| v.rows().map(|r| r[c]).sum::<f64>() / n)
-        .collect();
-    Mat::from_fn(v.len(), v.dim(), |i, c| v.row(i)[c] - mean[c])
 }
 
 /// `(C + ridge)^{-1/2}` for the covariance `C` of the centred view `x`.
@@ -79,7 +71,7 @@ impl Cca {
                  {limit} canonical pairs, the columns of the smaller view"
             )));
         }
-        let x = views.map(centred);
+        let x = views.map(|v| centred(v).1);
         let w = [
             whitening(x[0].as_ref(), "image")?,
             whitening(x[1].as_ref(), "angle")?,
@@ -138,7 +130,7 @@ pub fn ncca(
     if k == 0 {
         return Ok(Points::zeros(view.len(), 0));
     }
-    let x = centred(view);
+    let (_, x) = centred(view);
     let q = Qr::new(variates).compute_thin_Q();
     let rest: Mat<f64> = &x - &q * (q.transpose() * &x);
     pca_columns(&Points::from_mat(rest.as_ref()), k, key)
