@@ -364,15 +364,7 @@ impl Renderer {
     /// arm hides (a soft edge whose width grows with the distance from the
     /// arm to the surface).
     fn cast_shadows(&self, view: &View, caps: &[Capsule; 4], gain: f32, scratch: &mut Scratch) {
-        let o = view.cam.origin;
-        let rel = |p: &Point3<f64>| {
-            let d = p - o;
-            [d.x as f32, d.y as f32, d.z as f32]
-        };
-        let occluders: Vec<Occluder> = caps
-            .iter()
-            .map(|cap| Occluder::new(rel(&cap.a), rel(&cap.b), cap.radius as f32))
-            .collect();
+        let occluders = occluders(view, caps);
         let casters: Vec<Caster> = occluders.iter().map(|oc| oc.caster(view.light)).collect();
         let nc = self.noise_channels();
         let stage = &view.stages[scratch.stage];
@@ -405,12 +397,7 @@ impl Renderer {
                         .map(|oc| oc.occlusion(p, view.light))
                         .fold(0.0f32, f32::max);
                     if occ > 0.0 {
-                        let (a, d) = (scene.ambient[i], scene.direct[i]);
-                        for ch in 0..3 {
-                            let e = scratch.noise[i * nc + ch % nc];
-                            scratch.plate[3 * i + ch] =
-                                sensor(a[ch] + d[ch] * (1.0 - occ), gain, e);
-                        }
+                        shade(scene, i, occ, gain, &scratch.noise, nc, &mut scratch.plate);
                     }
                 }
             }
@@ -681,6 +668,36 @@ fn point_light(p: [f32; 3], normal: [f32; 3], light: [f32; 3]) -> f32 {
     lambert * (reach * reach).min(1.5)
 }
 
+/// The capsules as shadow casters, relative to `view`'s camera.
+fn occluders(view: &View, caps: &[Capsule; 4]) -> Vec<Occluder> {
+    let o = view.cam.origin;
+    let rel = |p: &Point3<f64>| {
+        let d = p - o;
+        [d.x as f32, d.y as f32, d.z as f32]
+    };
+    caps.iter()
+        .map(|cap| Occluder::new(rel(&cap.a), rel(&cap.b), cap.radius as f32))
+        .collect()
+}
+
+/// Re-exposes pixel `i` of `plate` with `occ` of the point light hidden
+/// (`noise`: `nc` samples per pixel).
+#[inline]
+fn shade(
+    scene: &StaticView,
+    i: usize,
+    occ: f32,
+    gain: f32,
+    noise: &[f32],
+    nc: usize,
+    plate: &mut [u8],
+) {
+    let (a, d) = (scene.ambient[i], scene.direct[i]);
+    for ch in 0..3 {
+        plate[3 * i + ch] = sensor(a[ch] + d[ch] * (1.0 - occ), gain, noise[i * nc + ch % nc]);
+    }
+}
+
 /// Whether pixel `i` shows a surface the point light reaches, where the arm's shadow can fall.
 #[inline]
 fn casts_onto(scene: &StaticView, i: usize) -> bool {
@@ -939,16 +956,7 @@ mod tests {
                 r.prepare_view(c, k, &mut culled);
                 let mut all = culled.clone();
                 r.cast_shadows(view, &caps, gain, &mut culled);
-                let occluders: Vec<Occluder> = caps
-                    .iter()
-                    .map(|cap| {
-                        let rel = |p: &Point3<f64>| {
-                            let d = p - view.cam.origin;
-                            [d.x as f32, d.y as f32, d.z as f32]
-                        };
-                        Occluder::new(rel(&cap.a), rel(&cap.b), cap.radius as f32)
-                    })
-                    .collect();
+                let occluders = occluders(view, &caps);
                 for i in 0..view.rays.len() {
                     if !casts_onto(scene, i) {
                         continue;
@@ -960,11 +968,7 @@ mod tests {
                         .fold(0.0f32, f32::max);
                     if occ > 0.0 {
                         shaded[r.stage(k)] += 1;
-                        let (a, d) = (scene.ambient[i], scene.direct[i]);
-                        for ch in 0..3 {
-                            let e = all.noise[i * 3 + ch];
-                            all.plate[3 * i + ch] = sensor(a[ch] + d[ch] * (1.0 - occ), gain, e);
-                        }
+                        shade(scene, i, occ, gain, &all.noise, 3, &mut all.plate);
                     }
                 }
                 assert!(culled.plate == all.plate, "pose {k} camera {c}");
