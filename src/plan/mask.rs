@@ -223,7 +223,7 @@ fn dilate_row(row: &mut [u64], r: usize, w: usize, tmp: &mut [u64]) {
 
 /// `row |= src << s | src >> s` across words (`s` < 64·len; bits past the row's end are cleared by the caller).
 fn shift_or(row: &mut [u64], src: &[u64], s: usize) {
-    let (q, b) = (s / 64, s % 64);
+    let (q, b) = ((s / 64) as isize, (s % 64) as u32);
     let n = src.len();
     let at = |i: isize| {
         if (0..n as isize).contains(&i) {
@@ -234,7 +234,6 @@ fn shift_or(row: &mut [u64], src: &[u64], s: usize) {
     };
     for (k, word) in row.iter_mut().enumerate() {
         let k = k as isize;
-        let (q, b) = (q as isize, b as u32);
         // Toward higher x: bit x of src lands on x + s.
         let up = if b == 0 {
             at(k - q)
