@@ -312,8 +312,8 @@ fn train_refuses_bad_arguments_clearly() {
 /// one of its pairs reads them as they are and lands near the pair's label.
 #[test]
 fn estimate_reads_a_jpeg_pair() {
-    let (tmp, model) = crate::common::sim_daemon::model();
-    let ds = tmp.path().join("ds");
+    let (dir, model) = crate::common::sim_daemon::model();
+    let ds = dir.join("ds");
     let cfg = visroad::config::Config::embedded().unwrap();
     let data = visroad::dataset::Dataset::open(&ds, &cfg).unwrap();
     let k = 700;

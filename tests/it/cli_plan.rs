@@ -7,7 +7,9 @@
 //! `plan.seen_radius_deg` from a node, so queries not about the seen region
 //! ask for their goal with `--allow-unseen`.
 
-use crate::common::{fails, farthest_free_configuration, ok, trained_model, visroad};
+use crate::common::{
+    fails, farthest_free_configuration, ok, remove_at_exit, trained_model, visroad,
+};
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -22,12 +24,12 @@ use visroad::plan::{ROADMAP_TAG, Roadmap};
 use visroad_camera::GrayImage;
 
 /// A model trained on 300 simulated pairs, shared by the tests.
-fn model() -> &'static (tempfile::TempDir, PathBuf) {
-    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+fn model() -> &'static (PathBuf, PathBuf) {
+    static MODEL: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
     MODEL.get_or_init(|| {
         let (tmp, m, out) = trained_model(300, &["--masks"]);
         assert!(out.contains("roadmap: "), "{out}");
-        (tmp, m)
+        (remove_at_exit(tmp), m)
     })
 }
 
@@ -405,7 +407,7 @@ fn estimated(frames: &[PathBuf; 2]) -> Vec<f64> {
 
 #[test]
 fn plan_between_test_points_goes_to_the_estimate_of_the_goals_frames_and_names_a_bad_index() {
-    let ds = model().0.path().join("ds");
+    let ds = model().0.join("ds");
     let ds_s = ds.to_str().unwrap();
     let m = Model::load(&model().1).unwrap();
     let cfg = visroad::config::Config::from_stored_toml(
@@ -518,7 +520,7 @@ fn train_with_report_space_image_clusters_the_training_inputs_and_plans_on_them(
     assert_ne!(text, visroad::config::DEFAULT_TOML);
     std::fs::write(&image, &text).unwrap();
     let m = tmp.path().join("m.vrm");
-    let ds = model().0.path().join("ds");
+    let ds = model().0.join("ds");
     ok(&visroad(&[
         "-q",
         "--config",

@@ -5,21 +5,19 @@
 //! a network namespace whose only interface is a loopback, so no discovery
 //! packet leaves the machine.
 
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
 use visroad_ros2::{Header, JointTrajectory, JointTrajectoryPoint, Ros2Client, Ros2Options};
 
 use crate::common::bin_daemon::BinDaemon;
-use crate::common::sim_daemon::{model, one_at_a_time, unseen_configuration};
+use crate::common::sim_daemon::{SHARED_MODEL_ENV, model, one_at_a_time, unseen_configuration};
 
 #[path = "../../drivers/ros2/tests/support/netns.rs"]
 mod netns;
 
 const NAME: &str =
     "daemon_ros2::a_dds_subscriber_gets_joint_states_at_20_hz_and_a_goal_sent_over_dds_is_reached";
-const MODEL_ENV: &str = "VISROAD_TEST_ROS2_MODEL";
 const GOAL_ENV: &str = "VISROAD_TEST_ROS2_GOAL";
 /// How long the rates are measured.
 const WINDOW: Duration = Duration::from_secs(5);
@@ -27,8 +25,8 @@ const WINDOW: Duration = Duration::from_secs(5);
 #[test]
 fn a_dds_subscriber_gets_joint_states_at_20_hz_and_a_goal_sent_over_dds_is_reached() {
     if !netns::inside() {
-        // The model and the goal come from the shared data set, made here
-        // once for every test rather than again inside the namespace.
+        // The model, its data set (the start pose) and the goal come from
+        // this process: the copy inside the namespace trains nothing.
         let _one = one_at_a_time();
         let cfg = visroad::config::Config::embedded().unwrap();
         let goal = unseen_configuration(&cfg, 22);
@@ -37,17 +35,16 @@ fn a_dds_subscriber_gets_joint_states_at_20_hz_and_a_goal_sent_over_dds_is_reach
             .map(f64::to_string)
             .collect::<Vec<_>>()
             .join(",");
-        let m = model().1.to_str().unwrap().to_string();
-        netns::run_inside(NAME, &[(MODEL_ENV, m), (GOAL_ENV, goal)]);
+        let dir = model().0.to_str().unwrap().to_string();
+        netns::run_inside(NAME, &[(SHARED_MODEL_ENV, dir), (GOAL_ENV, goal)]);
         return;
     }
-    let model = std::env::var(MODEL_ENV).unwrap();
     let goal_deg: Vec<f64> = std::env::var(GOAL_ENV)
         .unwrap()
         .split(',')
         .map(|v| v.parse().unwrap())
         .collect();
-    let d = BinDaemon::start_with("ros2", Path::new(&model), &["--ros2"]);
+    let d = BinDaemon::start_with("ros2", &model().1, &["--ros2"]);
     let client = Ros2Client::new(&Ros2Options {
         domain_id: d.cfg.ros2.domain_id,
         namespace: d.cfg.ros2.namespace.clone(),

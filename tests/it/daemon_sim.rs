@@ -240,7 +240,7 @@ fn a_dry_run_gives_a_byte_identical_log() {
         &p("rec.mcap"),
     ]));
     let (cfg, _) = config("dry", &[]);
-    let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+    let ds = Dataset::open(&model().0.join("ds"), &cfg).unwrap();
     let q = |k: usize| {
         ds.angles(k)
             .iter()
@@ -422,7 +422,7 @@ fn sigterm_halts_answers_the_goal_flushes_the_recording_and_exits_0() {
         .spawn()
         .unwrap();
     let client = IpcClient::connect(&cfg.daemon.ipc_prefix).unwrap();
-    let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+    let ds = Dataset::open(&model().0.join("ds"), &cfg).unwrap();
     let far = ds.angles(ds.len() - 1).to_vec();
     wait_streaming(&cfg);
     let stream = client

@@ -205,7 +205,7 @@ fn a_dry_run_refuses_goals_while_the_recorded_view_is_covered() {
     ]));
     // Goal 0 far from the start (still moving when the cover comes), goal
     // 1 under the cover, goal 2 once the view is back.
-    let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+    let ds = Dataset::open(&model().0.join("ds"), &cfg).unwrap();
     let start = learned(&cfg, &cfg.crs.sim.start_deg);
     let dist = |q: &[f64]| {
         q.iter()

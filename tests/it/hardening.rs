@@ -110,7 +110,7 @@ fn start_daemon(
         .unwrap();
     let daemon = DaemonProcess(child);
     wait_streaming(&cfg);
-    let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+    let ds = Dataset::open(&model().0.join("ds"), &cfg).unwrap();
     let first = ds.angles(0).to_vec();
     let far = (0..ds.len())
         .map(|k| ds.angles(k).to_vec())

@@ -63,11 +63,9 @@ fn the_python_example_reaches_a_joint_goal_and_an_image_goal() {
     assert_eq!(lines.last().unwrap()["event"], "Done", "{lines:?}");
 
     // An image goal: the views of a pose the shared model was trained on.
-    let ds = visroad::dataset::Dataset::open(
-        &crate::common::sim_daemon::model().0.path().join("ds"),
-        &d.cfg,
-    )
-    .unwrap();
+    let ds =
+        visroad::dataset::Dataset::open(&crate::common::sim_daemon::model().0.join("ds"), &d.cfg)
+            .unwrap();
     let pose = ds.angles(700).to_vec();
     let tmp = tempfile::tempdir().unwrap();
     let joints: Vec<String> = pose.iter().map(|v| format!("{v}")).collect();

@@ -34,6 +34,32 @@ pub fn fails(o: &Output) -> String {
     err
 }
 
+/// `dir`, kept until this test binary exits and then removed.
+///
+/// The models the tests share live in statics, and statics are never
+/// dropped: a `TempDir` held in one left its data set behind (566 MB for the
+/// daemon tests' model) in the temporary directory on every run, until the
+/// disk filled. The directories go to an exit handler instead; libtest
+/// leaves through `exit` whether its tests passed or failed.
+pub fn remove_at_exit(dir: tempfile::TempDir) -> std::path::PathBuf {
+    static DIRS: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+    extern "C" fn remove_all() {
+        let dirs = DIRS.lock().unwrap_or_else(|e| e.into_inner());
+        for d in dirs.iter() {
+            let _ = std::fs::remove_dir_all(d);
+        }
+    }
+    let path = dir.keep();
+    let mut dirs = DIRS.lock().unwrap_or_else(|e| e.into_inner());
+    if dirs.is_empty() {
+        // SAFETY: registers a function without arguments that touches
+        // only its own static, as atexit requires.
+        assert_eq!(unsafe { libc::atexit(remove_all) }, 0, "atexit");
+    }
+    dirs.push(path.clone());
+    path
+}
+
 /// A dataset of `n` simulated pairs in `tmp/ds` and a model trained on it
 /// (`train` with `train_args` added) in `tmp/m.vrm`; returns the folder, the
 /// model's path and what `train` printed.

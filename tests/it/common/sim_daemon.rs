@@ -19,19 +19,30 @@ use visroad::rig::Rig;
 use visroad_crs::sim::SimHandle;
 use visroad_ipc::{GoalEvent, GoalResponse, StatusMsg};
 
-use super::trained_model;
+use super::{remove_at_exit, trained_model};
 
 /// An iceoryx2 prefix no other test or process uses.
 pub fn unique_prefix(kind: &str, tag: &str) -> String {
     format!("{kind}_{tag}_{}_", std::process::id())
 }
 
-/// A model trained on a simulated sequence, shared by the tests.
-pub fn model() -> &'static (tempfile::TempDir, PathBuf) {
-    static MODEL: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
+/// Where [`model`] is, for a copy of this test binary that runs a test in
+/// another process (the ROS 2 test's, inside a network namespace): it uses
+/// this one's model instead of training its own, which took 90 s.
+pub const SHARED_MODEL_ENV: &str = "VISROAD_TEST_SHARED_MODEL";
+
+/// A model trained on a simulated sequence, shared by the tests: its folder
+/// (the data set in `ds`) and the model file.
+pub fn model() -> &'static (PathBuf, PathBuf) {
+    static MODEL: OnceLock<(PathBuf, PathBuf)> = OnceLock::new();
     MODEL.get_or_init(|| {
+        if let Some(dir) = std::env::var_os(SHARED_MODEL_ENV) {
+            let dir = PathBuf::from(dir);
+            let m = dir.join("m.vrm");
+            return (dir, m);
+        }
         let (tmp, m, _) = trained_model(1500, &[]);
-        (tmp, m)
+        (remove_at_exit(tmp), m)
     })
 }
 
@@ -43,7 +54,7 @@ pub fn training_angles() -> &'static [Vec<f64>] {
     static ANGLES: OnceLock<Vec<Vec<f64>>> = OnceLock::new();
     ANGLES.get_or_init(|| {
         let cfg = Config::embedded().unwrap();
-        let ds = Dataset::open(&model().0.path().join("ds"), &cfg).unwrap();
+        let ds = Dataset::open(&model().0.join("ds"), &cfg).unwrap();
         (0..ds.len()).map(|k| ds.angles(k).to_vec()).collect()
     })
 }
