@@ -124,10 +124,14 @@ fn corrupt_png_and_missing_folder_are_named() {
 
 #[test]
 fn writer_refuses_to_overwrite_without_force() {
+    // A folder inside the temporary one: the writer stages beside its
+    // root, and a writer dropped unfinished leaves its staging there.
     let tmp = tempfile::tempdir().unwrap();
-    write_small(tmp.path(), 1);
-    assert!(DatasetWriter::create(tmp.path(), false, true).is_err());
-    assert!(DatasetWriter::create(tmp.path(), true, true).is_ok());
+    let ds = tmp.path().join("ds");
+    write_small(&ds, 1);
+    assert!(DatasetWriter::create(&ds, false, true).is_err());
+    assert!(DatasetWriter::create(&ds, true, true).is_ok());
+    assert!(tmp.path().join("ds.visroad-partial").is_dir());
 }
 
 fn frames_in(root: &Path) -> usize {
